@@ -147,7 +147,7 @@ def birdseye_image(
         return out
     flat = r[inside] * w + c[inside]
     z0, z1 = cfg.z_range
-    scaled = (np.clip(points[inside, 2], z0, z1) - z0) / (z1 - z0)
+    scaled = np.clip((points[inside, 2] - z0) / (z1 - z0), 0.0, 1.0)
     height = np.zeros(h * w, dtype=np.float32)
     np.maximum.at(height, flat, scaled.astype(np.float32))
     hit = np.zeros(h * w, dtype=np.float32)
