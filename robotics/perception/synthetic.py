@@ -9,12 +9,17 @@ to the sensor's forward axis; two curbs of ``curb_width`` × ``curb_height`` sit
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from numpy.typing import NDArray
 
 from robotics.perception.base import CROP_X, CROP_Y
 
-__all__ = ["straight_lane_mask", "straight_lane_points"]
+if TYPE_CHECKING:
+    from robotics.perception.dataset import PerceptionDataset
+
+__all__ = ["straight_lane_mask", "straight_lane_points", "synthetic_dataset"]
 
 
 def _lateral(
@@ -104,3 +109,66 @@ def straight_lane_mask(
     c = pixel_centres(BirdsEyeConfig(pixel_size=pixel_size))
     lat = _lateral(c[..., 0], c[..., 1], centre_y, heading)
     return (np.abs(lat) <= lane_width / 2).astype(np.float32)
+
+
+def synthetic_dataset(
+    n: int,
+    seed: int = 0,
+    *,
+    pixel_size: float = 0.05,
+    scenario: str = "synthetic",
+    min_range: float = 1.1,
+    dropout: float = 0.5,
+) -> PerceptionDataset:
+    """A small data set of straight lanes (for tests and smoke runs, no simulator).
+
+    Each sample has a random lateral offset (±0.2 m), heading (±25°), curb height
+    (0.04–0.08 m) and lane width (0.5 or 1.0 m); points closer than ``min_range`` are removed
+    (the blind band) and a random share ``dropout`` of the rest.
+
+    Returns
+    -------
+    PerceptionDataset
+        With ``meta["scenario"] == scenario`` for every sample.
+    """
+    from robotics.perception.birdseye import BirdsEyeConfig, birdseye_image, to_uint8
+    from robotics.perception.dataset import DATASET_FORMAT, DATASET_VERSION, PerceptionDataset
+
+    rng = np.random.default_rng(seed)
+    cfg = BirdsEyeConfig(pixel_size=pixel_size)
+    h, w = cfg.shape
+    images = np.zeros((n, 2, h, w), dtype=np.uint8)
+    masks = np.zeros((n, h, w), dtype=np.uint8)
+    lateral = rng.uniform(-0.2, 0.2, n)
+    heading = np.radians(rng.uniform(-25.0, 25.0, n))
+    curb = rng.uniform(0.04, 0.08, n)
+    width = rng.choice([0.5, 1.0], n)
+    for i in range(n):
+        pts = straight_lane_points(
+            centre_y=lateral[i],
+            heading=heading[i],
+            lane_width=width[i],
+            curb_height=curb[i],
+            spacing=0.03,
+            min_range=min_range,
+        )
+        pts = pts[rng.random(len(pts)) >= dropout]
+        img = birdseye_image(pts, cfg)
+        images[i, 0] = to_uint8(img[0])
+        images[i, 1] = img[1].astype(np.uint8)
+        masks[i] = straight_lane_mask(lateral[i], heading[i], width[i], pixel_size).astype(np.uint8)
+    meta = {
+        "scenario": np.array([scenario] * n),
+        "lateral": lateral,
+        "heading_error": heading,
+        "curb_height": curb,
+        "fov_deg": np.full(n, 15.0),
+    }
+    manifest = {
+        "format": DATASET_FORMAT,
+        "version": DATASET_VERSION,
+        "seed": seed,
+        "birdseye": cfg.to_dict(),
+        "generator": "synthetic straight lanes",
+    }
+    return PerceptionDataset(images, masks, meta, manifest, None)

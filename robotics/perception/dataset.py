@@ -1,0 +1,284 @@
+"""Training data for the FCN: bird's-eye LiDAR images with drivable-area masks from the tracks.
+
+The generator drives poses along every scenario (spec §4): for each sample it picks a scenario,
+a driving direction, a point along the lane, a lateral offset (default ±0.2 m) and a heading
+error (default ±25°), a curb height (default 0.04–0.08 m), a vertical field of view (±15° or
+±30°), range noise and dropout; it scans the PyBullet world with the simulated VLP-16 and
+rasterises the crop (:func:`robotics.perception.birdseye.birdseye_image`). The mask marks the
+pixels whose centre lies within half a lane width of the lane centre
+(:meth:`robotics.tracks.Track.in_drivable_area`), for the right-hand-lane road only the right
+lane of the driving direction.
+
+On disk (``<out>/``)::
+
+    manifest.json   format, version, seed, generator settings, per-scenario counts, timing
+    data.npz        images uint8 (N, 2, H, W) (height 0..255, has-a-return 0/1),
+                    masks uint8 (N, H, W) (1 = drivable), and per-sample metadata arrays
+    png/            (optional) image/mask pairs as PNG for looking at
+
+Everything is drawn from one ``numpy.random.Generator`` seeded by ``seed``: the same settings
+and seed give the same data set.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from robotics.perception.base import REFERENCE_MOUNT_HEIGHT, clean_points, crop
+from robotics.perception.birdseye import BirdsEyeConfig, birdseye_image, pixel_centres, to_uint8
+from robotics.perception.errors import PerceptionConfigError
+
+__all__ = [
+    "DATASET_FORMAT",
+    "DATASET_VERSION",
+    "DatasetConfig",
+    "PerceptionDataset",
+    "generate_dataset",
+    "load_dataset",
+    "mask_for_pose",
+    "sample_poses",
+]
+
+DATASET_FORMAT = "spikesim-perception-dataset"
+DATASET_VERSION = 1
+_META_KEYS = (
+    "scenario",
+    "direction",
+    "s",
+    "lateral",
+    "heading_error",
+    "x",
+    "y",
+    "yaw",
+    "curb_height",
+    "fov_deg",
+    "range_noise",
+    "dropout",
+    "mount_height",
+    "n_points",
+)
+
+
+@dataclass(frozen=True)
+class DatasetConfig:
+    """Settings of the data-set generator.
+
+    Parameters
+    ----------
+    samples_per_scenario : dict of str to int
+        How many images per scenario (keys: ``scenario1``, ``scenario2``, ``scenario3``,
+        ``right_lane``).
+    pixel_size : float
+        Bird's-eye pixel size (m); 0.05 → 80 × 40.
+    max_lateral : float
+        Lateral offsets are uniform in ``±max_lateral`` (m).
+    max_heading_error : float
+        Heading errors are uniform in ``±max_heading_error`` (deg).
+    curb_heights : tuple of float
+        Curb heights are uniform in this range (m); the world is rebuilt per block of samples.
+    fovs : tuple of float
+        Vertical half fields of view to draw from (deg), 15 and 30 for the VLP-16.
+    range_noise : tuple of float
+        Standard deviation of the Gaussian range noise, uniform in this range (m).
+    dropout : tuple of float
+        Ray dropout probability, uniform in this range.
+    horizontal_resolution : float
+        Azimuth step of the scan (deg).
+    mount_heights : dict of str to float
+        LiDAR height per scenario (m); scenarios not listed use 0.30. The right-hand-lane road
+        uses the low mount of the study. Images are made with z shifted to the 0.30 m
+        reference, as the FCN perception does at run time.
+    block : int
+        Samples per world (curb height) before the curbs are rebuilt.
+    """
+
+    samples_per_scenario: dict[str, int] = field(
+        default_factory=lambda: {
+            "scenario1": 300,
+            "scenario2": 200,
+            "right_lane": 150,
+            "scenario3": 150,
+        }
+    )
+    pixel_size: float = 0.05
+    max_lateral: float = 0.2
+    max_heading_error: float = 25.0
+    curb_heights: tuple[float, float] = (0.04, 0.08)
+    fovs: tuple[float, ...] = (15.0, 30.0)
+    range_noise: tuple[float, float] = (0.0, 0.01)
+    dropout: tuple[float, float] = (0.0, 0.1)
+    horizontal_resolution: float = 0.2
+    mount_heights: dict[str, float] = field(default_factory=dict)
+    block: int = 25
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-Python form for the manifest."""
+        d = asdict(self)
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
+
+
+@dataclass
+class PerceptionDataset:
+    """An in-memory data set (see the module docstring for the layout).
+
+    Attributes
+    ----------
+    images : ndarray of uint8, shape (N, 2, H, W)
+    masks : ndarray of uint8, shape (N, H, W)
+    meta : dict of str to ndarray
+        Per-sample metadata (``scenario``, ``direction``, ``lateral`` m, ``heading_error``
+        rad, ``curb_height`` m, ``fov_deg``, ``range_noise`` m, ``dropout``, ...).
+    manifest : dict
+    path : Path or None
+    """
+
+    images: NDArray[np.uint8]
+    masks: NDArray[np.uint8]
+    meta: dict[str, NDArray[Any]]
+    manifest: dict[str, Any]
+    path: Path | None = None
+
+    def __len__(self) -> int:
+        return len(self.images)
+
+
+def sample_poses(
+    track: Any,
+    n: int,
+    rng: np.random.Generator,
+    *,
+    max_lateral: float = 0.2,
+    max_heading_error_deg: float = 25.0,
+) -> list[dict[str, float]]:
+    """Random robot poses near the lane centre of a track, both directions where allowed.
+
+    Parameters
+    ----------
+    track : robotics.tracks.Track
+    n : int
+        Number of poses.
+    rng : numpy.random.Generator
+    max_lateral : float
+        Offsets uniform in ``±max_lateral`` (m, positive right of the driving direction).
+    max_heading_error_deg : float
+        Heading errors uniform in ``±max_heading_error_deg`` (deg).
+
+    Returns
+    -------
+    list of dict
+        ``direction``, ``s`` (m along the lane), ``lateral`` (m), ``heading_error`` (rad),
+        ``x``, ``y`` (m), ``yaw`` (rad) per pose.
+    """
+    poses = []
+    paths = {d: track.path(d) for d in track.directions}
+    for _ in range(n):
+        direction = int(rng.choice(track.directions))
+        path = paths[direction]
+        s = float(rng.uniform(0.0, path.length))
+        d = float(rng.uniform(-max_lateral, max_lateral))
+        he = math.radians(float(rng.uniform(-max_heading_error_deg, max_heading_error_deg)))
+        cx, cy, h = path.pose_at(s)
+        x = cx + d * math.sin(h)  # right of the driving direction is (sin h, -cos h)
+        y = cy - d * math.cos(h)
+        poses.append(
+            {
+                "direction": direction,
+                "s": s,
+                "lateral": d,
+                "heading_error": he,
+                "x": x,
+                "y": y,
+                "yaw": h + he,
+            }
+        )
+    return poses
+
+
+def mask_for_pose(
+    track: Any,
+    sensor_x: float,
+    sensor_y: float,
+    sensor_yaw: float,
+    direction: int = 1,
+    cfg: BirdsEyeConfig | None = None,
+) -> NDArray[np.uint8]:
+    """Ground-truth drivable mask of the bird's-eye image seen from a sensor pose.
+
+    Parameters
+    ----------
+    track : robotics.tracks.Track
+    sensor_x, sensor_y : float
+        Sensor position in the world (m).
+    sensor_yaw : float
+        Sensor heading (rad); the sensor is assumed level.
+    direction : int
+        Driving direction (selects the lane of the right-hand-lane road).
+    cfg : BirdsEyeConfig, optional
+
+    Returns
+    -------
+    ndarray of uint8, shape (H, W)
+        1 where the pixel centre lies within half a lane width of the lane centre.
+    """
+    c = pixel_centres(cfg)
+    cs, sn = math.cos(sensor_yaw), math.sin(sensor_yaw)
+    wx = sensor_x + cs * c[..., 0] - sn * c[..., 1]
+    wy = sensor_y + sn * c[..., 0] + cs * c[..., 1]
+    inside = track.in_drivable_area(np.stack([wx, wy], axis=-1), direction)
+    return np.asarray(inside, dtype=np.uint8)
+
+
+def _write(ds: PerceptionDataset, out: Path, png: bool) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    arrays = {"images": ds.images, "masks": ds.masks}
+    arrays.update({f"meta_{k}": v for k, v in ds.meta.items()})
+    tmp = out / "data.tmp.npz"
+    np.savez_compressed(tmp, **arrays)
+    tmp.replace(out / "data.npz")
+    (out / "manifest.json").write_text(json.dumps(ds.manifest, indent=2) + "\n")
+    if png:
+        from PIL import Image
+
+        pdir = out / "png"
+        pdir.mkdir(exist_ok=True)
+        for i in range(len(ds)):
+            Image.fromarray(ds.images[i, 0]).save(pdir / f"{i:05d}_height.png")
+            Image.fromarray(ds.images[i, 1] * 255).save(pdir / f"{i:05d}_hit.png")
+            Image.fromarray(ds.masks[i] * 255).save(pdir / f"{i:05d}_mask.png")
+
+
+def load_dataset(path: Path | str) -> PerceptionDataset:
+    """Read a data set written by :func:`generate_dataset`.
+
+    Raises
+    ------
+    FileNotFoundError
+        When ``path`` has no ``manifest.json``/``data.npz`` (the message gives the command).
+    PerceptionConfigError
+        For another format or version.
+    """
+    p = Path(path)
+    man_p, data_p = p / "manifest.json", p / "data.npz"
+    if not man_p.is_file() or not data_p.is_file():
+        raise FileNotFoundError(
+            f"no perception data set in {p} (need manifest.json and data.npz). Generate one "
+            f"with `python -m robotics.perception dataset --out {p}`."
+        )
+    manifest = json.loads(man_p.read_text())
+    if manifest.get("format") != DATASET_FORMAT or manifest.get("version") != DATASET_VERSION:
+        raise PerceptionConfigError(
+            f"{p} holds format {manifest.get('format')!r} version {manifest.get('version')!r}; "
+            f"this code reads {DATASET_FORMAT!r} version {DATASET_VERSION}. Regenerate it."
+        )
+    with np.load(data_p, allow_pickle=False) as z:
+        images, masks = z["images"], z["masks"]
+        meta = {k[5:]: z[k] for k in z.files if k.startswith("meta_")}
+    return PerceptionDataset(images, masks, meta, manifest, p)

@@ -1,0 +1,86 @@
+"""Segmentation metrics for drivable-area masks: IoU and pixel accuracy, overall and near returns.
+
+"Near returns" are the pixels within ``radius`` pixels of a pixel with at least one LiDAR
+return (the has-a-return channel, dilated). With the ±15° field of view the first ~1.1 m in
+front of the robot is blind, so the network's mask there is extrapolated; the near-returns
+figure says how well it segments where it has evidence.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+
+__all__ = ["near_returns_mask", "segmentation_metrics"]
+
+
+def near_returns_mask(hit: NDArray[np.generic], radius: int = 1) -> NDArray[np.bool_]:
+    """Pixels within ``radius`` pixels (Chebyshev) of a return.
+
+    Parameters
+    ----------
+    hit : ndarray, shape (..., H, W)
+        Has-a-return channel (nonzero = return).
+    radius : int, default 1
+        Dilation radius (pixels); 0 keeps only the pixels with returns.
+
+    Returns
+    -------
+    ndarray of bool, same shape as ``hit``
+    """
+    h = np.asarray(hit) > 0
+    if radius <= 0:
+        return h
+    size = [1] * (h.ndim - 2) + [2 * radius + 1, 2 * radius + 1]
+    return ndimage.maximum_filter(h, size=size, mode="constant", cval=False).astype(bool)
+
+
+def segmentation_metrics(
+    pred: NDArray[np.generic],
+    truth: NDArray[np.generic],
+    valid: NDArray[np.bool_] | None = None,
+) -> dict[str, Any]:
+    """IoU of the drivable class and pixel accuracy over a set of masks.
+
+    Parameters
+    ----------
+    pred, truth : ndarray, shape (..., H, W)
+        Predicted and true masks (nonzero = drivable).
+    valid : ndarray of bool, optional
+        Pixels to score (default: all).
+
+    Returns
+    -------
+    dict
+        ``"iou"`` = TP / (TP + FP + FN) pooled over all scored pixels, ``"pixel_accuracy"``,
+        ``"mean_image_iou"`` (mean of per-image IoUs, images with an empty union count as 1),
+        and ``"pixels"`` (number scored).
+    """
+    p = np.asarray(pred) > 0
+    t = np.asarray(truth) > 0
+    v = np.ones_like(p, dtype=bool) if valid is None else np.asarray(valid, dtype=bool)
+    tp = p & t & v
+    fp = p & ~t & v
+    fn = ~p & t & v
+    tn = ~p & ~t & v
+    n_tp, n_fp, n_fn, n_tn = (int(a.sum()) for a in (tp, fp, fn, tn))
+    union = n_tp + n_fp + n_fn
+    iou = n_tp / union if union else 1.0
+    acc = (n_tp + n_tn) / max(1, n_tp + n_fp + n_fn + n_tn)
+    if p.ndim >= 3:
+        axes = tuple(range(p.ndim - 2, p.ndim))
+        i_tp = tp.sum(axis=axes)
+        i_union = (tp | fp | fn).sum(axis=axes)
+        per = np.where(i_union > 0, i_tp / np.maximum(i_union, 1), 1.0)
+        mean_iou = float(per.mean())
+    else:
+        mean_iou = iou
+    return {
+        "iou": float(iou),
+        "pixel_accuracy": float(acc),
+        "mean_image_iou": mean_iou,
+        "pixels": int(v.sum()),
+    }
