@@ -34,8 +34,8 @@ def _add_dataset_args(p: argparse.ArgumentParser) -> None:
         "--samples",
         type=str,
         default=None,
-        help="per-scenario counts, e.g. scenario1=300,scenario2=200,right_lane=150,"
-        "scenario3=150 (default)",
+        help="per-scenario counts, e.g. scenario1=400,scenario2=250,right_lane=250,"
+        "scenario3=200 (default)",
     )
     p.add_argument("--png", action="store_true", help="also write PNG image/mask pairs")
 

@@ -25,6 +25,7 @@ from __future__ import annotations
 import json
 import math
 import time
+import warnings
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -102,10 +103,10 @@ class DatasetConfig:
 
     samples_per_scenario: dict[str, int] = field(
         default_factory=lambda: {
-            "scenario1": 300,
-            "scenario2": 200,
-            "right_lane": 150,
-            "scenario3": 150,
+            "scenario1": 400,
+            "scenario2": 250,
+            "right_lane": 250,
+            "scenario3": 200,
         }
     )
     pixel_size: float = 0.05
@@ -253,6 +254,158 @@ def _write(ds: PerceptionDataset, out: Path, png: bool) -> None:
             Image.fromarray(ds.images[i, 0]).save(pdir / f"{i:05d}_height.png")
             Image.fromarray(ds.images[i, 1] * 255).save(pdir / f"{i:05d}_hit.png")
             Image.fromarray(ds.masks[i] * 255).save(pdir / f"{i:05d}_mask.png")
+
+
+#: LiDAR mount per scenario (names of :data:`robotics.robot.MOUNTS`): the right-hand-lane road
+#: uses the low mount of the study so that the right edge stays visible.
+DEFAULT_MOUNTS = {"right_lane": "low"}
+
+
+def generate_dataset(
+    out: Path | str | None,
+    config: DatasetConfig | None = None,
+    *,
+    seed: int = 0,
+    png: bool = False,
+    progress: bool = True,
+) -> PerceptionDataset:
+    """Scan the scenarios at random poses and write images with their drivable masks.
+
+    Parameters
+    ----------
+    out : path-like or None
+        Output directory (``manifest.json``, ``data.npz``, optional ``png/``); ``None`` keeps
+        the data set in memory only.
+    config : DatasetConfig, optional
+        Generator settings (defaults: 1100 samples over the four scenarios at 5 cm pixels).
+    seed : int, default 0
+        Seed of the one ``numpy.random.Generator`` that draws every pose, curb height, field
+        of view, noise level and the noise itself.
+    png : bool, default False
+        Also write PNG image/mask pairs.
+    progress : bool, default True
+        Show a tqdm progress bar.
+
+    Returns
+    -------
+    PerceptionDataset
+
+    Raises
+    ------
+    PerceptionConfigError
+        For an unknown scenario or an empty configuration.
+    """
+    from robotics.lidar import Lidar, LidarConfig, PoseScanner
+    from robotics.robot import MOUNTS
+    from robotics.tracks import SCENARIOS, make_track
+
+    cfg = config or DatasetConfig()
+    unknown = sorted(set(cfg.samples_per_scenario) - set(SCENARIOS))
+    if unknown:
+        raise PerceptionConfigError(
+            f"unknown scenario(s) {unknown} in samples_per_scenario; allowed: {sorted(SCENARIOS)}."
+        )
+    total = int(sum(cfg.samples_per_scenario.values()))
+    if total <= 0:
+        raise PerceptionConfigError("samples_per_scenario asks for no samples.")
+    bev = BirdsEyeConfig(pixel_size=cfg.pixel_size)
+    h, w = bev.shape
+    rng = np.random.default_rng(seed)
+    images = np.zeros((total, 2, h, w), dtype=np.uint8)
+    masks = np.zeros((total, h, w), dtype=np.uint8)
+    meta: dict[str, list[Any]] = {k: [] for k in _META_KEYS}
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=total, desc="perception data set", unit="img")
+    t0 = time.perf_counter()
+    i = 0
+    for scenario, n in cfg.samples_per_scenario.items():
+        if n <= 0:
+            continue
+        track = make_track(scenario)
+        mount_name = DEFAULT_MOUNTS.get(scenario, "top")
+        mount = MOUNTS[mount_name]
+        if scenario in cfg.mount_heights:
+            from robotics.robot import Mount
+
+            mount = Mount(mount.x, mount.y, float(cfg.mount_heights[scenario]))
+        poses = sample_poses(
+            track,
+            n,
+            rng,
+            max_lateral=cfg.max_lateral,
+            max_heading_error_deg=cfg.max_heading_error,
+        )
+        with PoseScanner(track, mount=mount, curb_height=float(np.mean(cfg.curb_heights))) as sc:
+            curb = sc.world.curb_height
+            for k, pose in enumerate(poses):
+                if k % max(1, cfg.block) == 0:
+                    curb = float(rng.uniform(*cfg.curb_heights))
+                    sc.set_curb_height(curb)
+                fov = float(rng.choice(cfg.fovs))
+                noise = float(rng.uniform(*cfg.range_noise))
+                drop = float(rng.uniform(*cfg.dropout))
+                sc.lidar = Lidar(
+                    LidarConfig(
+                        vertical_fov=fov,
+                        horizontal_resolution=cfg.horizontal_resolution,
+                        range_noise=noise,
+                        dropout=drop,
+                    )
+                )
+                pts = sc.crop_at(pose["x"], pose["y"], pose["yaw"], rng=rng)
+                pts = clean_points(pts)
+                pts[:, 2] += np.float32(mount.z - REFERENCE_MOUNT_HEIGHT)
+                pts = crop(pts)
+                img = birdseye_image(pts, bev)
+                images[i, 0] = to_uint8(img[0])
+                images[i, 1] = img[1].astype(np.uint8)
+                origin, _ = sc.sensor_pose(pose["x"], pose["y"], pose["yaw"])
+                masks[i] = mask_for_pose(
+                    track, float(origin[0]), float(origin[1]), pose["yaw"], pose["direction"], bev
+                )
+                for key in ("direction", "s", "lateral", "heading_error", "x", "y", "yaw"):
+                    meta[key].append(pose[key])
+                meta["scenario"].append(scenario)
+                meta["curb_height"].append(curb)
+                meta["fov_deg"].append(fov)
+                meta["range_noise"].append(noise)
+                meta["dropout"].append(drop)
+                meta["mount_height"].append(mount.z)
+                meta["n_points"].append(len(pts))
+                i += 1
+                if bar is not None:
+                    bar.update(1)
+    if bar is not None:
+        bar.close()
+    seconds = time.perf_counter() - t0
+    arrays = {k: np.asarray(v) for k, v in meta.items()}
+    counts = {s: int((arrays["scenario"] == s).sum()) for s in cfg.samples_per_scenario}
+    manifest = {
+        "format": DATASET_FORMAT,
+        "version": DATASET_VERSION,
+        "seed": seed,
+        "samples": total,
+        "counts": counts,
+        "birdseye": bev.to_dict(),
+        "generator": cfg.to_dict(),
+        "mounts": {s: DEFAULT_MOUNTS.get(s, "top") for s in cfg.samples_per_scenario},
+        "mask_rule": "pixel centre within half a lane width of the lane centre "
+        "(robotics.tracks.Track.in_drivable_area)",
+        "image_channels": ["height: max z clipped to z_range, 0..255", "has a return: 0/1"],
+        "drivable_fraction": float(masks.mean()),
+        "seconds": round(seconds, 2),
+    }
+    ds = PerceptionDataset(images, masks, arrays, manifest, Path(out) if out else None)
+    if out is not None:
+        _write(ds, Path(out), png)
+    if masks.mean() < 0.01:  # pragma: no cover - a geometry bug would show up here
+        warnings.warn(
+            "the generated masks are almost empty; check the track geometry", stacklevel=2
+        )
+    return ds
 
 
 def load_dataset(path: Path | str) -> PerceptionDataset:

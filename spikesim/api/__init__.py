@@ -1,0 +1,1 @@
+"""PyNEST-shaped functions (one topic per file, like PyNEST's ``hl_api_*`` modules)."""

@@ -1,0 +1,447 @@
+"""``Connect``, ``GetConnections`` and ``SynapseCollection`` (PyNEST ``hl_api_connections``).
+
+Connection rules: ``all_to_all`` (default), ``one_to_one``, ``fixed_indegree``,
+``fixed_outdegree``, ``fixed_total_number``, ``pairwise_bernoulli``; options
+``allow_autapses`` and ``allow_multapses`` (both True by default). Weights and delays may be
+scalars, arrays shaped as in PyNEST, or ``spikesim.random`` parameters.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+from typing import Any
+
+import numpy as np
+
+from spikesim.api import random as sprandom
+from spikesim.api.nodes import NodeCollection
+from spikesim.api.state import kernel
+from spikesim.errors import (
+    BadParameter,
+    BadProperty,
+    NotImplemented,
+    UnknownParameter,
+    did_you_mean,
+)
+
+CONNECTION_RULES = (
+    "all_to_all", "fixed_indegree", "fixed_outdegree", "fixed_total_number", "one_to_one",
+    "pairwise_bernoulli",
+)
+_RULE_KEYS = {
+    "all_to_all": set(),
+    "one_to_one": set(),
+    "fixed_indegree": {"indegree"},
+    "fixed_outdegree": {"outdegree"},
+    "fixed_total_number": {"N"},
+    "pairwise_bernoulli": {"p"},
+}
+_RULE_OPTIONS = {"rule", "allow_autapses", "allow_multapses"}
+
+
+def _pairs(rule: str, spec: dict[str, Any], pre: np.ndarray, post: np.ndarray,
+           rng_factory: Any) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
+    """Source and target ids of a rule, and the shape a weight array must have."""
+    autapses = bool(spec.get("allow_autapses", True))
+    multapses = bool(spec.get("allow_multapses", True))
+    n_pre, n_post = len(pre), len(post)
+    if rule == "one_to_one":
+        if n_pre != n_post:
+            raise BadParameter(
+                f"one_to_one: source and target must have the same size, got {n_pre} and "
+                f"{n_post}."
+            )
+        keep = np.ones(n_pre, bool) if autapses else pre != post
+        return pre[keep], post[keep], (n_pre,)
+    if rule == "all_to_all":
+        src = np.tile(pre, n_post)
+        tgt = np.repeat(post, n_pre)
+        if not autapses:
+            keep = src != tgt
+            return src[keep], tgt[keep], (n_post, n_pre)
+        return src, tgt, (n_post, n_pre)
+    rng = rng_factory()
+    if rule == "fixed_indegree":
+        k = _count(spec, "indegree", n_pre, multapses, autapses)
+        choice = _draw_partners(rng, pre, post, k, autapses, multapses)
+        return choice.ravel(), np.repeat(post, k), (n_post, k)
+    if rule == "fixed_outdegree":
+        k = _count(spec, "outdegree", n_post, multapses, autapses)
+        choice = _draw_partners(rng, post, pre, k, autapses, multapses)
+        return np.repeat(pre, k), choice.ravel(), (n_pre, k)
+    if rule == "fixed_total_number":
+        n = _count(spec, "N", n_pre * n_post, multapses, True)
+        if multapses:
+            src = pre[rng.integers(0, n_pre, n)]
+            tgt = post[rng.integers(0, n_post, n)]
+            if not autapses:
+                bad = src == tgt
+                while np.any(bad):
+                    src[bad] = pre[rng.integers(0, n_pre, int(bad.sum()))]
+                    tgt[bad] = post[rng.integers(0, n_post, int(bad.sum()))]
+                    bad = src == tgt
+        else:
+            flat = rng.choice(n_pre * n_post, size=n, replace=False)
+            src, tgt = pre[flat % n_pre], post[flat // n_pre]
+            if not autapses and np.any(src == tgt):
+                allowed = np.flatnonzero(np.tile(pre, n_post) != np.repeat(post, n_pre))
+                if n > len(allowed):
+                    raise BadParameter(f"fixed_total_number: N = {n} exceeds the number of "
+                                       f"allowed pairs ({len(allowed)}).")
+                flat = rng.choice(allowed, size=n, replace=False)
+                src, tgt = pre[flat % n_pre], post[flat // n_pre]
+        order = np.lexsort((src, tgt))
+        return src[order], tgt[order], (n,)
+    if rule == "pairwise_bernoulli":
+        p = spec.get("p")
+        if not isinstance(p, (int, float, np.floating, np.integer)) or not 0 <= p <= 1:
+            raise BadProperty(f"pairwise_bernoulli: p must be a number in [0, 1], got {p!r}.")
+        if not multapses:
+            pass  # each pair is tried once, so no multapses can arise
+        srcs, tgts = [], []
+        chunk = max(1, 2_000_000 // max(n_pre, 1))
+        for start in range(0, n_post, chunk):
+            block = post[start:start + chunk]
+            hit = rng.random((len(block), n_pre)) < p
+            if not autapses:
+                hit &= block[:, None] != pre[None, :]
+            ti, si = np.nonzero(hit)
+            srcs.append(pre[si])
+            tgts.append(block[ti])
+        src = np.concatenate(srcs) if srcs else np.zeros(0, np.int64)
+        tgt = np.concatenate(tgts) if tgts else np.zeros(0, np.int64)
+        return src, tgt, (len(src),)
+    raise BadParameter(
+        f"Unknown connection rule '{rule}'.{did_you_mean(rule, CONNECTION_RULES)} "
+        f"Known rules: {', '.join(CONNECTION_RULES)}."
+    )
+
+
+def _count(spec: dict[str, Any], key: str, pool: int, multapses: bool, autapses: bool) -> int:
+    value = spec.get(key)
+    if value is None:
+        raise BadParameter(f"rule '{spec['rule']}' needs '{key}' in conn_spec.")
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise BadParameter(f"{key} must be a non-negative integer, got {value!r}.")
+    if not multapses and value > pool - (0 if autapses else 1):
+        raise BadParameter(
+            f"{key} = {value} is larger than the number of possible partners without "
+            f"multapses ({pool - (0 if autapses else 1)})."
+        )
+    return int(value)
+
+
+def _draw_partners(rng: np.random.Generator, pool: np.ndarray, owners: np.ndarray, k: int,
+                   autapses: bool, multapses: bool) -> np.ndarray:
+    """For each owner draw ``k`` partners from ``pool`` (shape (len(owners), k))."""
+    n_pool = len(pool)
+    if multapses:
+        idx = rng.integers(0, n_pool, size=(len(owners), k))
+        if not autapses:
+            pos = _position_in(pool, owners)
+            inside = pos >= 0
+            if n_pool < 2 and k and inside.any():
+                raise BadParameter("cannot draw partners without autapses from a single node.")
+            sub = rng.integers(0, n_pool - 1, size=(int(inside.sum()), k)) if inside.any() \
+                else np.zeros((0, k), np.int64)
+            sub += sub >= pos[inside][:, None]
+            idx[inside] = sub
+        return pool[idx]
+    out = np.empty((len(owners), k), np.int64)
+    for i, owner in enumerate(owners):
+        candidates = pool if autapses else pool[pool != owner]
+        out[i] = rng.choice(candidates, size=k, replace=False)
+    return out
+
+
+def _position_in(pool: np.ndarray, items: np.ndarray) -> np.ndarray:
+    order = np.argsort(pool)
+    pos = np.searchsorted(pool[order], items)
+    pos = np.clip(pos, 0, len(pool) - 1)
+    found = pool[order][pos] == items
+    return np.where(found, order[pos], -1)
+
+
+def _values_for(name: str, value: Any, shape: tuple[int, ...], n: int,
+                keep: np.ndarray | None) -> np.ndarray:
+    """Per-connection values from a scalar, an array of the rule's shape, or a parameter."""
+    value = sprandom.evaluate(value, kernel.construction_generator, n)
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim == 0:
+        return np.full(n, float(arr))
+    if arr.shape == shape or arr.size == n and arr.ndim == 1:
+        flat = arr.ravel()
+        if keep is not None and flat.size != n:
+            flat = flat[keep]
+        if flat.size == n:
+            return flat.astype(np.float64)
+    raise BadParameter(
+        f"syn_spec '{name}': an array must have shape {shape} for this rule, got {arr.shape}."
+    )
+
+
+def Connect(  # noqa: N802 - PyNEST name
+    pre: NodeCollection, post: NodeCollection, conn_spec: str | dict[str, Any] | None = None,
+    syn_spec: str | dict[str, Any] | None = None, return_synapsecollection: bool = False,
+) -> SynapseCollection | None:
+    """Connect ``pre`` to ``post`` with a rule and a synapse specification (PyNEST API)."""
+    if not isinstance(pre, NodeCollection) or not isinstance(post, NodeCollection):
+        raise BadParameter("Connect: pre and post must be NodeCollections.")
+    spec: dict[str, Any] = {"rule": conn_spec} if isinstance(conn_spec, str) else dict(
+        conn_spec or {"rule": "all_to_all"})
+    rule = spec.setdefault("rule", "all_to_all")
+    if rule not in _RULE_KEYS:
+        raise BadParameter(
+            f"Unknown connection rule '{rule}'.{did_you_mean(str(rule), CONNECTION_RULES)} "
+            f"Known rules: {', '.join(CONNECTION_RULES)}."
+        )
+    allowed = _RULE_KEYS[rule] | _RULE_OPTIONS
+    for key in spec:
+        if key not in allowed:
+            raise UnknownParameter(
+                f"conn_spec of rule '{rule}' has no key '{key}'.{did_you_mean(key, allowed)} "
+                f"Allowed: {', '.join(sorted(allowed))}."
+            )
+    syn: dict[str, Any] = {"synapse_model": syn_spec} if isinstance(syn_spec, str) else dict(
+        syn_spec or {})
+    model = kernel.synapse_model(syn.pop("synapse_model", "static_synapse"))
+    for key in syn:
+        if key in model.common:
+            raise NotImplemented(
+                f"{model.name}: common property '{key}' cannot be given in syn_spec; set it "
+                "with SetDefaults or CopyModel."
+            )
+        if key not in model.params:
+            raise UnknownParameter(
+                f"{model.name} has no parameter '{key}'.{did_you_mean(key, model.params)} "
+                f"Allowed in syn_spec: {', '.join(sorted(model.params))}."
+            )
+    pre_ids, post_ids = np.asarray(pre), np.asarray(post)
+    src, tgt, shape = _pairs(rule, spec, pre_ids, post_ids, kernel.construction_generator)
+    keep = None
+    if rule in ("all_to_all", "one_to_one") and not spec.get("allow_autapses", True):
+        full_src = np.tile(pre_ids, len(post_ids)) if rule == "all_to_all" else pre_ids
+        full_tgt = np.repeat(post_ids, len(pre_ids)) if rule == "all_to_all" else post_ids
+        keep = full_src != full_tgt
+    n = len(src)
+    values = {}
+    for key, p in model.params.items():
+        given = syn.get(key, model.defaults[key])
+        if p.kind == "int":
+            arr = _values_for(key, given, shape, n, keep)
+            if not np.all(arr == np.round(arr)):
+                raise BadProperty(f"{model.name}: {key} must be an integer, got {given!r}.")
+            values[key] = arr.astype(np.int64)
+        else:
+            values[key] = _values_for(key, given, shape, n, keep)
+        if n and p.ge is not None and values[key].min() < p.ge:
+            raise BadProperty(f"{model.name}: {key} must be >= {p.ge:g}, got "
+                              f"{values[key].min()}.")
+    extra = {k: v for k, v in values.items() if k not in ("weight", "delay", "receptor_type")}
+    ids = kernel.add_connections(model, src, tgt, values["weight"], values["delay"],
+                                 values["receptor_type"], extra)
+    if return_synapsecollection:
+        return SynapseCollection({model.implementation: ids})
+    return None
+
+
+class SynapseCollection:
+    """A set of connections; ``get``/``set`` work on numpy arrays (one value per connection)."""
+
+    def __init__(self, ids: dict[str, np.ndarray]) -> None:
+        self._ids = {k: np.asarray(v, np.int64) for k, v in ids.items() if len(v)}
+
+    def __len__(self) -> int:
+        return sum(len(v) for v in self._ids.values())
+
+    def __iter__(self) -> Iterator[SynapseCollection]:
+        for impl, ids in self._ids.items():
+            for i in ids:
+                yield SynapseCollection({impl: np.array([i])})
+
+    def __getitem__(self, key: Any) -> SynapseCollection:
+        flat = [(impl, i) for impl, ids in self._ids.items() for i in ids]
+        picked = flat[key] if isinstance(key, slice) else (
+            [flat[key]] if isinstance(key, (int, np.integer)) else [flat[k] for k in key])
+        out: dict[str, list[int]] = {}
+        for impl, i in picked:
+            out.setdefault(impl, []).append(int(i))
+        return SynapseCollection({k: np.array(v) for k, v in out.items()})
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, SynapseCollection) and all(
+            np.array_equal(self._ids.get(k, []), other._ids.get(k, []))
+            for k in {*self._ids, *other._ids}
+        )
+
+    def __repr__(self) -> str:
+        return f"SynapseCollection(size={len(self)})"
+
+    def _rows(self) -> list[tuple[Any, np.ndarray]]:
+        out = []
+        for impl, ids in self._ids.items():
+            table = kernel.tables[impl]
+            table.finalize(kernel.n_nodes)
+            out.append((impl, table.rows(ids)))
+        return out
+
+    def _column(self, key: str) -> np.ndarray | list[str]:
+        parts: list[Any] = []
+        for impl, rows in self._rows():
+            table = kernel.tables[impl]
+            c = table.cols
+            if key == "source":
+                parts.append(c["source"][rows].astype(np.int64))
+            elif key == "target":
+                parts.append(c["target"][rows].astype(np.int64))
+            elif key == "delay":
+                parts.append(kernel.grid.steps_to_ms(c["delay"][rows].astype(np.int64)))
+            elif key in ("receptor", "receptor_type"):
+                parts.append(c["receptor"][rows].astype(np.int64))
+            elif key == "synapse_model":
+                names = {m.synapse_id: m.name for m in kernel.synapse_models.values()}
+                parts.append(np.array([names[int(s)] for s in c["synapse_id"][rows]], object))
+            elif key == "port":
+                parts.append(rows.astype(np.int64))
+            elif key in ("target_thread", "thread"):
+                parts.append(np.zeros(len(rows), np.int64))
+            elif key in c:
+                parts.append(c[key][rows].copy())
+            elif key in _common_keys(table):
+                parts.append(_common_column(key, c["synapse_id"][rows]))
+            else:
+                choices = self._keys()
+                raise UnknownParameter(
+                    f"connections have no property '{key}'.{did_you_mean(key, choices)}"
+                )
+        if not parts:
+            return np.zeros(0)
+        return np.concatenate(parts)
+
+    def _keys(self) -> list[str]:
+        keys = ["source", "target", "synapse_model", "weight", "delay", "receptor", "port",
+                "target_thread"]
+        for impl in self._ids:
+            table = kernel.tables[impl]
+            keys += [k for k in table.cols if k not in ("synapse_id", "source", "target",
+                                                         "weight", "delay", "receptor")]
+            keys += list(_common_keys(table))
+        return list(dict.fromkeys(keys))
+
+    def get(self, keys: str | Sequence[str] | None = None, output: str = "") -> Any:
+        """One key → numpy array (scalar for one connection); several → dict of arrays."""
+        if output:
+            raise BadParameter("SynapseCollection.get: only the default output is supported.")
+        if keys is None:
+            return {k: self._single(self._column(k)) for k in self._keys()}
+        if isinstance(keys, str):
+            return self._single(self._column(keys))
+        return {k: self._single(self._column(k)) for k in keys}
+
+    def _single(self, arr: Any) -> Any:
+        if len(self) == 1:
+            v = arr[0]
+            return v.item() if isinstance(v, np.generic) else v
+        return arr
+
+    def set(self, params: dict[str, Any] | Sequence[dict[str, Any]] | None = None,
+            **kwargs: Any) -> None:
+        """Set per-connection values: scalars, or arrays/lists with one value per connection."""
+        if isinstance(params, (list, tuple)):
+            if len(params) != len(self):
+                raise BadParameter(f"set: got {len(params)} dicts for {len(self)} connections.")
+            keys = sorted({k for d in params for k in d})
+            updates = {k: [d[k] for d in params] for k in keys}
+        else:
+            updates = {**(params or {}), **kwargs}
+        if "delay" in updates:
+            kernel.check_not_in_run("SynapseCollection.set(delay=...)")
+        n_total = len(self)
+        offset = 0
+        plans = []
+        for impl, rows in self._rows():
+            n = len(rows)
+            sub = {}
+            for key, value in updates.items():
+                value = sprandom.evaluate(value, kernel.construction_generator, n)
+                arr = np.asarray(value, dtype=np.float64)
+                if arr.ndim == 0:
+                    arr = np.full(n, float(arr))
+                elif arr.shape != (n_total,):
+                    raise BadParameter(
+                        f"set: '{key}' needs one value or {n_total} values, got {arr.shape}."
+                    )
+                else:
+                    arr = arr[offset:offset + n]
+                sub[key] = arr
+            plans.append((impl, rows, kernel.validate_connection_updates(impl, rows, sub)))
+            offset += n
+        for impl, rows, checked in plans:
+            kernel.store_connection_updates(impl, rows, checked)
+
+    def sources(self) -> Iterator[int]:
+        """Source node ids, one per connection."""
+        return iter(self._column("source").tolist())
+
+    def targets(self) -> Iterator[int]:
+        """Target node ids, one per connection."""
+        return iter(self._column("target").tolist())
+
+    @property
+    def source(self) -> Any:
+        """Source ids (array)."""
+        return self.get("source")
+
+    @property
+    def target(self) -> Any:
+        """Target ids (array)."""
+        return self.get("target")
+
+    @property
+    def weight(self) -> Any:
+        """Weights (array)."""
+        return self.get("weight")
+
+    @property
+    def delay(self) -> Any:
+        """Delays in ms (array)."""
+        return self.get("delay")
+
+
+def _common_keys(table: Any) -> tuple[str, ...]:
+    return tuple(k for m in kernel.synapse_models.values() for k in m.common
+                 if kernel.tables.get(m.implementation) is table)
+
+
+def _common_column(key: str, synapse_ids: np.ndarray) -> np.ndarray:
+    by_id = {m.synapse_id: m for m in kernel.synapse_models.values()}
+    return np.array([by_id[int(s)].common.get(key) for s in synapse_ids], dtype=object)
+
+
+def GetConnections(  # noqa: N802 - PyNEST name
+    source: NodeCollection | None = None, target: NodeCollection | None = None,
+    synapse_model: str | None = None,
+) -> SynapseCollection:
+    """Connections from ``source`` to ``target`` (either may be None = all) of a model."""
+    syn_id = kernel.synapse_model(synapse_model).synapse_id if synapse_model else None
+    out = {}
+    for impl, table in kernel.tables.items():
+        table.finalize(kernel.n_nodes)
+        c = table.cols
+        mask = np.ones(len(table.conn_id), bool)
+        if source is not None:
+            s = np.asarray(source)
+            if len(s) < 64 and len(c["source"]) > 0:
+                rows = np.concatenate([np.arange(table.ptr[g], table.ptr[g + 1]) for g in s]) \
+                    if len(s) else np.zeros(0, np.int64)
+                mask = np.zeros(len(table.conn_id), bool)
+                mask[rows] = True
+            else:
+                mask &= np.isin(c["source"], s)
+        if target is not None:
+            mask &= np.isin(c["target"], np.asarray(target))
+        if syn_id is not None:
+            mask &= c["synapse_id"] == syn_id
+        rows = np.flatnonzero(mask)
+        out[impl] = table.conn_id[rows]
+    return SynapseCollection(out)

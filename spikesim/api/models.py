@@ -1,0 +1,123 @@
+"""``GetDefaults``, ``SetDefaults``, ``CopyModel`` and the model lists (PyNEST ``hl_api_models``)."""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+import numpy as np
+
+from spikesim.api.state import kernel
+from spikesim.errors import BadProperty, NESTError, UnknownParameter, did_you_mean
+from spikesim.kernel.engine import KIND_CLASSES, NodeModel, SynapseModel
+
+
+def _model_dict(model: NodeModel | SynapseModel) -> dict[str, Any]:
+    if isinstance(model, NodeModel):
+        cls = KIND_CLASSES[model.kind]
+        d = copy.deepcopy(model.defaults)
+        for k, p in cls.params.items():
+            if p.readonly:
+                d[k] = p.default
+        d.update(model=model.name, element_type=cls.element_type)
+        if cls.recordables:
+            d["recordables"] = list(cls.recordables)
+        return d
+    d = {**copy.deepcopy(model.defaults), **copy.deepcopy(model.common)}
+    d.update(synapse_model=model.name, receptor_type=d.get("receptor_type", 0))
+    return d
+
+
+def GetDefaults(model: str, keys: str | list[str] | None = None, output: str = "") -> Any:  # noqa: N802
+    """Defaults of a node or synapse model: all (dict), one key (value) or several (dict)."""
+    d = _model_dict(kernel.model_of_name(model))
+    if keys is None:
+        return d
+    if isinstance(keys, str):
+        if keys not in d:
+            raise UnknownParameter(f"{model} has no parameter '{keys}'.{did_you_mean(keys, d)}")
+        return d[keys]
+    return {k: GetDefaults(model, k) for k in keys}
+
+
+def SetDefaults(model: str, params: dict[str, Any] | str, val: Any = None) -> None:  # noqa: N802
+    """Change defaults of a model (transactional: invalid input changes nothing)."""
+    if isinstance(params, str):
+        params = {params: val}
+    entry = kernel.model_of_name(model)
+    if isinstance(entry, NodeModel):
+        _set_node_defaults(entry, params)
+    else:
+        _set_synapse_defaults(entry, params)
+
+
+def _set_node_defaults(entry: NodeModel, params: dict[str, Any]) -> None:
+    impl = kernel.kinds[entry.kind]
+    converted = impl.convert_updates(params, 1, entry.name)
+    trial = type(impl)()
+    for attr in ("grid", "kernel"):
+        if hasattr(impl, attr):
+            setattr(trial, attr, getattr(impl, attr))
+    trial.create(np.array([1]), entry.name, {**copy.deepcopy(entry.defaults), **params})
+    for k, v in converted.items():
+        entry.defaults[k] = v[0] if isinstance(v, list) else v[0].item()
+
+
+def _set_synapse_defaults(entry: SynapseModel, params: dict[str, Any]) -> None:
+    new_defaults = dict(entry.defaults)
+    new_common = dict(entry.common)
+    for key, value in params.items():
+        if key in entry.common:
+            new_common[key] = value
+        elif key in entry.params:
+            p = entry.params[key]
+            new_defaults[key] = p.convert(entry.name, key, value)
+            if key == "delay":
+                kernel.grid.check_delays(np.array([new_defaults[key]]))
+        else:
+            allowed = [*entry.params, *entry.common]
+            raise UnknownParameter(
+                f"{entry.name} has no parameter '{key}'.{did_you_mean(key, allowed)} "
+                f"Allowed: {', '.join(sorted(allowed))}."
+            )
+    kernel.validate_synapse_common(entry, new_common)
+    entry.defaults, entry.common = new_defaults, new_common
+
+
+def CopyModel(existing: str, new: str, params: dict[str, Any] | None = None) -> None:  # noqa: N802
+    """Make model ``new`` as a copy of ``existing`` with changed defaults."""
+    if not isinstance(new, str) or not new:
+        raise BadProperty(f"CopyModel: the new name must be a non-empty string, got {new!r}.")
+    if new in kernel.node_models or new in kernel.synapse_models:
+        raise NESTError(f"CopyModel: a model called '{new}' already exists; choose another name.")
+    entry = kernel.model_of_name(existing)
+    if isinstance(entry, NodeModel):
+        clone = NodeModel(new, entry.kind, copy.deepcopy(entry.defaults), builtin=False)
+        kernel.node_models[new] = clone
+        try:
+            if params:
+                _set_node_defaults(clone, params)
+        except Exception:
+            del kernel.node_models[new]
+            raise
+    else:
+        clone_s = SynapseModel(new, entry.implementation, entry.params,
+                               copy.deepcopy(entry.defaults), copy.deepcopy(entry.common),
+                               synapse_id=len(kernel.synapse_models), builtin=False)
+        kernel.synapse_models[new] = clone_s
+        try:
+            if params:
+                _set_synapse_defaults(clone_s, params)
+        except Exception:
+            del kernel.synapse_models[new]
+            raise
+
+
+def node_models() -> tuple[str, ...]:
+    """Names of all node models."""
+    return tuple(sorted(kernel.node_models))
+
+
+def synapse_models() -> tuple[str, ...]:
+    """Names of all synapse models."""
+    return tuple(sorted(kernel.synapse_models))

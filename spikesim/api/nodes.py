@@ -1,0 +1,228 @@
+"""``Create`` and ``NodeCollection`` (PyNEST ``hl_api_nodes`` / ``hl_api_types``)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+from typing import Any
+
+import numpy as np
+
+from spikesim.api import random as sprandom
+from spikesim.api.state import kernel
+from spikesim.errors import BadParameter, KernelException, UnknownParameter, did_you_mean
+
+_COMMON_KEYS = ("global_id", "model", "element_type", "local", "thread", "vp", "frozen")
+
+
+def Create(  # noqa: N802 - PyNEST name
+    model: str, n: int = 1, params: dict[str, Any] | Sequence[dict[str, Any]] | None = None,
+    positions: Any = None,
+) -> NodeCollection:
+    """Create ``n`` nodes of ``model``; ``params`` is a dict (scalars, per-node lists or
+    ``spikesim.random`` parameters) or a list of ``n`` dicts.
+
+    Raises
+    ------
+    UnknownModelName
+        For an unknown model (with a spelling hint).
+    UnknownParameter, BadProperty
+        For unknown keys or values out of range; nothing is created then.
+    """
+    if positions is not None:
+        raise BadParameter("Create: spatial positions are not supported by spikesim.")
+    if isinstance(params, (list, tuple)):
+        if len(params) != n:
+            raise BadParameter(f"Create: got {len(params)} parameter dicts for n = {n} nodes.")
+        keys = sorted({k for d in params for k in d})
+        model_entry = kernel.node_model(model)
+        merged = {k: [d.get(k, model_entry.defaults.get(k)) for d in params] for k in keys}
+        params = merged
+    values = {k: sprandom.evaluate(v, kernel.construction_generator, n)
+              for k, v in (params or {}).items()}
+    gids = kernel.create(model, n, values)
+    return NodeCollection(gids)
+
+
+class NodeCollection:
+    """An ordered set of node ids with PyNEST's indexing, ``get`` and ``set``."""
+
+    __slots__ = ("_gids",)
+
+    def __init__(self, gids: Sequence[int] | np.ndarray | None = None) -> None:
+        arr = np.asarray([] if gids is None else gids, dtype=np.int64).ravel()
+        object.__setattr__(self, "_gids", arr)
+
+    # ---------------------------------------------------------------- sequence protocol
+    @property
+    def global_id(self) -> int | tuple[int, ...]:
+        """Node id (single node) or tuple of ids."""
+        return self._scalar_or_tuple(self._gids.tolist())
+
+    def tolist(self) -> list[int]:
+        """Node ids as a list."""
+        return self._gids.tolist()
+
+    def __array__(self, dtype: Any = None, copy: Any = None) -> np.ndarray:
+        return self._gids.astype(dtype) if dtype else self._gids.copy()
+
+    def __len__(self) -> int:
+        return len(self._gids)
+
+    def __iter__(self) -> Iterator[NodeCollection]:
+        for g in self._gids:
+            yield NodeCollection([g])
+
+    def __getitem__(self, key: Any) -> NodeCollection:
+        if isinstance(key, (int, np.integer)):
+            if not -len(self) <= key < len(self):
+                raise IndexError(f"index {key} out of range for a NodeCollection of {len(self)}")
+            return NodeCollection([self._gids[key]])
+        if isinstance(key, slice):
+            if key.step is not None and key.step < 1:
+                raise IndexError("NodeCollection slices need a positive step")
+            return NodeCollection(self._gids[key])
+        arr = np.asarray(key)
+        if arr.dtype == bool:
+            return NodeCollection(self._gids[arr])
+        if arr.dtype.kind in "iu":
+            if len(np.unique(arr)) != len(arr):
+                raise IndexError("NodeCollection index list must not contain duplicates")
+            return NodeCollection(self._gids[arr])
+        raise TypeError(f"NodeCollection indices must be int, slice or list of int, got {key!r}")
+
+    def __contains__(self, item: Any) -> bool:
+        if isinstance(item, NodeCollection):
+            return bool(np.all(np.isin(item._gids, self._gids)))
+        return bool(np.isin(int(item), self._gids))
+
+    def __add__(self, other: NodeCollection) -> NodeCollection:
+        if not isinstance(other, NodeCollection):
+            return NotImplemented
+        if np.intersect1d(self._gids, other._gids).size:
+            raise BadParameter("NodeCollections to join must not overlap.")
+        return NodeCollection(np.sort(np.concatenate([self._gids, other._gids])))
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, NodeCollection) and np.array_equal(self._gids, other._gids)
+
+    def __hash__(self) -> int:
+        return hash(self._gids.tobytes())
+
+    def index(self, gid: int) -> int:
+        """Position of node id ``gid``."""
+        hits = np.flatnonzero(self._gids == gid)
+        if not hits.size:
+            raise ValueError(f"node {gid} is not in this NodeCollection")
+        return int(hits[0])
+
+    def __repr__(self) -> str:
+        if not len(self):
+            return "NodeCollection(<empty>)"
+        models = sorted({kernel.model_name_of(int(g)) for g in self._gids[:1000]})
+        return (f"NodeCollection(metadata=None, model={','.join(models)}, size={len(self)}, "
+                f"first={self._gids[0]}, last={self._gids[-1]})")
+
+    # ---------------------------------------------------------------- get / set
+    def _scalar_or_tuple(self, values: list[Any]) -> Any:
+        return values[0] if len(values) == 1 else tuple(values)
+
+    def _values(self, key: str) -> list[Any]:
+        """Per-node values of ``key``."""
+        kind_arr, local = kernel.locate(self._gids)
+        out: list[Any] = [None] * len(self)
+        for kind in np.unique(kind_arr):
+            sel = np.flatnonzero(kind_arr == kind)
+            impl = kernel.kinds[int(kind)]
+            idx = local[sel]
+            if key in impl.params:
+                vals = impl.read(idx, key)
+                if key == "n_events":
+                    vals = [kernel.n_events(int(kind), int(i)) for i in idx]
+            elif key in _COMMON_KEYS:
+                vals = [self._common(impl, int(i), key) for i in idx]
+            elif key == "events" and hasattr(impl, "kernel"):
+                vals = [kernel.recorder_events(int(kind), int(i)) for i in idx]
+            elif key == "recordables":
+                vals = [list(impl.recordables)] * len(idx)
+            else:
+                choices = [*impl.keys(), *_COMMON_KEYS, "recordables"]
+                raise UnknownParameter(
+                    f"{impl.nest_name} has no property '{key}'.{did_you_mean(key, choices)}"
+                )
+            for j, v in zip(sel, vals, strict=True):
+                out[j] = _plain(v)
+        return out
+
+    @staticmethod
+    def _common(impl: Any, i: int, key: str) -> Any:
+        return {
+            "global_id": int(impl.gids[i]), "model": impl.model_names[i],
+            "element_type": impl.element_type, "local": True, "thread": 0, "vp": 0,
+            "frozen": False,
+        }[key]
+
+    def get(self, *keys: Any, output: str = "") -> Any:
+        """PyNEST ``get``: no key → dict of everything; one key → value (tuple for several
+        nodes); a list of keys → dict; ``get("events", "times")`` → nested value."""
+        if output:
+            raise BadParameter("NodeCollection.get: output formats other than the default "
+                               "are not supported.")
+        if not len(self):
+            raise KernelException("get() on an empty NodeCollection")
+        if not keys:
+            kind_arr, local = kernel.locate(self._gids)
+            names: list[str] = []
+            for kind in np.unique(kind_arr):
+                impl = kernel.kinds[int(kind)]
+                names += [k for k in [*impl.keys(), *_COMMON_KEYS, "recordables"]
+                          if k not in names and (k != "recordables" or impl.recordables)]
+            return {k: self._scalar_or_tuple(self._values(k)) for k in sorted(names)}
+        if len(keys) == 2 and isinstance(keys[0], str) and isinstance(keys[1], (str, list)):
+            outer = self._values(keys[0])
+            if isinstance(keys[1], str):
+                return self._scalar_or_tuple([v[keys[1]] for v in outer])
+            return {k: self._scalar_or_tuple([v[k] for v in outer]) for k in keys[1]}
+        if len(keys) == 1 and isinstance(keys[0], str):
+            return self._scalar_or_tuple(self._values(keys[0]))
+        flat = list(keys[0]) if len(keys) == 1 else list(keys)
+        return {k: self._scalar_or_tuple(self._values(k)) for k in flat}
+
+    def set(self, params: dict[str, Any] | Sequence[dict[str, Any]] | None = None,
+            **kwargs: Any) -> None:
+        """PyNEST ``set``: a dict or keyword arguments (scalars or one value per node), or a
+        list with one dict per node. All values are checked before any is stored."""
+        if isinstance(params, (list, tuple)):
+            if len(params) != len(self):
+                raise BadParameter(
+                    f"set: got {len(params)} dicts for {len(self)} nodes."
+                )
+            keys = sorted({k for d in params for k in d})
+            for d in params:
+                missing = set(keys) - set(d)
+                if missing:
+                    raise BadParameter(
+                        f"set: every dict in the list must have the same keys; missing {missing}."
+                    )
+            updates = {k: [d[k] for d in params] for k in keys}
+        else:
+            updates = {**(params or {}), **kwargs}
+        updates = {k: sprandom.evaluate(v, kernel.construction_generator, len(self))
+                   for k, v in updates.items()}
+        kernel.set_nodes(self._gids, updates)
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("_"):
+            raise AttributeError(name)
+        return self.get(name)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name.startswith("_"):
+            raise AttributeError(f"cannot set private attribute {name}")
+        self.set({name: value})
+
+
+def _plain(v: Any) -> Any:
+    """numpy scalars become Python numbers (as PyNEST returns)."""
+    if isinstance(v, np.generic):
+        return v.item()
+    return v

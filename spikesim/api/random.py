@@ -1,0 +1,121 @@
+"""Random parameters (``spikesim.random.uniform`` ...), as PyNEST's ``nest.random``.
+
+A parameter is evaluated once per node (in ``Create``/``set``) or per connection (in
+``Connect``) from the kernel's construction stream, so ``rng_seed`` fixes every draw.
+Parameters support ``+ - * /`` with numbers and with each other, and ``.clip``.
+"""
+
+from __future__ import annotations
+
+import operator
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from spikesim.errors import BadParameter
+
+
+class Parameter:
+    """A value drawn when it is used, once per node or connection."""
+
+    def __init__(self, draw: Callable[[np.random.Generator, int], np.ndarray], text: str) -> None:
+        self._draw = draw
+        self.text = text
+
+    def evaluate(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """Return ``n`` float64 values."""
+        return np.asarray(self._draw(rng, n), dtype=np.float64)
+
+    def __repr__(self) -> str:
+        return f"Parameter({self.text})"
+
+    def _combine(self, other: Any, op: Callable[[Any, Any], Any], sym: str,
+                 reverse: bool = False) -> Parameter:
+        if isinstance(other, Parameter):
+            def draw(rng: np.random.Generator, n: int) -> np.ndarray:
+                a, b = self.evaluate(rng, n), other.evaluate(rng, n)
+                return op(b, a) if reverse else op(a, b)
+            text = f"({other.text} {sym} {self.text})" if reverse else f"({self.text} {sym} {other.text})"
+        elif isinstance(other, (int, float, np.integer, np.floating)):
+            def draw(rng: np.random.Generator, n: int) -> np.ndarray:
+                a = self.evaluate(rng, n)
+                return op(other, a) if reverse else op(a, other)
+            text = f"({other} {sym} {self.text})" if reverse else f"({self.text} {sym} {other})"
+        else:
+            return NotImplemented
+        return Parameter(draw, text)
+
+    def __add__(self, o: Any) -> Parameter:
+        return self._combine(o, operator.add, "+")
+
+    def __radd__(self, o: Any) -> Parameter:
+        return self._combine(o, operator.add, "+", True)
+
+    def __sub__(self, o: Any) -> Parameter:
+        return self._combine(o, operator.sub, "-")
+
+    def __rsub__(self, o: Any) -> Parameter:
+        return self._combine(o, operator.sub, "-", True)
+
+    def __mul__(self, o: Any) -> Parameter:
+        return self._combine(o, operator.mul, "*")
+
+    def __rmul__(self, o: Any) -> Parameter:
+        return self._combine(o, operator.mul, "*", True)
+
+    def __truediv__(self, o: Any) -> Parameter:
+        return self._combine(o, operator.truediv, "/")
+
+    def __neg__(self) -> Parameter:
+        return self * -1.0
+
+    def clip(self, low: float = -np.inf, high: float = np.inf) -> Parameter:
+        """The parameter with its values clipped to [low, high]."""
+        return Parameter(lambda rng, n: np.clip(self.evaluate(rng, n), low, high),
+                         f"clip({self.text}, {low}, {high})")
+
+
+def _check(cond: bool, msg: str) -> None:
+    if not cond:
+        raise BadParameter(msg)
+
+
+def uniform(min: float = 0.0, max: float = 1.0) -> Parameter:  # noqa: A002 - PyNEST names
+    """Uniform on [min, max)."""
+    _check(min < max, f"uniform: min ({min}) must be smaller than max ({max}).")
+    return Parameter(lambda rng, n: rng.uniform(min, max, n), f"uniform({min}, {max})")
+
+
+def uniform_int(max: int) -> Parameter:  # noqa: A002
+    """Uniform integers in [0, max)."""
+    _check(max >= 1, f"uniform_int: max must be >= 1, got {max}.")
+    return Parameter(lambda rng, n: rng.integers(0, max, n).astype(float), f"uniform_int({max})")
+
+
+def normal(mean: float = 0.0, std: float = 1.0) -> Parameter:
+    """Normal with ``mean`` and standard deviation ``std``."""
+    _check(std >= 0, f"normal: std must be >= 0, got {std}.")
+    return Parameter(lambda rng, n: rng.normal(mean, std, n), f"normal({mean}, {std})")
+
+
+def lognormal(mean: float = 0.0, std: float = 1.0) -> Parameter:
+    """Log-normal: exp of a normal with ``mean`` and ``std``."""
+    _check(std >= 0, f"lognormal: std must be >= 0, got {std}.")
+    return Parameter(lambda rng, n: rng.lognormal(mean, std, n), f"lognormal({mean}, {std})")
+
+
+def exponential(beta: float = 1.0) -> Parameter:
+    """Exponential with scale ``beta``."""
+    _check(beta > 0, f"exponential: beta must be > 0, got {beta}.")
+    return Parameter(lambda rng, n: rng.exponential(beta, n), f"exponential({beta})")
+
+
+def evaluate(value: Any, rng_factory: Callable[[], np.random.Generator], n: int) -> Any:
+    """Replace a :class:`Parameter` by ``n`` drawn values; other values pass unchanged."""
+    if isinstance(value, Parameter):
+        return value.evaluate(rng_factory(), n)
+    return value
+
+
+__all__ = ["Parameter", "exponential", "lognormal", "normal", "uniform", "uniform_int"]

@@ -1,0 +1,170 @@
+"""``Simulate``, ``Prepare``/``Run``/``Cleanup``, ``RunManager``, ``ResetKernel`` and kernel status."""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+import time
+from collections.abc import Iterator
+from typing import Any
+
+from spikesim.api.connections import CONNECTION_RULES
+from spikesim.api.models import node_models, synapse_models
+from spikesim.api.state import kernel
+from spikesim.errors import BadProperty, UnknownParameter, did_you_mean
+
+_SETTABLE = ("resolution", "rng_seed", "min_delay", "max_delay", "print_time",
+             "local_num_threads", "total_num_virtual_procs", "overwrite_files", "data_path",
+             "data_prefix", "tics_per_ms", "dict_miss_is_error", "keep_source_table",
+             "use_compressed_spikes", "verbosity")
+
+
+def Simulate(t: float) -> None:  # noqa: N802 - PyNEST name
+    """Simulate ``t`` ms (a multiple of the resolution): Prepare, Run, Cleanup."""
+    kernel.steps_of_run(t)
+    Prepare()
+    try:
+        Run(t)
+    finally:
+        Cleanup()
+
+
+def Prepare() -> None:  # noqa: N802
+    """Build connection indices, buffers and derived constants before ``Run``."""
+    kernel.prepare()
+
+
+def Run(t: float) -> None:  # noqa: N802
+    """Advance the prepared network by ``t`` ms."""
+    start = time.perf_counter()
+    t0 = kernel.biological_time
+    kernel.run(t)
+    if kernel.print_time:
+        wall = time.perf_counter() - start
+        print(f"[spikesim] simulated {t0:.1f} → {kernel.biological_time:.1f} ms "
+              f"in {wall:.3f} s", file=sys.stderr)
+
+
+def Cleanup() -> None:  # noqa: N802
+    """End the run phase (writes ascii recorder files)."""
+    kernel.cleanup()
+
+
+@contextlib.contextmanager
+def RunManager() -> Iterator[None]:  # noqa: N802
+    """``with RunManager(): Run(t) ...``: many cheap runs between one Prepare and Cleanup."""
+    Prepare()
+    try:
+        yield
+    finally:
+        Cleanup()
+
+
+def ResetKernel() -> None:  # noqa: N802
+    """Delete every node, connection and setting; restore all defaults."""
+    kernel.reset()
+
+
+def GetKernelStatus(keys: str | list[str] | None = None) -> Any:  # noqa: N802
+    """Kernel properties: all (dict), one key (value) or a list (list of values, as PyNEST)."""
+    status = _status()
+    if keys is None:
+        return status
+    if isinstance(keys, str):
+        if keys not in status:
+            raise UnknownParameter(
+                f"the kernel has no property '{keys}'.{did_you_mean(keys, status)}"
+            )
+        return status[keys]
+    return [GetKernelStatus(k) for k in keys]
+
+
+def _status() -> dict[str, Any]:
+    from spikesim import __version__
+    from spikesim.api.verbosity import get_verbosity
+
+    g = kernel.grid
+    return {
+        "resolution": g.resolution,
+        "tics_per_ms": g.tics_per_ms,
+        "tics_per_step": g.tics_per_step,
+        "ms_per_tic": g.ms_per_tic,
+        "rng_seed": kernel.rng_seed,
+        "rng_type": "xoshiro256**",
+        "rng_types": ["xoshiro256**"],
+        "biological_time": kernel.biological_time,
+        "min_delay": kernel.min_delay_ms,
+        "max_delay": kernel.max_delay_ms,
+        "print_time": kernel.print_time,
+        "local_num_threads": 1,
+        "total_num_virtual_procs": 1,
+        "num_processes": 1,
+        "mpi_rank": 0,
+        "network_size": kernel.n_nodes,
+        "num_connections": kernel.num_connections(),
+        "node_models": list(node_models()),
+        "synapse_models": list(synapse_models()),
+        "connection_rules": list(CONNECTION_RULES),
+        "overwrite_files": kernel.overwrite_files,
+        "data_path": kernel.data_path,
+        "data_prefix": kernel.data_prefix,
+        "prepared": kernel.prepared,
+        "dict_miss_is_error": True,
+        "keep_source_table": True,
+        "use_compressed_spikes": True,
+        "recording_backends": ["ascii", "memory"],
+        "T_max": g.steps_to_ms(2**62),
+        "T_min": -g.steps_to_ms(2**62),
+        "verbosity": get_verbosity(),
+        "version": __version__,
+    }
+
+
+def SetKernelStatus(params: dict[str, Any]) -> None:  # noqa: N802
+    """Set kernel properties (``resolution``, ``rng_seed``, ``min_delay``/``max_delay``, ...)."""
+    for key in params:
+        if key not in _SETTABLE:
+            status = _status()
+            if key in status:
+                raise BadProperty(f"kernel property '{key}' is read-only.")
+            raise UnknownParameter(
+                f"the kernel has no property '{key}'.{did_you_mean(key, _SETTABLE)} "
+                f"Settable: {', '.join(_SETTABLE)}."
+            )
+    for key in ("local_num_threads", "total_num_virtual_procs"):
+        if key in params and params[key] != 1:
+            raise BadProperty(f"{key} must be 1: spikesim runs one thread, got {params[key]!r}.")
+    if "tics_per_ms" in params and "resolution" not in params:
+        raise BadProperty("tics_per_ms must be set together with resolution.")
+    if "resolution" in params:
+        if "tics_per_ms" in params:
+            kernel.grid.tics_per_ms = float(params["tics_per_ms"])
+        kernel.set_resolution(params["resolution"])
+    if "rng_seed" in params:
+        kernel.set_seed(params["rng_seed"])
+    if "min_delay" in params or "max_delay" in params:
+        kernel.set_delay_extrema(params.get("min_delay"), params.get("max_delay"))
+    for key in ("print_time", "overwrite_files"):
+        if key in params:
+            setattr(kernel, key, bool(params[key]))
+    for key in ("data_path", "data_prefix"):
+        if key in params:
+            setattr(kernel, key, str(params[key]))
+    if "verbosity" in params:
+        from spikesim.api.verbosity import set_verbosity
+
+        set_verbosity(params["verbosity"])
+
+
+def set(**kwargs: Any) -> None:  # noqa: A001 - PyNEST's nest.set
+    """``nest.set(resolution=0.1, ...)``: kernel properties as keyword arguments."""
+    SetKernelStatus(kwargs)
+
+
+def get(*keys: str) -> Any:
+    """``nest.get("biological_time")``: kernel properties."""
+    if not keys:
+        return GetKernelStatus()
+    if len(keys) == 1:
+        return GetKernelStatus(keys[0])
+    return {k: GetKernelStatus(k) for k in keys}

@@ -1,0 +1,1 @@
+"""The engine: time representation, random streams, buffers and the compiled run loop."""

@@ -1,0 +1,758 @@
+"""The Python side of the kernel: nodes, connections, Prepare/Run/Cleanup and recorder data.
+
+One :class:`Kernel` instance holds the whole simulation. The PyNEST-shaped functions in
+``spikesim.api`` translate user arguments into calls on it; the compiled loop in
+:mod:`spikesim.kernel.scheduler` does the numerics.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import os
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from spikesim.errors import (
+    BadDelay,
+    BadParameter,
+    BadProperty,
+    IllegalConnection,
+    KernelException,
+    KernelStateError,
+    NumericalInstability,
+    UnaccessedDictionaryEntry,
+    UnknownModelName,
+    UnknownParameter,
+    UnknownReceptorType,
+    did_you_mean,
+)
+from spikesim.kernel import kinds, scheduler
+from spikesim.kernel.connections import ConnectionTable
+from spikesim.kernel.rng import construction_rng, seeded_state
+from spikesim.kernel.timeconv import STEPS_INF, TimeGrid
+from spikesim.models.base import NodeKind
+from spikesim.models.dc_generator import DcGenerator
+from spikesim.models.iaf_psc_alpha import IafPscAlpha
+from spikesim.models.multimeter import Multimeter
+from spikesim.models.parrot_neuron import ParrotNeuron
+from spikesim.models.poisson_generator import PoissonGenerator
+from spikesim.models.spike_generator import SpikeGenerator
+from spikesim.models.spike_recorder import SpikeRecorder
+from spikesim.params import Param
+from spikesim.synapses import static_synapse
+
+DEFAULT_RNG_SEED = 143202461
+
+KIND_CLASSES: dict[int, type[NodeKind]] = {
+    kinds.IAF_PSC_ALPHA: IafPscAlpha,
+    kinds.PARROT_NEURON: ParrotNeuron,
+    kinds.POISSON_GENERATOR: PoissonGenerator,
+    kinds.SPIKE_GENERATOR: SpikeGenerator,
+    kinds.DC_GENERATOR: DcGenerator,
+    kinds.SPIKE_RECORDER: SpikeRecorder,
+    kinds.MULTIMETER: Multimeter,
+}
+
+
+@dataclass
+class NodeModel:
+    """A node model name with its implementation kind and its current defaults."""
+
+    name: str
+    kind: int
+    defaults: dict[str, Any]
+    builtin: bool = True
+
+
+@dataclass
+class SynapseModel:
+    """A synapse model name: implementation (``"static"``, ...), defaults, common properties."""
+
+    name: str
+    implementation: str
+    params: dict[str, Param]
+    defaults: dict[str, Any]
+    common: dict[str, Any] = field(default_factory=dict)
+    synapse_id: int = 0
+    builtin: bool = True
+
+
+def _builtin_node_models() -> dict[str, NodeModel]:
+    models = {}
+    for kind, cls in KIND_CLASSES.items():
+        defaults = {k: copy.deepcopy(p.default) for k, p in cls.params.items() if not p.readonly}
+        models[cls.nest_name] = NodeModel(cls.nest_name, kind, defaults)
+    vm_defaults = dict(models["multimeter"].defaults, record_from=["V_m"], interval=1.0)
+    models["voltmeter"] = NodeModel("voltmeter", kinds.MULTIMETER, vm_defaults)
+    return dict(sorted(models.items()))
+
+
+class Kernel:
+    """All state of one simulation (PyNEST's kernel)."""
+
+    def __init__(self) -> None:
+        self.reset()
+
+    # ================================================================ set-up
+    def reset(self) -> None:
+        """Forget every node, connection and setting (``ResetKernel``)."""
+        self.grid = TimeGrid(0.1)
+        self.rng_seed = DEFAULT_RNG_SEED
+        self.rng_state = seeded_state(self.rng_seed)
+        self.construction_calls = 0
+        self.kinds: dict[int, NodeKind] = {k: cls() for k, cls in KIND_CLASSES.items()}
+        for impl in self.kinds.values():
+            for attr in ("kernel", "grid"):
+                if hasattr(impl, attr):
+                    setattr(impl, attr, self if attr == "kernel" else self.grid)
+        self.node_models = _builtin_node_models()
+        self.synapse_models: dict[str, SynapseModel] = {}
+        self._register_synapse("static_synapse", static_synapse.KIND, static_synapse.PARAMS)
+        self.node_kind = np.full(1, -1, np.int64)
+        self.node_local = np.full(1, -1, np.int64)
+        self.n_nodes = 0
+        self.tables: dict[str, ConnectionTable] = {"static": ConnectionTable()}
+        self.min_delay_steps: int | None = None
+        self.max_delay_steps: int | None = None
+        self.delay_extrema_set = False
+        self.simulated = False
+        self.prepared = False
+        self.in_run_manager = False
+        self.ks = np.zeros(scheduler.K_SIZE, np.int64)
+        self.buffers: dict[str, np.ndarray] = {}
+        self.ring_len = 0
+        self.events = scheduler.Events(
+            np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64),
+            np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64),
+            np.zeros((0, 3)),
+        )
+        self.register: Any = None
+        self.args: tuple[Any, ...] | None = None
+        self.structure_dirty = True
+        self.print_time = False
+        self.overwrite_files = False
+        self.data_path = ""
+        self.data_prefix = ""
+        self.local_spike_counter = 0
+
+    def _register_synapse(self, name: str, implementation: str, params: dict[str, Param],
+                          common: dict[str, Any] | None = None, builtin: bool = True) -> None:
+        defaults = {k: copy.deepcopy(p.default) for k, p in params.items()}
+        self.synapse_models[name] = SynapseModel(
+            name, implementation, params, defaults, dict(common or {}),
+            synapse_id=len(self.synapse_models), builtin=builtin,
+        )
+
+    def validate_synapse_common(self, model: SynapseModel, common: dict[str, Any]) -> None:
+        """Check the common properties of a synapse model (none for static synapses)."""
+
+    def node_model(self, name: str) -> NodeModel:
+        """Return the node model ``name`` or raise ``UnknownModelName`` with a hint."""
+        try:
+            return self.node_models[name]
+        except (KeyError, TypeError):
+            raise UnknownModelName(
+                f"'{name}' is not a known node model.{did_you_mean(str(name), self.node_models)}"
+                " See spikesim.node_models."
+            ) from None
+
+    def synapse_model(self, name: str) -> SynapseModel:
+        """Return the synapse model ``name`` or raise ``UnknownModelName`` with a hint."""
+        try:
+            return self.synapse_models[name]
+        except (KeyError, TypeError):
+            raise UnknownModelName(
+                f"'{name}' is not a known synapse model."
+                f"{did_you_mean(str(name), self.synapse_models)} See spikesim.synapse_models."
+            ) from None
+
+    def model_of_name(self, name: str) -> NodeModel | SynapseModel:
+        """Node or synapse model of that name."""
+        if name in self.node_models:
+            return self.node_models[name]
+        if name in self.synapse_models:
+            return self.synapse_models[name]
+        raise UnknownModelName(
+            f"'{name}' is not a known model."
+            f"{did_you_mean(str(name), [*self.node_models, *self.synapse_models])} "
+            "See spikesim.node_models and spikesim.synapse_models."
+        )
+
+    def check_not_in_run(self, what: str) -> None:
+        """Refuse structural changes between Prepare and Cleanup."""
+        if self.prepared:
+            raise KernelStateError(
+                f"{what}() cannot be called between Prepare() and Cleanup(); "
+                "leave the RunManager block (or call Cleanup()) first."
+            )
+
+    # ================================================================ kernel status
+    def set_resolution(self, resolution: float) -> None:
+        """Change the resolution (only before any node exists or any simulation ran)."""
+        if self.simulated:
+            raise KernelException(
+                "Network has been simulated: time representation cannot be changed."
+            )
+        if self.n_nodes:
+            raise KernelException(
+                "Nodes have already been created: time representation cannot be changed."
+            )
+        old = self.grid
+        new = TimeGrid(float(resolution), old.tics_per_ms)
+        if self.delay_extrema_set and self.min_delay_steps is not None:
+            md_ms = old.steps_to_ms(self.min_delay_steps)
+            mx_ms = old.steps_to_ms(self.max_delay_steps)
+            self.min_delay_steps = max(1, math.floor(md_ms / new.resolution + 1e-9))
+            self.max_delay_steps = math.ceil(mx_ms / new.resolution - 1e-9)
+        self.grid = new
+        for impl in self.kinds.values():
+            if hasattr(impl, "grid"):
+                impl.grid = new
+        self.structure_dirty = True
+
+    def set_delay_extrema(self, min_delay: float | None, max_delay: float | None) -> None:
+        """``nest.set(min_delay=..., max_delay=...)``: fix the delay range explicitly."""
+        if self.simulated:
+            raise KernelException(
+                "min_delay and max_delay cannot be changed after the network has been simulated."
+            )
+        lo = self.min_delay_ms if min_delay is None else float(min_delay)
+        hi = self.max_delay_ms if max_delay is None else float(max_delay)
+        lo_steps = self.grid.delay_steps(lo)
+        hi_steps = self.grid.delay_steps(hi)
+        if lo_steps < 1:
+            raise BadDelay(
+                f"min_delay {lo} ms is invalid: it must be at least the resolution "
+                f"({self.grid.resolution} ms)."
+            )
+        if hi_steps < lo_steps:
+            raise BadDelay(f"max_delay ({hi} ms) must be >= min_delay ({lo} ms).")
+        for table in self.tables.values():
+            table.finalize(self.n_nodes)
+            if len(table) and (table.cols["delay"].min() < lo_steps
+                               or table.cols["delay"].max() > hi_steps):
+                raise BadDelay(
+                    f"existing connections have delays outside [{lo}, {hi}] ms."
+                )
+        self.min_delay_steps, self.max_delay_steps = lo_steps, hi_steps
+        self.delay_extrema_set = True
+        self.structure_dirty = True
+
+    @property
+    def min_delay_ms(self) -> float:
+        """Smallest delay in ms (resolution before any connection)."""
+        s = self.min_delay_steps or 1
+        return self.grid.steps_to_ms(s)
+
+    @property
+    def max_delay_ms(self) -> float:
+        """Largest delay in ms (resolution before any connection)."""
+        s = self.max_delay_steps or 1
+        return self.grid.steps_to_ms(s)
+
+    def set_seed(self, seed: int) -> None:
+        """Reseed every random stream (``rng_seed``)."""
+        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not (
+            0 < int(seed) < 2**32
+        ):
+            raise BadProperty(f"rng_seed must be an integer in [1, 2**32 - 1], got {seed!r}.")
+        self.rng_seed = int(seed)
+        self.rng_state = seeded_state(self.rng_seed)
+        self.construction_calls = 0
+
+    def construction_generator(self) -> np.random.Generator:
+        """A fresh numpy Generator for one randomised Create/Connect call."""
+        self.construction_calls += 1
+        return construction_rng(self.rng_seed, self.construction_calls)
+
+    @property
+    def biological_time(self) -> float:
+        """Current time in ms."""
+        return self.grid.steps_to_ms(int(self.ks[scheduler.K_STEP]))
+
+    # ================================================================ nodes
+    def create(self, model_name: str, n: int, params: dict[str, Any]) -> np.ndarray:
+        """Create ``n`` nodes of a model with per-node ``params``; return their gids."""
+        self.check_not_in_run("Create")
+        model = self.node_model(model_name)
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+            raise BadParameter(f"Create: n must be a positive integer, got {n!r}.")
+        impl = self.kinds[model.kind]
+        gids = np.arange(self.n_nodes + 1, self.n_nodes + 1 + int(n), dtype=np.int64)
+        if model.kind == kinds.SPIKE_GENERATOR:
+            impl.now_step = int(self.ks[scheduler.K_STEP])
+        values = {**copy.deepcopy(model.defaults), **params}
+        local = impl.create(gids, model.name, values)
+        self.node_kind = np.concatenate([self.node_kind, np.full(n, model.kind, np.int64)])
+        self.node_local = np.concatenate([self.node_local, local.astype(np.int64)])
+        self.n_nodes += int(n)
+        self.structure_dirty = True
+        return gids
+
+    def locate(self, gids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Kinds and local indices of node ids."""
+        gids = np.asarray(gids, dtype=np.int64)
+        if gids.size and (gids.min() < 1 or gids.max() > self.n_nodes):
+            raise BadParameter(
+                f"node id {int(gids.min() if gids.min() < 1 else gids.max())} does not exist "
+                f"(the network has {self.n_nodes} nodes)."
+            )
+        return self.node_kind[gids], self.node_local[gids]
+
+    def model_name_of(self, gid: int) -> str:
+        """Name of the model node ``gid`` was created from."""
+        kind, local = self.node_kind[gid], self.node_local[gid]
+        return self.kinds[int(kind)].model_names[int(local)]
+
+    def set_nodes(self, gids: np.ndarray, updates: dict[str, Any]) -> None:
+        """Transactional set of node parameters: every kind's values are checked first."""
+        kind_arr, local = self.locate(gids)
+        n = len(gids)
+        plans = []
+        for kind in np.unique(kind_arr):
+            sel = np.flatnonzero(kind_arr == kind)
+            impl = self.kinds[int(kind)]
+            idx = local[sel]
+            model = impl.model_names[int(idx[0])]
+            sub = {k: _select(v, sel, n) for k, v in updates.items()}
+            plans.append((impl, idx, sub, model))
+        self.kinds[kinds.SPIKE_GENERATOR].now_step = int(self.ks[scheduler.K_STEP])
+        for impl, idx, sub, model in plans:
+            impl.check(idx, impl.convert_updates(sub, len(idx), model), model)
+        for impl, idx, sub, model in plans:
+            impl.set(idx, sub, model)
+
+    # ================================================================ connections
+    def add_connections(
+        self, syn: SynapseModel, sources: np.ndarray, targets: np.ndarray,
+        weights: np.ndarray, delays_ms: np.ndarray, receptors: np.ndarray,
+        extra: dict[str, np.ndarray] | None = None,
+    ) -> np.ndarray:
+        """Validate and store connections; return their ids."""
+        self.check_not_in_run("Connect")
+        if len(sources) == 0:
+            return np.zeros(0, np.int64)
+        src_kind, _ = self.locate(sources)
+        tgt_kind, _ = self.locate(targets)
+        self._check_kinds(syn, src_kind, tgt_kind, receptors)
+        if not np.all(np.isfinite(weights)):
+            raise BadProperty(f"{syn.name}: weight must be finite, got {weights[~np.isfinite(weights)][0]}.")
+        delay_steps = self.grid.check_delays(delays_ms)
+        self._update_delay_extrema(delay_steps, delays_ms)
+        table = self.tables[syn.implementation]
+        cols = {
+            "source": sources, "target": targets, "weight": weights, "delay": delay_steps,
+            "receptor": receptors, "synapse_id": np.full(len(sources), syn.synapse_id),
+            **(extra or {}),
+        }
+        ids = table.append(cols)
+        self.structure_dirty = True
+        return ids
+
+    def _check_kinds(self, syn: SynapseModel, src_kind: np.ndarray, tgt_kind: np.ndarray,
+                     receptors: np.ndarray) -> None:
+        name = {k: cls.nest_name for k, cls in KIND_CLASSES.items()}
+        for sk, tk in set(zip(src_kind.tolist(), tgt_kind.tolist(), strict=True)):
+            s_name, t_name = name[sk], name[tk]
+            if sk in (kinds.SPIKE_RECORDER, kinds.WEIGHT_RECORDER):
+                raise IllegalConnection(
+                    f"{s_name} cannot be the source of a connection (it only records)."
+                )
+            if tk == kinds.MULTIMETER:
+                raise IllegalConnection(
+                    "a multimeter must be the source of its connection: use "
+                    "Connect(multimeter, neurons), not Connect(neurons, multimeter)."
+                )
+            if sk == kinds.MULTIMETER and tk not in (kinds.IAF_PSC_ALPHA, kinds.DC_GENERATOR):
+                raise IllegalConnection(
+                    f"multimeter cannot record from {t_name}: it has no recordables."
+                )
+            if tk in kinds.STIMULATOR_KINDS:
+                raise IllegalConnection(f"{t_name} cannot receive spikes or currents.")
+            if sk == kinds.DC_GENERATOR and tk != kinds.IAF_PSC_ALPHA:
+                raise IllegalConnection(f"dc_generator cannot send current to {t_name}.")
+            if sk in kinds.STIMULATOR_KINDS and syn.implementation != "static":
+                raise IllegalConnection(
+                    f"{s_name} cannot be the source of a {syn.name} connection: devices cannot "
+                    "drive plastic synapses. Put a parrot_neuron in between."
+                )
+        bad_rec = (tgt_kind == kinds.IAF_PSC_ALPHA) & (receptors != 0)
+        bad_rec |= (tgt_kind == kinds.PARROT_NEURON) & ~np.isin(receptors, (0, 1))
+        if np.any(bad_rec):
+            i = int(np.argmax(bad_rec))
+            allowed = "0 or 1" if tgt_kind[i] == kinds.PARROT_NEURON else "0"
+            raise UnknownReceptorType(
+                f"receptor_type {int(receptors[i])} does not exist on {name[int(tgt_kind[i])]} "
+                f"(allowed: {allowed})."
+            )
+
+    def _update_delay_extrema(self, steps: np.ndarray, ms: np.ndarray) -> None:
+        lo, hi = int(steps.min()), int(steps.max())
+        if self.delay_extrema_set or self.simulated:
+            md, mx = self.min_delay_steps or 1, self.max_delay_steps or 1
+            if lo < md or hi > mx:
+                bad = ms[np.argmin(steps)] if lo < md else ms[np.argmax(steps)]
+                why = "fixed after the first simulation" if self.simulated else "set explicitly"
+                raise BadDelay(
+                    f"Delay {bad} ms lies outside the delay range [{self.min_delay_ms}, "
+                    f"{self.max_delay_ms}] ms ({why})."
+                )
+            return
+        self.min_delay_steps = lo if self.min_delay_steps is None else min(lo, self.min_delay_steps)
+        self.max_delay_steps = hi if self.max_delay_steps is None else max(hi, self.max_delay_steps)
+
+    def recompute_delay_extrema(self) -> None:
+        """Recompute min/max delay from all connections (after delays were set)."""
+        if self.delay_extrema_set or self.simulated:
+            return
+        lo, hi = None, None
+        for table in self.tables.values():
+            table.finalize(self.n_nodes)
+            if len(table):
+                d = table.cols["delay"]
+                lo = int(d.min()) if lo is None else min(lo, int(d.min()))
+                hi = int(d.max()) if hi is None else max(hi, int(d.max()))
+        self.min_delay_steps, self.max_delay_steps = lo, hi
+
+    def check_delay_in_range(self, steps: np.ndarray, ms: np.ndarray) -> None:
+        """For ``conn.set(delay=...)``: refuse delays outside fixed extrema."""
+        if self.delay_extrema_set or self.simulated:
+            self._update_delay_extrema(steps, ms)
+
+    def validate_connection_updates(
+        self, implementation: str, rows: np.ndarray, updates: dict[str, np.ndarray]
+    ) -> dict[str, np.ndarray]:
+        """Check per-connection updates (arrays of len(rows)); return values ready to store."""
+        table = self.tables[implementation]
+        models = {m.synapse_id: m for m in self.synapse_models.values()}
+        model = models[int(table.cols["synapse_id"][rows[0]])] if len(rows) else None
+        name = model.name if model else implementation
+        out: dict[str, np.ndarray] = {}
+        for key, arr in updates.items():
+            if model is not None and key in model.common:
+                raise UnaccessedDictionaryEntry(
+                    f"{name}: '{key}' is a common property of the synapse model; set it with "
+                    "SetDefaults or CopyModel, not on a connection."
+                )
+            settable = [k for k in (model.params if model else {}) if k != "receptor_type"]
+            if key not in settable:
+                hint = did_you_mean(key, settable)
+                if key in ("source", "target", "receptor", "receptor_type", "synapse_model"):
+                    raise BadProperty(f"{name}: '{key}' of an existing connection cannot be "
+                                      "changed.")
+                raise UnknownParameter(
+                    f"{name} connections have no settable property '{key}'.{hint} "
+                    f"Settable: {', '.join(settable)}."
+                )
+            if not np.all(np.isfinite(arr)):
+                raise BadProperty(f"{name}: {key} must be finite, got {arr[~np.isfinite(arr)][0]}.")
+            if key == "delay":
+                steps = self.grid.check_delays(arr)
+                self.check_delay_in_range(steps, arr)
+                out[key] = steps
+            else:
+                p = model.params[key]
+                if p.ge is not None and arr.min(initial=np.inf) < p.ge:
+                    raise BadProperty(f"{name}: {key} must be >= {p.ge:g}, got {arr.min()}.")
+                out[key] = arr
+        return out
+
+    def store_connection_updates(
+        self, implementation: str, rows: np.ndarray, checked: dict[str, np.ndarray]
+    ) -> None:
+        """Write validated per-connection values."""
+        table = self.tables[implementation]
+        for key, arr in checked.items():
+            table.cols[key][rows] = arr
+        if "delay" in checked:
+            self.recompute_delay_extrema()
+            self.structure_dirty = True
+
+    def has_outgoing(self, gid: int) -> bool:
+        """True if any connection has ``gid`` as source."""
+        for table in self.tables.values():
+            if np.any(table.cols["source"] == gid) or any(
+                np.any(b["source"] == gid) for b in table.pending
+            ):
+                return True
+        return False
+
+    def num_connections(self) -> int:
+        """Number of connections of every synapse type."""
+        return sum(len(t) for t in self.tables.values())
+
+    # ================================================================ prepare / run
+    def prepare(self) -> None:
+        """Build connection indices, buffers and derived constants (NEST ``Prepare``)."""
+        if self.prepared:
+            raise KernelStateError("Prepare() called twice; call Cleanup() first.")
+        if self.structure_dirty:
+            self._build_structure()
+        self._build_args()
+        self.prepared = True
+
+    def _build_structure(self) -> None:
+        for table in self.tables.values():
+            table.finalize(self.n_nodes)
+        md = self.min_delay_steps or 1
+        mx = self.max_delay_steps or 1
+        ring = md + mx
+        self.ks[scheduler.K_MIN_DELAY] = md
+        if ring != self.ring_len:
+            if self.simulated and self.ring_len:
+                raise KernelException("internal: ring length changed after simulation start")
+            self.ring_len = ring
+            self.buffers = {}
+        self.ks[scheduler.K_RING] = ring
+        n_iaf = self.kinds[kinds.IAF_PSC_ALPHA].n
+        n_parrot = self.kinds[kinds.PARROT_NEURON].n
+        for name, n, dtype in (("iaf_ex", n_iaf, np.float64), ("iaf_in", n_iaf, np.float64),
+                               ("iaf_cur", n_iaf, np.float64),
+                               ("parrot", n_parrot, np.int64)):
+            old = self.buffers.get(name)
+            new = np.zeros((ring, n), dtype)
+            if old is not None:
+                new[:, : old.shape[1]] = old
+            self.buffers[name] = new
+        n_neurons = n_iaf + n_parrot
+        reg_cap = max(1, n_neurons * md)
+        if self.register is None or len(self.register.gid) < reg_cap:
+            old = self.register
+            self.register = scheduler.Register(
+                np.zeros(reg_cap, np.int64), np.zeros(reg_cap, np.int64),
+                np.zeros(reg_cap, np.int64),
+            )
+            if old is not None:
+                n_reg = int(self.ks[scheduler.K_N_REG])
+                for a, b in zip(self.register, old, strict=True):
+                    a[:n_reg] = b[:n_reg]
+        static = self.tables["static"]
+        src = static.cols["source"]
+        tgt = static.cols["target"]
+        tgt_kind = self.node_kind[tgt] if len(tgt) else np.zeros(0, np.int64)
+        src_kind = self.node_kind[src] if len(src) else np.zeros(0, np.int64)
+        rec = (tgt_kind == kinds.SPIKE_RECORDER) & np.isin(src_kind, kinds.NEURON_KINDS)
+        self.rec_links = _csr(src[rec], self.node_local[tgt[rec]], self.n_nodes)
+        mm_rows = src_kind == kinds.MULTIMETER
+        mm_local = self.node_local[src[mm_rows]]
+        pairs = np.stack([mm_local, tgt[mm_rows]], axis=1) if mm_rows.any() else np.zeros((0, 2))
+        if len(np.unique(pairs, axis=0)) != len(pairs):
+            raise IllegalConnection(
+                "a multimeter can be connected to a given node only once."
+            )
+        self.mm_targets = _csr_local(mm_local, tgt[mm_rows].astype(np.int64),
+                                     self.kinds[kinds.MULTIMETER].n)
+        self.structure_dirty = False
+        for impl in self.kinds.values():
+            impl.dirty = True
+
+    def _derived(self, kind: int) -> dict[str, np.ndarray]:
+        impl = self.kinds[kind]
+        if impl.dirty or kind not in self._derived_cache:
+            self._derived_cache[kind] = impl.derive(self.grid.resolution, self.grid)
+            impl.dirty = False
+        return self._derived_cache[kind]
+
+    _derived_cache: dict[int, dict[str, np.ndarray]]
+
+    def _build_args(self) -> None:
+        if not hasattr(self, "_derived_cache") or self.args is None:
+            self._derived_cache = {}
+        k = self.kinds
+        iaf = k[kinds.IAF_PSC_ALPHA]
+        d = self._derived(kinds.IAF_PSC_ALPHA)
+        c = iaf.cols
+        iaf_arrays = scheduler.IafArrays(
+            iaf.gids, c["E_L"], c["I_e"], c["y3"], c["v_th_rel"], c["v_reset_rel"],
+            c["v_min_rel"], c["i_ex"], c["di_ex"], c["i_in"], c["di_in"], c["y0"],
+            c["refractory_steps_left"], d["p11_ex"], d["p21_ex"], d["p22_ex"], d["p31_ex"],
+            d["p32_ex"], d["p11_in"], d["p21_in"], d["p22_in"], d["p31_in"], d["p32_in"],
+            d["p30"], d["expm1_tau_m"], d["epsc_ex"], d["epsc_in"], d["refractory_counts"],
+            self.buffers["iaf_ex"], self.buffers["iaf_in"], self.buffers["iaf_cur"],
+        )
+        parrot = scheduler.ParrotArrays(k[kinds.PARROT_NEURON].gids, self.buffers["parrot"])
+        pgk = k[kinds.POISSON_GENERATOR]
+        d = self._derived(kinds.POISSON_GENERATOR)
+        pg = scheduler.PoissonArrays(pgk.gids, d["lam"], d["exp_neg_lam"], d["t_min"], d["t_max"])
+        sgk = k[kinds.SPIKE_GENERATOR]
+        d = self._derived(kinds.SPIKE_GENERATOR)
+        sg = scheduler.SpikeGenArrays(sgk.gids, d["ptr"], d["stamps"], d["factors"], d["mults"],
+                                      sgk.cols["position"], d["t_min"], d["t_max"])
+        dck = k[kinds.DC_GENERATOR]
+        d = self._derived(kinds.DC_GENERATOR)
+        dc = scheduler.DcArrays(dck.gids, dck.cols["amplitude"], dck.cols["I"], d["t_min"],
+                                d["t_max"])
+        srk = k[kinds.SPIKE_RECORDER]
+        d = self._derived(kinds.SPIKE_RECORDER)
+        sr = scheduler.RecorderArrays(d["t_min"], d["t_max"], srk.cols["n_events"])
+        d = self._derived(kinds.MULTIMETER)
+        mm = scheduler.MultimeterArrays(d["interval"], d["offset"], d["t_min"], d["t_max"],
+                                        self.mm_targets[0], self.mm_targets[1])
+        st = self.tables["static"]
+        conns = scheduler.StaticConns(st.ptr, st.cols["target"], st.cols["weight"],
+                                      st.cols["delay"], st.cols["receptor"])
+        self.args = (iaf_arrays, parrot, pg, sg, dc, sr, mm, conns, self.rec_links, self.register)
+
+    def run(self, t_ms: float) -> None:
+        """Advance by ``t_ms`` (NEST ``Run``); Prepare must have been called."""
+        if not self.prepared:
+            raise KernelStateError("Run() called without Prepare(); use Simulate() or RunManager.")
+        n_steps = self.steps_of_run(t_ms)
+        if n_steps == 0:
+            return
+        # parameters may have changed since prepare (e.g. rates in a closed loop)
+        if any(impl.dirty for impl in self.kinds.values()):
+            self._build_args()
+        self.simulated = True
+        self.events = scheduler.run(
+            self.ks, self.rng_state, self.node_kind, self.node_local, *self.args, self.events,
+            n_steps,
+        )
+        self._check_finite()
+
+    def steps_of_run(self, t_ms: float) -> int:
+        """Validate a simulation time and convert it to steps."""
+        if isinstance(t_ms, bool) or not isinstance(t_ms, (int, float, np.integer, np.floating)):
+            raise BadParameter(f"Simulate: t must be a number of ms, got {t_ms!r}.")
+        t_ms = float(t_ms)
+        if not math.isfinite(t_ms) or t_ms < 0:
+            raise BadParameter(f"Simulate: t must be finite and >= 0 ms, got {t_ms}.")
+        tics = self.grid.ms_to_tics(t_ms)
+        if tics % self.grid.tics_per_step:
+            raise BadParameter(
+                f"The simulation time must be a multiple of the simulation resolution "
+                f"(got {t_ms} ms, resolution {self.grid.resolution} ms)."
+            )
+        return tics // self.grid.tics_per_step
+
+    def cleanup(self) -> None:
+        """End a run phase (NEST ``Cleanup``): write ascii recorder files."""
+        self.prepared = False
+        self._write_ascii()
+
+    def _check_finite(self) -> None:
+        iaf = self.kinds[kinds.IAF_PSC_ALPHA]
+        if iaf.n:
+            c = iaf.cols
+            bad = ~(np.isfinite(c["y3"]) & np.isfinite(c["i_ex"]) & np.isfinite(c["i_in"]))
+            if np.any(bad):
+                ids = iaf.gids[bad][:10].tolist()
+                raise NumericalInstability(
+                    f"iaf_psc_alpha: non-finite state after the run at t = "
+                    f"{self.biological_time} ms in node(s) {ids}; check the parameters and "
+                    "input of these neurons."
+                )
+
+    # ================================================================ recorder data
+    def recorder_events(self, kind: int, i: int) -> dict[str, np.ndarray]:
+        """``events`` dict of recorder ``i`` (local index) of ``kind``."""
+        ev = self.events
+        impl = self.kinds[kind]
+        in_steps = bool(impl.cols["time_in_steps"][i])
+        if kind == kinds.SPIKE_RECORDER:
+            n = int(self.ks[scheduler.K_N_SR])
+            mask = ev.sr_rec[:n] == i
+            senders = ev.sr_sender[:n][mask]
+            stamps = ev.sr_stamp[:n][mask]
+            return {"senders": senders, "times": self._times(stamps, in_steps)}
+        n = int(self.ks[scheduler.K_N_MM])
+        mask = (ev.mm_rec[:n] == i) & (ev.mm_stamp[:n] <= self.ks[scheduler.K_MM_VISIBLE])
+        senders = ev.mm_sender[:n][mask]
+        stamps = ev.mm_stamp[:n][mask]
+        vals = ev.mm_vals[:n][mask]
+        out: dict[str, np.ndarray] = {"senders": senders, "times": self._times(stamps, in_steps)}
+        sender_kind = self.node_kind[senders] if len(senders) else np.zeros(0, np.int64)
+        for name in impl.lists["record_from"][i]:
+            col = np.full(len(senders), np.nan)
+            for kk in np.unique(sender_kind):
+                rec = KIND_CLASSES[int(kk)].recordables
+                if name in rec:
+                    sel = sender_kind == kk
+                    col[sel] = vals[sel, rec.index(name)]
+            out[name] = col
+        return out
+
+    def n_events(self, kind: int, i: int) -> int:
+        """Number of events recorder ``i`` holds."""
+        if kind == kinds.SPIKE_RECORDER:
+            return int(self.kinds[kind].cols["n_events"][i])
+        n = int(self.ks[scheduler.K_N_MM])
+        ev = self.events
+        return int(np.count_nonzero((ev.mm_rec[:n] == i)
+                                    & (ev.mm_stamp[:n] <= self.ks[scheduler.K_MM_VISIBLE])))
+
+    def _times(self, stamps: np.ndarray, in_steps: bool) -> np.ndarray:
+        if in_steps:
+            return stamps.copy()
+        return stamps * self.grid.tics_per_step * self.grid.ms_per_tic
+
+    def clear_events(self, kind: int, idx: np.ndarray) -> None:
+        """Drop the recorded events of recorders ``idx`` (``n_events = 0``)."""
+        ev = self.events
+        if kind == kinds.SPIKE_RECORDER:
+            n = int(self.ks[scheduler.K_N_SR])
+            keep = ~np.isin(ev.sr_rec[:n], idx)
+            m = int(keep.sum())
+            for arr in (ev.sr_rec, ev.sr_sender, ev.sr_stamp):
+                arr[:m] = arr[:n][keep]
+            self.ks[scheduler.K_N_SR] = m
+            self.kinds[kind].cols["n_events"][idx] = 0
+        else:
+            n = int(self.ks[scheduler.K_N_MM])
+            visible = ev.mm_stamp[:n] <= self.ks[scheduler.K_MM_VISIBLE]
+            keep = ~(np.isin(ev.mm_rec[:n], idx) & visible)
+            m = int(keep.sum())
+            for arr in (ev.mm_rec, ev.mm_sender, ev.mm_stamp, ev.mm_vals):
+                arr[:m] = arr[:n][keep]
+            self.ks[scheduler.K_N_MM] = m
+
+    def _write_ascii(self) -> None:
+        for kind in (kinds.SPIKE_RECORDER, kinds.MULTIMETER):
+            impl = self.kinds[kind]
+            for i in range(impl.n):
+                if impl.cols is None or impl.lists["record_to"][i] != "ascii":
+                    continue
+                label = impl.lists["label"][i] or impl.model_names[i]
+                path = os.path.join(self.data_path or ".",
+                                    f"{self.data_prefix}{label}-{int(impl.gids[i])}-0.dat")
+                if os.path.exists(path) and not self.overwrite_files and not self.simulated:
+                    raise KernelException(
+                        f"{path} exists and overwrite_files is False."
+                    )
+                events = self.recorder_events(kind, i)
+                keys = [k for k in events if k != "senders"]
+                with open(path, "w") as fh:
+                    fh.write("sender\t" + "\t".join(keys) + "\n")
+                    for row in zip(events["senders"], *[events[k] for k in keys], strict=True):
+                        fh.write("\t".join(str(v) for v in row) + "\n")
+
+
+def _select(value: Any, sel: np.ndarray, n: int) -> Any:
+    """Per-node values of the nodes ``sel`` (value unchanged if it is not per node)."""
+    if len(sel) == n or not isinstance(value, (list, tuple, np.ndarray)) or len(value) != n:
+        return value
+    return [value[i] for i in sel]
+
+
+def _csr(src: np.ndarray, payload: np.ndarray, n_nodes: int) -> scheduler.RecorderLinks:
+    order = np.argsort(src, kind="stable")
+    counts = np.bincount(src, minlength=n_nodes + 1)[: n_nodes + 1] if len(src) else np.zeros(
+        n_nodes + 1, np.int64)
+    ptr = np.zeros(n_nodes + 2, np.int64)
+    np.cumsum(counts, out=ptr[1:])
+    return scheduler.RecorderLinks(ptr, payload[order].astype(np.int64))
+
+
+def _csr_local(owner: np.ndarray, payload: np.ndarray, n_owner: int) -> tuple[np.ndarray, np.ndarray]:
+    order = np.argsort(owner, kind="stable")
+    counts = np.bincount(owner, minlength=n_owner)[:n_owner] if len(owner) else np.zeros(
+        n_owner, np.int64)
+    ptr = np.zeros(n_owner + 1, np.int64)
+    np.cumsum(counts, out=ptr[1:])
+    return ptr, payload[order].astype(np.int64)
+
+
+__all__ = ["STEPS_INF", "Kernel"]

@@ -1,0 +1,1 @@
+"""Node models, one per file (file name = NEST model name)."""

@@ -1,0 +1,193 @@
+"""Shared machinery of node models: per-node column storage and transactional get/set.
+
+Each node kind (``iaf_psc_alpha``, ``poisson_generator``, ...) has one implementation class
+deriving from :class:`NodeKind`. It keeps every parameter and state variable of all nodes of
+that kind in one array per name (struct of arrays) that the compiled kernel reads directly.
+Model variants made by ``CopyModel`` share the implementation and differ only in defaults.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any, ClassVar
+
+import numpy as np
+
+from spikesim.errors import BadProperty, UnknownParameter, did_you_mean
+from spikesim.params import Param
+
+_DTYPES = {"float": np.float64, "int": np.int64, "bool": np.bool_}
+
+
+class NodeKind:
+    """Storage and semantics of one node implementation (all nodes of that kind).
+
+    Subclasses declare ``nest_name``, ``kind``, ``element_type``, ``params`` (user-visible
+    parameters and state, NEST names) and may override :meth:`_store_values`,
+    :meth:`_read` and :meth:`check` for translated storage (e.g. potentials relative to E_L).
+    """
+
+    nest_name: ClassVar[str]
+    kind: ClassVar[int]
+    element_type: ClassVar[str]
+    params: ClassVar[dict[str, Param]]
+    recordables: ClassVar[tuple[str, ...]] = ()
+    #: columns the kernel needs besides the user parameters (name -> (dtype, initial value))
+    internal: ClassVar[dict[str, tuple[Any, Any]]] = {}
+    #: user keys stored in translated form by the subclass (no column of their own)
+    translated: ClassVar[frozenset[str]] = frozenset()
+
+    def __init__(self) -> None:
+        self.n = 0
+        self.gids = np.zeros(0, dtype=np.int64)
+        self.model_names: list[str] = []
+        self.cols: dict[str, np.ndarray] = {}
+        self.lists: dict[str, list[Any]] = {}
+        for name, p in self.params.items():
+            if name in self.translated:
+                continue
+            if p.kind in _DTYPES:
+                self.cols[name] = np.zeros(0, dtype=_DTYPES[p.kind])
+            else:
+                self.lists[name] = []
+        for name, (dtype, _) in self.internal.items():
+            self.cols[name] = np.zeros(0, dtype=dtype)
+        self.dirty = True
+
+    # ------------------------------------------------------------------ validation
+    def unknown_key_error(self, key: str, model: str) -> UnknownParameter:
+        """Return the error for a key that names no parameter of this model."""
+        choices = [k for k, p in self.params.items() if not p.readonly]
+        return UnknownParameter(
+            f"{model} has no parameter '{key}'.{did_you_mean(key, choices)} "
+            f"Settable parameters: {', '.join(sorted(choices))}."
+        )
+
+    def convert_updates(
+        self, updates: Mapping[str, Any], n: int, model: str
+    ) -> dict[str, Any]:
+        """Validate keys and convert values to per-node arrays/lists of length ``n``.
+
+        Raises before anything changes: unknown or read-only keys, wrong types, bounds.
+        """
+        out: dict[str, Any] = {}
+        for key, value in updates.items():
+            p = self.params.get(key)
+            if p is None:
+                raise self.unknown_key_error(key, model)
+            if p.readonly:
+                raise BadProperty(f"{model}: {key} is read-only and cannot be set.")
+            out[key] = self._per_node(p, key, value, n, model)
+        return out
+
+    def _per_node(self, p: Param, key: str, value: Any, n: int, model: str) -> Any:
+        list_kind = p.kind not in _DTYPES
+        per_node = False
+        if p.kind == "str":
+            per_node = isinstance(value, (list, tuple)) and len(value) == n
+        elif list_kind:
+            per_node = (
+                isinstance(value, (list, tuple))
+                and len(value) == n
+                and n > 0
+                and all(isinstance(v, (list, tuple, np.ndarray)) for v in value)
+            )
+        elif isinstance(value, (list, tuple, np.ndarray)):
+            if len(value) != n:
+                raise BadProperty(
+                    f"{model}: {key} was given {len(value)} values for {n} nodes; "
+                    "give one value or one per node."
+                )
+            per_node = True
+        if list_kind:
+            vals = value if per_node else [value] * n
+            return [p.convert(model, key, v) for v in vals]
+        if per_node:
+            arr = np.asarray(value)
+            if arr.dtype.kind in "fiub" and p.kind == "float":
+                arr = arr.astype(np.float64)
+                if np.isnan(arr).any():
+                    raise BadProperty(f"{model}: {key} must be a number, got nan.")
+                if p.gt is not None and not np.all(arr > p.gt):
+                    bad = arr[~(arr > p.gt)][0]
+                    p.convert(model, key, float(bad))
+                if p.ge is not None and not np.all(arr >= p.ge):
+                    bad = arr[~(arr >= p.ge)][0]
+                    p.convert(model, key, float(bad))
+                return arr
+            return np.array([p.convert(model, key, v) for v in value], dtype=_DTYPES[p.kind])
+        return np.full(n, p.convert(model, key, value), dtype=_DTYPES[p.kind])
+
+    def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
+        """Cross-parameter rules on the values a set would produce (override per model)."""
+
+    # ------------------------------------------------------------------ storage
+    def create(self, gids: np.ndarray, model: str, values: dict[str, Any]) -> np.ndarray:
+        """Append ``len(gids)`` nodes with converted ``values`` (defaults filled in)."""
+        n = len(gids)
+        start = self.n
+        idx = np.arange(start, start + n)
+        for name, col in self.cols.items():
+            fill = self.internal[name][1] if name in self.internal else self.params[name].default
+            self.cols[name] = np.concatenate([col, np.full(n, fill, dtype=col.dtype)])
+        for name, lst in self.lists.items():
+            lst.extend(self.params[name].convert(model, name, self.params[name].default)
+                       for _ in range(n))
+        self.gids = np.concatenate([self.gids, np.asarray(gids, dtype=np.int64)])
+        self.model_names.extend([model] * n)
+        self.n += n
+        try:
+            self.set(idx, values, model, creating=True)
+        except Exception:
+            self.truncate(start)
+            raise
+        return idx
+
+    def truncate(self, n: int) -> None:
+        """Drop nodes from local index ``n`` on (undo of a failed create)."""
+        for name in self.cols:
+            self.cols[name] = self.cols[name][:n]
+        for name in self.lists:
+            del self.lists[name][n:]
+        self.gids = self.gids[:n]
+        del self.model_names[n:]
+        self.n = n
+
+    def set(
+        self, idx: np.ndarray, updates: dict[str, Any], model: str, creating: bool = False
+    ) -> None:
+        """Transactional set: all values are checked before any is stored."""
+        new = self.convert_updates(updates, len(idx), model)
+        self.check(idx, new, model)
+        self._store_values(idx, new, creating)
+        self.dirty = True
+
+    def _store_values(self, idx: np.ndarray, new: dict[str, Any], creating: bool) -> None:
+        for key, value in new.items():
+            if key in self.cols:
+                self.cols[key][idx] = value
+            else:
+                lst = self.lists[key]
+                for i, v in zip(idx, value, strict=True):
+                    lst[i] = v
+
+    def current(self, idx: np.ndarray, key: str, new: dict[str, Any]) -> np.ndarray:
+        """Value of ``key`` after a pending update ``new`` (for cross-field checks)."""
+        if key in new:
+            return np.asarray(new[key])
+        return self.read(idx, key)
+
+    def read(self, idx: np.ndarray, key: str) -> Any:
+        """Return the user-visible values of ``key`` for local indices ``idx``."""
+        if key in self.cols:
+            return self.cols[key][idx].copy()
+        lst = self.lists[key]
+        return [lst[i] for i in idx]
+
+    def keys(self) -> list[str]:
+        """All keys ``get()`` reports for this kind."""
+        return list(self.params)
+
+    def extra_status(self, i: int) -> dict[str, Any]:
+        """Read-only entries of ``get()`` besides the parameters (per model)."""
+        return {}

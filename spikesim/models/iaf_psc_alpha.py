@@ -1,0 +1,214 @@
+"""Reimplements NEST 3.10 ``iaf_psc_alpha``: leaky integrate-and-fire, alpha-shaped PSCs.
+
+Membrane: dV/dt = −(V − E_L)/τ_m + (I_ex + I_in + I_e + I_ext)/C_m. Each spike of weight w
+(pA) starts an alpha current w·e/τ_s·t·exp(−t/τ_s) on the excitatory channel (w > 0) or the
+inhibitory channel (w ≤ 0; I_syn_in stays ≤ 0). Integration is exact on the time grid
+(Rotter & Diesmann 1999) with NEST's propagators, including the fallbacks for τ_m ≈ τ_s.
+When V ≥ V_th the neuron spikes at the end of the step, V is set to V_reset and held for
+t_ref (rounded up to whole steps); the synaptic currents keep evolving meanwhile.
+Potentials are stored relative to E_L, as in NEST: changing E_L keeps the absolute V_m,
+V_th, V_reset and V_min unless they are given in the same call.
+
+Receives: SpikeEvent (receptor 0), CurrentEvent (dc_generator). Sends: SpikeEvent.
+Recordables: ``V_m`` (mV), ``I_syn_ex`` (pA), ``I_syn_in`` (pA).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, ClassVar
+
+import numpy as np
+from numba import njit
+
+from spikesim.errors import BadProperty
+from spikesim.kernel import kinds
+from spikesim.models.base import NodeKind
+from spikesim.params import Param, param
+
+PARAMS: dict[str, Param] = {
+    "E_L": param(-70.0, "mV", "Resting membrane potential"),
+    "C_m": param(250.0, "pF", "Membrane capacitance", gt=0.0),
+    "tau_m": param(10.0, "ms", "Membrane time constant", gt=0.0),
+    "t_ref": param(2.0, "ms", "Duration of the refractory period", ge=0.0),
+    "V_th": param(-55.0, "mV", "Spike threshold"),
+    "V_reset": param(-70.0, "mV", "Reset potential"),
+    "tau_syn_ex": param(2.0, "ms", "Rise time of the excitatory alpha PSC", gt=0.0),
+    "tau_syn_in": param(2.0, "ms", "Rise time of the inhibitory alpha PSC", gt=0.0),
+    "I_e": param(0.0, "pA", "Constant input current"),
+    "V_min": param(-math.inf, "mV", "Absolute lower bound of V_m"),
+    "tau_minus": param(20.0, "ms", "Time constant of the post-synaptic STDP trace", gt=0.0),
+    "V_m": param(-70.0, "mV", "Membrane potential (state)"),
+    "I_syn_ex": param(0.0, "pA", "Excitatory synaptic current (state)", readonly=True),
+    "I_syn_in": param(0.0, "pA", "Inhibitory synaptic current (state)", readonly=True),
+}
+
+_RELATIVE = ("V_m", "V_th", "V_reset", "V_min")
+_REL_COLUMN = {"V_m": "y3", "V_th": "v_th_rel", "V_reset": "v_reset_rel", "V_min": "v_min_rel"}
+
+
+def propagators(
+    tau_m: np.ndarray, tau_s: np.ndarray, c_m: np.ndarray, h: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Return NEST's exact-integration propagators ``(P11, P21, P22, P31, P32)`` for one channel.
+
+    P11 = P22 = exp(−h/τ_s), P21 = h·exp(−h/τ_s). P32 (V ← I) and P31 (V ← dI) use the
+    regular formulas unless they are singular; then the limits for τ_m = τ_s are used
+    (P32: when the regular value is not a normal positive double; P31: when
+    h ≤ 1e−7·τ_m²/|τ_m − τ_s|).
+    """
+    n = len(tau_m)
+    p11 = np.exp(-h / tau_s)
+    p21 = h * p11
+    p31 = np.empty(n)
+    p32 = np.empty(n)
+    tiny = np.finfo(np.float64).tiny
+    for i in range(n):
+        tm, ts, c = float(tau_m[i]), float(tau_s[i]), float(c_m[i])
+        e = math.exp(-h / ts)
+        if tm == ts:
+            beta = math.inf
+            inv_beta = 0.0
+        else:
+            beta = ts * tm / (tm - ts)
+            inv_beta = (tm - ts) / (ts * tm)
+        gamma = beta / c
+        m = math.expm1(h * inv_beta)
+        with np.errstate(all="ignore"):
+            reg32 = gamma * e * m if math.isfinite(beta) else math.nan
+        if math.isfinite(reg32) and reg32 >= tiny:
+            p32[i] = reg32
+        else:
+            p32[i] = h / c * math.exp(-h / tm)
+        h_min = 1e-7 * tm * tm / abs(tm - ts) if tm != ts else math.inf
+        if h > h_min:
+            p31[i] = gamma * e * (beta * m - h)
+        else:
+            p31[i] = h * h / (2.0 * c) * math.exp(-h / tm)
+    return p11, p21, p11.copy(), p31, p32
+
+
+class IafPscAlpha(NodeKind):
+    """Storage and semantics of ``iaf_psc_alpha`` nodes."""
+
+    nest_name = "iaf_psc_alpha"
+    kind = kinds.IAF_PSC_ALPHA
+    element_type = "neuron"
+    params: ClassVar[dict[str, Param]] = PARAMS
+    recordables = ("V_m", "I_syn_ex", "I_syn_in")
+    translated = frozenset((*_RELATIVE, "I_syn_ex", "I_syn_in"))
+    internal: ClassVar[dict[str, tuple[Any, Any]]] = {
+        "y3": (np.float64, 0.0),
+        "v_th_rel": (np.float64, 15.0),
+        "v_reset_rel": (np.float64, 0.0),
+        "v_min_rel": (np.float64, -math.inf),
+        "i_ex": (np.float64, 0.0),
+        "di_ex": (np.float64, 0.0),
+        "i_in": (np.float64, 0.0),
+        "di_in": (np.float64, 0.0),
+        "y0": (np.float64, 0.0),
+        "refractory_steps_left": (np.int64, 0),
+    }
+
+    def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
+        """V_reset must stay below V_th (absolute values after the update)."""
+        v_th = self.current(idx, "V_th", new)
+        v_reset = self.current(idx, "V_reset", new)
+        bad = ~(v_reset < v_th)
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise BadProperty(
+                f"{model}: V_reset ({float(np.broadcast_to(v_reset, bad.shape)[i])} mV) must be "
+                f"smaller than V_th ({float(np.broadcast_to(v_th, bad.shape)[i])} mV)."
+            )
+
+    def _store_values(self, idx: np.ndarray, new: dict[str, Any], creating: bool) -> None:
+        e_l_old = self.cols["E_L"][idx].copy()
+        plain = {k: v for k, v in new.items() if k not in _RELATIVE}
+        super()._store_values(idx, plain, creating)
+        e_l = self.cols["E_L"][idx]
+        delta = e_l - e_l_old
+        for key in _RELATIVE:
+            col = self.cols[_REL_COLUMN[key]]
+            if key in new:
+                col[idx] = new[key] - e_l
+            elif not creating:
+                col[idx] -= delta
+
+    def read(self, idx: np.ndarray, key: str) -> Any:
+        """User values: potentials are reported absolute (relative + E_L)."""
+        if key in _REL_COLUMN:
+            return self.cols[_REL_COLUMN[key]][idx] + self.cols["E_L"][idx]
+        if key == "I_syn_ex":
+            return self.cols["i_ex"][idx].copy()
+        if key == "I_syn_in":
+            return self.cols["i_in"][idx].copy()
+        return super().read(idx, key)
+
+    def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
+        """NEST's ``pre_run_hook``: propagators and refractory step counts for step ``h``."""
+        c = self.cols
+        tau_m, c_m = c["tau_m"], c["C_m"]
+        p11e, p21e, p22e, p31e, p32e = propagators(tau_m, c["tau_syn_ex"], c_m, h)
+        p11i, p21i, p22i, p31i, p32i = propagators(tau_m, c["tau_syn_in"], c_m, h)
+        return {
+            "p11_ex": p11e, "p21_ex": p21e, "p22_ex": p22e, "p31_ex": p31e, "p32_ex": p32e,
+            "p11_in": p11i, "p21_in": p21i, "p22_in": p22i, "p31_in": p31i, "p32_in": p32i,
+            "p30": -tau_m / c_m * np.expm1(-h / tau_m),
+            "expm1_tau_m": np.expm1(-h / tau_m),
+            "epsc_ex": math.e / c["tau_syn_ex"],
+            "epsc_in": math.e / c["tau_syn_in"],
+            "refractory_counts": np.array(
+                [grid.duration_steps(float(t)) for t in c["t_ref"]], dtype=np.int64
+            ),
+        }
+
+
+@njit(cache=True)
+def update(a: Any, slot: int, spiked: np.ndarray) -> int:
+    """Advance every ``iaf_psc_alpha`` by one step reading ring-buffer ``slot``.
+
+    ``a`` is the kernel's IafArrays tuple. Writes the local indices of the neurons that
+    spiked into ``spiked`` and returns their number. Order of operations as NEST §2.5.
+    """
+    n_spiked = 0
+    for i in range(a.y3.shape[0]):
+        if a.refractory_steps_left[i] == 0:
+            y3 = (
+                a.p30[i] * (a.y0[i] + a.I_e[i])
+                + a.p31_ex[i] * a.di_ex[i]
+                + a.p32_ex[i] * a.i_ex[i]
+                + a.p31_in[i] * a.di_in[i]
+                + a.p32_in[i] * a.i_in[i]
+                + a.expm1_tau_m[i] * a.y3[i]
+                + a.y3[i]
+            )
+            if y3 < a.v_min_rel[i]:
+                y3 = a.v_min_rel[i]
+            a.y3[i] = y3
+        else:
+            a.refractory_steps_left[i] -= 1
+        a.i_ex[i] = a.p21_ex[i] * a.di_ex[i] + a.p22_ex[i] * a.i_ex[i]
+        a.di_ex[i] = a.p11_ex[i] * a.di_ex[i]
+        a.di_ex[i] += a.epsc_ex[i] * a.buf_ex[slot, i]
+        a.i_in[i] = a.p21_in[i] * a.di_in[i] + a.p22_in[i] * a.i_in[i]
+        a.di_in[i] = a.p11_in[i] * a.di_in[i]
+        a.di_in[i] += a.epsc_in[i] * a.buf_in[slot, i]
+        if a.y3[i] >= a.v_th_rel[i]:
+            a.refractory_steps_left[i] = a.refractory_counts[i]
+            a.y3[i] = a.v_reset_rel[i]
+            spiked[n_spiked] = i
+            n_spiked += 1
+        a.y0[i] = a.buf_cur[slot, i]
+        a.buf_ex[slot, i] = 0.0
+        a.buf_in[slot, i] = 0.0
+        a.buf_cur[slot, i] = 0.0
+    return n_spiked
+
+
+@njit(cache=True)
+def sample(a: Any, i: int, out: np.ndarray) -> None:
+    """Write V_m, I_syn_ex, I_syn_in of neuron ``i`` into ``out[0:3]``."""
+    out[0] = a.y3[i] + a.E_L[i]
+    out[1] = a.i_ex[i]
+    out[2] = a.i_in[i]

@@ -1,0 +1,88 @@
+"""Reimplements NEST 3.10 ``multimeter`` (and ``voltmeter``, its preset for ``V_m``).
+
+Samples the ``record_from`` recordables of its targets at the multiples of ``interval``
+(shifted by ``offset``), excluding t = 0; each sample is the state at the end of the step
+ending at that time, kept if origin+start < t ≤ origin+stop. As in NEST the samples of a
+min_delay slice are handed over at the start of the next slice, so after ``Simulate(T)`` the
+samples of the last slice appear only in the next run. Connect it as the *source*:
+``Connect(multimeter, neurons)``; one multimeter can be connected to a node only once.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+
+from spikesim.errors import BadProperty
+from spikesim.kernel import kinds
+from spikesim.models.base import NodeKind
+from spikesim.models.spike_recorder import RECORDER_PARAMS, check_recorder
+from spikesim.params import Param, param
+
+
+class Multimeter(NodeKind):
+    """Storage of ``multimeter``/``voltmeter`` nodes; samples live in the kernel's buffers."""
+
+    nest_name = "multimeter"
+    kind = kinds.MULTIMETER
+    element_type = "recorder"
+    params: ClassVar[dict[str, Param]] = {
+        "record_from": param([], "", "Recordables to sample", kind="strs"),
+        "interval": param(1.0, "ms", "Sampling interval", gt=0.0),
+        "offset": param(0.0, "ms", "First sample time (then every interval)", ge=0.0),
+        **RECORDER_PARAMS,
+    }
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.kernel: Any = None
+        self.grid: Any = None
+
+    def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
+        """Recorder rules; interval and offset on the grid; record_from fixed after connect."""
+        check_recorder(self, idx, new, model)
+        for key in ("interval", "offset"):
+            if key in new:
+                for v in np.atleast_1d(new[key]):
+                    if not self.grid.is_on_grid(float(v)):
+                        raise BadProperty(
+                            f"{model}: {key} ({v} ms) must be a multiple of the resolution "
+                            f"({self.grid.resolution} ms)."
+                        )
+        if "record_from" in new and self.kernel is not None:
+            for i in idx:
+                if i < len(self.gids) and self.kernel.has_outgoing(int(self.gids[i])):
+                    raise BadProperty(
+                        f"{model}: record_from cannot be changed after the multimeter has been "
+                        "connected."
+                    )
+
+    def _store_values(self, idx: np.ndarray, new: dict[str, Any], creating: bool) -> None:
+        clear = "n_events" in new and not creating
+        new.pop("n_events", None)
+        super()._store_values(idx, new, creating)
+        if clear:
+            self.kernel.clear_events(self.kind, idx)
+
+    def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
+        """Sampling interval, offset and window in steps."""
+        from spikesim.models.device import window_steps
+
+        t_min, t_max = window_steps(self, grid)
+        return {
+            "interval": np.array([grid.time_steps(float(v)) for v in self.cols["interval"]],
+                                 dtype=np.int64),
+            "offset": np.array([grid.time_steps(float(v)) for v in self.cols["offset"]],
+                               dtype=np.int64),
+            "t_min": t_min,
+            "t_max": t_max,
+        }
+
+    def extra_status(self, i: int) -> dict[str, Any]:
+        """``events`` of multimeter ``i``."""
+        return {"events": self.kernel.recorder_events(self.kind, i)}
+
+    def keys(self) -> list[str]:
+        """Parameters plus ``events``."""
+        return [*self.params, "events"]

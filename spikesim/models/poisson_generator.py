@@ -1,0 +1,41 @@
+"""Reimplements NEST 3.10 ``poisson_generator``: an independent Poisson train per target.
+
+In each update step k with t_min < k ≤ t_max (so stamps lie in (origin+start+h,
+origin+stop+h]) the generator draws, for each target connection separately, a count
+n ~ Poisson(rate·h·1e-3) and sends one event of multiplicity n (stamp k+1) if n > 0.
+Use a ``parrot_neuron`` in between when several targets must see the same train.
+The rate is read at the start of every ``Simulate``/``Run``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+
+from spikesim.kernel import kinds
+from spikesim.models.base import NodeKind
+from spikesim.models.device import WINDOW_PARAMS, check_window, window_steps
+from spikesim.params import Param, param
+
+
+class PoissonGenerator(NodeKind):
+    """Storage of ``poisson_generator`` nodes."""
+
+    nest_name = "poisson_generator"
+    kind = kinds.POISSON_GENERATOR
+    element_type = "stimulator"
+    params: ClassVar[dict[str, Param]] = {
+        "rate": param(0.0, "Hz", "Mean firing rate", ge=0.0),
+        **WINDOW_PARAMS,
+    }
+
+    def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
+        """Window rule (start ≤ stop)."""
+        check_window(self, idx, new, model)
+
+    def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
+        """λ per step, exp(−λ) and the activity window in steps."""
+        lam = self.cols["rate"] * h * 1e-3
+        t_min, t_max = window_steps(self, grid)
+        return {"lam": lam, "exp_neg_lam": np.exp(-lam), "t_min": t_min, "t_max": t_max}

@@ -1,0 +1,163 @@
+"""Reimplements NEST 3.10 ``spike_generator``: spikes at given times.
+
+``spike_times`` (ms, relative to ``origin``) must be sorted non-decreasing and lie on the time
+grid within half a tic (``allow_offgrid_times`` moves an off-grid time up to the end of its
+step); 0.0 is refused unless ``shift_now_spikes`` is set, which moves a spike at the current
+time one step later. A spike with stamp s is sent during step s−1, reaches the target at
+s + delay, and is sent only if origin+start < s·h ≤ origin+stop. Spikes at or before the
+current time are dropped. ``spike_weights`` (empty or one per spike) multiply the connection
+weight; ``spike_multiplicities`` (empty or one per spike) give the event multiplicity.
+Setting the spike lists or ``origin`` rewinds the generator to its first spike.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, ClassVar
+
+import numpy as np
+
+from spikesim.errors import BadProperty
+from spikesim.kernel import kinds
+from spikesim.models.base import NodeKind
+from spikesim.models.device import WINDOW_PARAMS, check_window, window_steps
+from spikesim.params import Param, param
+
+_REWIND = ("spike_times", "spike_weights", "spike_multiplicities", "origin")
+
+
+class SpikeGenerator(NodeKind):
+    """Storage of ``spike_generator`` nodes (spike times kept as integer stamps)."""
+
+    nest_name = "spike_generator"
+    kind = kinds.SPIKE_GENERATOR
+    element_type = "stimulator"
+    params: ClassVar[dict[str, Param]] = {
+        "spike_times": param([], "ms", "Spike times relative to origin", kind="floats"),
+        "spike_weights": param([], "", "Weight factor per spike (empty: 1)", kind="floats"),
+        "spike_multiplicities": param([], "", "Multiplicity per spike (empty: 1)", kind="ints"),
+        "precise_times": param(False, "", "Off-grid spike offsets (not supported)", kind="bool"),
+        "allow_offgrid_times": param(False, "", "Round off-grid times up to the grid", kind="bool"),
+        "shift_now_spikes": param(False, "", "Move a spike at the current time one step later",
+                                  kind="bool"),
+        **WINDOW_PARAMS,
+    }
+    internal: ClassVar[dict[str, tuple[Any, Any]]] = {"position": (np.int64, 0)}
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.lists["spike_stamps"] = []
+        self.now_step = 0
+        self.grid: Any = None
+
+    def create(self, gids: np.ndarray, model: str, values: dict[str, Any]) -> np.ndarray:
+        """Create nodes; the per-node stamp arrays start empty."""
+        self.lists["spike_stamps"].extend(np.zeros(0, np.int64) for _ in range(len(gids)))
+        try:
+            return super().create(gids, model, values)
+        except Exception:
+            del self.lists["spike_stamps"][self.n:]
+            raise
+
+    def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
+        """Validate the spike lists and convert ``spike_times`` to integer stamps."""
+        check_window(self, idx, new, model)
+        precise = self.current(idx, "precise_times", new)
+        offgrid = self.current(idx, "allow_offgrid_times", new)
+        shift = self.current(idx, "shift_now_spikes", new)
+        if np.any(precise & (offgrid | shift)):
+            raise BadProperty(
+                f"{model}: precise_times cannot be combined with allow_offgrid_times or "
+                "shift_now_spikes."
+            )
+        if np.any(precise):
+            raise BadProperty(
+                f"{model}: precise_times=True is not supported by spikesim's grid-based models."
+            )
+        times = self.current(idx, "spike_times", new)
+        weights = self.current(idx, "spike_weights", new)
+        mults = self.current(idx, "spike_multiplicities", new)
+        stamps = []
+        for j in range(len(idx)):
+            t = np.asarray(times[j], dtype=np.float64)
+            if len(weights[j]) not in (0, len(t)):
+                raise BadProperty(
+                    f"{model}: spike_weights must be empty or have one entry per spike "
+                    f"({len(t)}), got {len(weights[j])}."
+                )
+            if len(mults[j]) not in (0, len(t)):
+                raise BadProperty(
+                    f"{model}: spike_multiplicities must be empty or have one entry per spike "
+                    f"({len(t)}), got {len(mults[j])}."
+                )
+            if len(mults[j]) and np.min(mults[j]) < 0:
+                raise BadProperty(f"{model}: spike_multiplicities must be >= 0.")
+            if np.any(np.diff(t) < 0):
+                raise BadProperty(f"{model}: spike_times must be sorted in non-decreasing order.")
+            if "spike_times" in new or "allow_offgrid_times" in new or "shift_now_spikes" in new:
+                stamps.append(self._to_stamps(t, bool(offgrid[j]), bool(shift[j]), model))
+            else:
+                stamps.append(self.lists["spike_stamps"][idx[j]])
+        new["spike_stamps"] = stamps
+
+    def _to_stamps(self, times: np.ndarray, offgrid: bool, shift: bool, model: str) -> np.ndarray:
+        grid = self.grid
+        out = np.empty(len(times), dtype=np.int64)
+        for i, t in enumerate(times):
+            if not math.isfinite(t):
+                raise BadProperty(f"{model}: spike time {t} is not finite.")
+            tics = grid.ms_to_tics(t)
+            if tics % grid.tics_per_step:
+                if not offgrid:
+                    raise BadProperty(
+                        f"{model}: Time point {t} is not representable in current resolution "
+                        f"({grid.resolution} ms); use allow_offgrid_times=True to round it up."
+                    )
+                steps = tics // grid.tics_per_step + 1
+            else:
+                steps = tics // grid.tics_per_step
+            if steps == self.now_step and shift:
+                steps += 1
+            if steps == 0:
+                raise BadProperty(
+                    f"{model}: spike time cannot be set to 0 (got {t}); the earliest spike time "
+                    f"is the resolution {grid.resolution} ms."
+                )
+            out[i] = steps
+        return out
+
+    def _store_values(self, idx: np.ndarray, new: dict[str, Any], creating: bool) -> None:
+        super()._store_values(idx, new, creating)
+        if any(k in new for k in _REWIND):
+            self.cols["position"][idx] = 0
+
+    def read(self, idx: np.ndarray, key: str) -> Any:
+        """``spike_times`` are reported from the stored stamps (NEST's ms values)."""
+        if key == "spike_times":
+            return [self.grid.steps_to_ms(self.lists["spike_stamps"][i]) for i in idx]
+        return super().read(idx, key)
+
+    def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
+        """Flatten the per-generator spike lists (absolute stamps) and window steps."""
+        t_min, t_max = window_steps(self, grid)
+        stamps = self.lists["spike_stamps"]
+        counts = np.array([len(s) for s in stamps], dtype=np.int64)
+        ptr = np.zeros(self.n + 1, dtype=np.int64)
+        np.cumsum(counts, out=ptr[1:])
+        origin = np.array([grid.time_steps(float(o)) for o in self.cols["origin"]],
+                          dtype=np.int64)
+        flat = np.concatenate([s + o for s, o in zip(stamps, origin, strict=True)]) \
+            if self.n else np.zeros(0, np.int64)
+        weights = np.concatenate(
+            [w if len(w) else np.ones(len(s)) for w, s in
+             zip(self.lists["spike_weights"], stamps, strict=True)]
+        ) if self.n else np.zeros(0)
+        mults = np.concatenate(
+            [m.astype(np.int64) if len(m) else np.ones(len(s), np.int64) for m, s in
+             zip(self.lists["spike_multiplicities"], stamps, strict=True)]
+        ) if self.n else np.zeros(0, np.int64)
+        return {
+            "t_min": t_min, "t_max": t_max, "ptr": ptr,
+            "stamps": flat.astype(np.int64), "factors": weights.astype(np.float64),
+            "mults": mults.astype(np.int64),
+        }

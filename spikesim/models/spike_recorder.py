@@ -1,0 +1,79 @@
+"""Reimplements NEST 3.10 ``spike_recorder``: records spike times and senders.
+
+Spikes are recorded when emitted (also those of the last slice of a run), one row per unit
+of multiplicity, if origin+start < t_spike ≤ origin+stop. ``events`` is a dict of numpy arrays
+``senders`` and ``times`` (ms, or steps with ``time_in_steps``); ``n_events`` can be set to 0
+to clear the memory. ``record_to`` is ``"memory"`` (default) or ``"ascii"`` (written to
+``<data_path>/<data_prefix><label or model>-<gid>-0.dat`` when the run ends).
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+
+from spikesim.errors import BadProperty
+from spikesim.kernel import kinds
+from spikesim.models.base import NodeKind
+from spikesim.models.device import WINDOW_PARAMS, check_window, window_steps
+from spikesim.params import Param, param
+
+RECORDER_PARAMS: dict[str, Param] = {
+    "record_to": param("memory", "", "Recording backend: 'memory' or 'ascii'", kind="str"),
+    "label": param("", "", "Label used in file names", kind="str"),
+    "time_in_steps": param(False, "", "Report times as integer steps", kind="bool"),
+    "n_events": param(0, "", "Number of recorded events (set to 0 to clear)", kind="int"),
+    **WINDOW_PARAMS,
+}
+
+
+def check_recorder(kind: NodeKind, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
+    """Rules shared by recorders: window, backend name, n_events only settable to 0."""
+    check_window(kind, idx, new, model)
+    for backend in np.atleast_1d(kind.current(idx, "record_to", new)):
+        if backend not in ("memory", "ascii"):
+            raise BadProperty(
+                f"{model}: record_to must be 'memory' or 'ascii', got {backend!r}."
+            )
+    if "n_events" in new and np.any(np.asarray(new["n_events"]) != 0):
+        raise BadProperty(f"{model}: n_events can only be set to 0 (to clear the events).")
+
+
+class SpikeRecorder(NodeKind):
+    """Storage of ``spike_recorder`` nodes; events live in the kernel's buffers."""
+
+    nest_name = "spike_recorder"
+    kind = kinds.SPIKE_RECORDER
+    element_type = "recorder"
+    params: ClassVar[dict[str, Param]] = RECORDER_PARAMS
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.kernel: Any = None
+
+    def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
+        """Recorder rules."""
+        check_recorder(self, idx, new, model)
+
+    def _store_values(self, idx: np.ndarray, new: dict[str, Any], creating: bool) -> None:
+        clear = "n_events" in new and not creating
+        n_events = new.pop("n_events", None)
+        super()._store_values(idx, new, creating)
+        if clear:
+            self.kernel.clear_events(self.kind, idx)
+        elif n_events is not None:
+            self.cols["n_events"][idx] = 0
+
+    def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
+        """Activity window in steps."""
+        t_min, t_max = window_steps(self, grid)
+        return {"t_min": t_min, "t_max": t_max}
+
+    def extra_status(self, i: int) -> dict[str, Any]:
+        """``events`` of recorder ``i``."""
+        return {"events": self.kernel.recorder_events(self.kind, i)}
+
+    def keys(self) -> list[str]:
+        """Parameters plus ``events``."""
+        return [*self.params, "events"]

@@ -1,0 +1,1 @@
+"""Synapse models, one per file (NEST names)."""
