@@ -42,10 +42,11 @@ def _add_dataset_args(p: argparse.ArgumentParser) -> None:
 
 def _add_train_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--holdout", default="scenario3", help="scenario left out (default scenario3)")
-    p.add_argument("--epochs", type=int, default=40)
+    p.add_argument("--epochs", type=int, default=60)
     p.add_argument("--batch-size", type=int, default=16)
     p.add_argument("--lr", type=float, default=3e-3)
-    p.add_argument("--patience", type=int, default=6)
+    p.add_argument("--patience", type=int, default=10)
+    p.add_argument("--dice-weight", type=float, default=0.5)
     p.add_argument("--train-seed", type=int, default=0)
     p.add_argument("--threads", type=int, default=None, help="torch threads for training")
     p.add_argument("--max-seconds", type=float, default=None, help="stop after this long (s)")
@@ -85,6 +86,7 @@ def _train(args: argparse.Namespace, ds: Any, out: Path) -> Any:
         batch_size=args.batch_size,
         lr=args.lr,
         patience=args.patience,
+        dice_weight=args.dice_weight,
         seed=args.train_seed,
         threads=args.threads,
         max_seconds=args.max_seconds,

@@ -76,11 +76,12 @@ def train_fcn(
     *,
     holdout: str | None = "scenario3",
     val_fraction: float = 0.15,
-    epochs: int = 40,
+    epochs: int = 60,
     batch_size: int = 16,
     lr: float = 3e-3,
     weight_decay: float = 1e-4,
-    patience: int = 6,
+    patience: int = 10,
+    dice_weight: float = 0.5,
     widths: tuple[int, int, int, int] = (16, 32, 48, 64),
     head: int = 128,
     seed: int = 0,
@@ -100,14 +101,16 @@ def train_fcn(
         Scenario left out of training and validation (for :func:`evaluate_fcn`).
     val_fraction : float, default 0.15
         Share of the remaining samples used for validation.
-    epochs : int, default 40
+    epochs : int, default 60
         Maximum number of epochs.
     batch_size : int, default 16
     lr : float, default 3e-3
         Adam learning rate (cosine-decayed to 5 % over ``epochs``).
     weight_decay : float, default 1e-4
-    patience : int, default 6
+    patience : int, default 10
         Stop after this many epochs without a better validation IoU.
+    dice_weight : float, default 0.5
+        Weight of a soft Dice term added to the cross-entropy (it rewards overlap directly).
     widths, head : network size, see :class:`~robotics.perception.fcn.FCN8s`.
     seed : int, default 0
         Seeds the split, the initial weights and the batch order.
@@ -164,9 +167,10 @@ def train_fcn(
         "lr": lr,
         "weight_decay": weight_decay,
         "patience": patience,
+        "dice_weight": dice_weight,
         "seed": seed,
         "augment": "mirror left-right",
-        "loss": "BCEWithLogits",
+        "loss": f"BCEWithLogits + {dice_weight} soft Dice",
         "n_parameters": model.n_parameters(),
     }
     bar = None
@@ -193,7 +197,13 @@ def train_fcn(
             x[flip] = x[flip].flip(-1)
             y[flip] = y[flip].flip(-1)
             opt.zero_grad()
-            loss = loss_fn(model(x), y)
+            logits = model(x)
+            loss = loss_fn(logits, y)
+            if dice_weight > 0:
+                prob = torch.sigmoid(logits)
+                inter = (prob * y).sum(dim=(1, 2, 3))
+                union = (prob + y).sum(dim=(1, 2, 3))
+                loss = loss + dice_weight * (1.0 - (2 * inter + 1.0) / (union + 1.0)).mean()
             loss.backward()
             opt.step()
             losses.append(float(loss.detach()))

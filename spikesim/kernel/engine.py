@@ -370,7 +370,7 @@ class Kernel:
                 raise IllegalConnection(
                     f"multimeter cannot record from {t_name}: it has no recordables."
                 )
-            if tk in kinds.STIMULATOR_KINDS:
+            if tk in kinds.STIMULATOR_KINDS and sk != kinds.MULTIMETER:
                 raise IllegalConnection(f"{t_name} cannot receive spikes or currents.")
             if sk == kinds.DC_GENERATOR and tk != kinds.IAF_PSC_ALPHA:
                 raise IllegalConnection(f"dc_generator cannot send current to {t_name}.")

@@ -131,6 +131,8 @@ class NodeKind:
             fill = self.internal[name][1] if name in self.internal else self.params[name].default
             self.cols[name] = np.concatenate([col, np.full(n, fill, dtype=col.dtype)])
         for name, lst in self.lists.items():
+            if name not in self.params:
+                continue
             lst.extend(self.params[name].convert(model, name, self.params[name].default)
                        for _ in range(n))
         self.gids = np.concatenate([self.gids, np.asarray(gids, dtype=np.int64)])
