@@ -228,7 +228,11 @@ def train_fcn(
                 model,
                 BirdsEyeConfig.from_dict(dataset.manifest["birdseye"]),
                 train=settings,
-                metrics={"val_iou": best_iou, "val_pixel_accuracy": m["pixel_accuracy"]},
+                metrics={
+                    "val_iou": best_iou,
+                    "val_pixel_accuracy": m["pixel_accuracy"],
+                    "history": [dict(h) for h in history],
+                },
             )
         else:
             bad += 1

@@ -1,0 +1,220 @@
+"""FCN model, model files, FCN perceptions, data-set generator and training (small and quick)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from robotics.perception import (  # noqa: E402
+    ModelFileError,
+    ModelNotFoundError,
+    make_perception,
+)
+from robotics.perception.birdseye import BirdsEyeConfig  # noqa: E402
+from robotics.perception.fcn import (  # noqa: E402
+    FORMAT,
+    FCN8s,
+    default_model_path,
+    load_model,
+    save_model,
+)
+
+pytestmark = [pytest.mark.robotics, pytest.mark.torch]
+
+#: Floor for the shipped model's IoU on a freshly generated held-out (scenario 3) set. The
+#: model measured 0.92 overall on 200 held-out images (README); a 30-image set scatters by a
+#: few hundredths, so the floor sits below with margin.
+HELDOUT_IOU_FLOOR = 0.85
+NEAR_IOU_FLOOR = 0.88
+
+
+def _small() -> FCN8s:
+    torch.manual_seed(0)
+    return FCN8s(widths=(4, 4, 8, 8), head=8)
+
+
+@pytest.mark.parametrize(("pixel", "shape"), [(0.05, (80, 40)), (0.025, (160, 80))])
+def test_fcn_output_matches_input_size(pixel, shape):
+    assert BirdsEyeConfig(pixel_size=pixel).shape == shape
+    m = _small().eval()
+    with torch.inference_mode():
+        y = m(torch.zeros(2, 2, *shape))
+    assert tuple(y.shape) == (2, 1, *shape)
+
+
+def test_fcn_has_score_layers_at_three_scales():
+    m = FCN8s()
+    x = torch.zeros(1, 2, 80, 48)
+    f4 = m.block2(m.block1(x))
+    f8 = m.block3(f4)
+    f16 = m.block4(f8)
+    assert f4.shape[-2:] == (20, 12) and f8.shape[-2:] == (10, 6) and f16.shape[-2:] == (5, 3)
+    assert m.score16.out_channels == m.score8.out_channels == m.score4.out_channels == 1
+
+
+def test_model_file_roundtrip(tmp_path):
+    m = _small().eval()
+    path = save_model(tmp_path / "m.pt", m, BirdsEyeConfig(), train={"epochs": 1})
+    m2, bev, info = load_model(path)
+    x = torch.rand(1, 2, 80, 40)
+    with torch.inference_mode():
+        torch.testing.assert_close(m(x), m2(x))
+    assert bev.shape == (80, 40) and info["train"] == {"epochs": 1}
+
+
+def test_missing_model_file_says_how_to_build_it(tmp_path):
+    with pytest.raises(ModelNotFoundError, match="build-model"):
+        load_model(tmp_path / "nope.pt")
+    with pytest.raises(FileNotFoundError):
+        make_perception("fcn_grid", model_path=tmp_path / "nope.pt")
+
+
+def test_bad_model_files_give_clear_errors(tmp_path):
+    good = save_model(tmp_path / "good.pt", _small(), BirdsEyeConfig())
+    blob = torch.load(good, weights_only=True)
+
+    wrong_version = dict(blob, version=99)
+    torch.save(wrong_version, tmp_path / "v.pt")
+    with pytest.raises(ModelFileError, match="version 99"):
+        load_model(tmp_path / "v.pt")
+
+    torch.save(dict(blob, format="something-else"), tmp_path / "f.pt")
+    with pytest.raises(ModelFileError, match=FORMAT):
+        load_model(tmp_path / "f.pt")
+
+    sd = dict(blob["state_dict"])
+    sd["score16.weight"] = torch.zeros(1, 3, 1, 1)  # wrong shape
+    torch.save(dict(blob, state_dict=sd), tmp_path / "s.pt")
+    with pytest.raises(ModelFileError, match="do not fit"):
+        load_model(tmp_path / "s.pt")
+
+    (tmp_path / "junk.pt").write_bytes(b"not a torch file")
+    with pytest.raises(ModelFileError, match="not a readable"):
+        load_model(tmp_path / "junk.pt")
+
+
+def test_shipped_model_loads_and_is_small():
+    path = default_model_path()
+    assert path.is_file(), f"shipped model missing: {path}"
+    assert path.stat().st_size < 2_000_000
+    model, bev, info = load_model(path)
+    assert bev.shape == (80, 40)
+    assert info["metrics"]["holdout"]["overall"]["iou"] >= 0.90  # measured at build time
+    assert sum(p.numel() for p in model.parameters()) < 1_000_000
+
+
+@pytest.mark.parametrize("name", ["fcn_grid", "fcn_laplacian"])
+def test_fcn_perceptions_bad_input(name):
+    p = make_perception(name)
+    assert p.state_shape == (8, 8)
+    for pts in (np.zeros((0, 3), np.float32), np.full((7, 3), np.nan, np.float32)):
+        r = p.process(pts)
+        assert r.state.shape == (8, 8) and r.state.dtype == np.float32 and r.state.sum() == 0
+        assert r.images["mask"].sum() == 0
+    assert make_perception(name, state_shape=(4, 4)).state_shape == (4, 4)
+
+
+# --- with the simulator ----------------------------------------------------------------------
+
+pybullet = pytest.importorskip("pybullet")
+
+
+@pytest.fixture(scope="module")
+def heldout():
+    """30 fresh scenario-3 samples (seed 12345, not the training seed)."""
+    from robotics.perception.dataset import DatasetConfig, generate_dataset
+
+    cfg = DatasetConfig(samples_per_scenario={"scenario3": 30}, block=10)
+    return generate_dataset(None, cfg, seed=12345, progress=False)
+
+
+def test_shipped_model_iou_on_a_fresh_heldout_set(heldout):
+    from robotics.perception.training import evaluate_fcn
+
+    r = evaluate_fcn(heldout, None, scenario="scenario3")
+    assert r["samples"] == 30
+    assert r["overall"]["iou"] >= HELDOUT_IOU_FLOOR, r
+    assert r["near_returns"]["iou"] >= NEAR_IOU_FLOOR, r
+
+
+def test_generator_masks_match_the_scanned_curbs(heldout):
+    ds = heldout
+    assert ds.images.shape == (30, 2, 80, 40) and ds.masks.shape == (30, 80, 40)
+    # the robot stands in its lane (|d| <= 0.2 m < 0.25 m): the pixels just ahead are drivable
+    assert ds.masks[:, -1, 19:21].any(axis=1).all()
+    # curb tops (height channel > 0.5, i.e. z > -0.25 m) lie on the mask border (within 2 px)
+    from scipy import ndimage
+
+    mask = ds.masks.astype(bool)
+    border = mask ^ ndimage.binary_erosion(mask, np.ones((1, 3, 3), bool))
+    border |= ~mask & ndimage.binary_dilation(mask, np.ones((1, 3, 3), bool))
+    near_border = ndimage.binary_dilation(border, np.ones((1, 5, 5), bool))
+    curb = ds.images[:, 0] > 128
+    assert curb.sum() > 100
+    assert (curb & near_border).sum() / curb.sum() > 0.95
+
+
+def test_generator_is_deterministic_and_writes_a_manifest(tmp_path):
+    from robotics.perception.dataset import DatasetConfig, generate_dataset, load_dataset
+
+    cfg = DatasetConfig(
+        samples_per_scenario={"scenario1": 3, "scenario2": 2, "right_lane": 2}, block=2
+    )
+    a = generate_dataset(tmp_path / "a", cfg, seed=7, progress=False)
+    b = generate_dataset(None, cfg, seed=7, progress=False)
+    np.testing.assert_array_equal(a.images, b.images)
+    np.testing.assert_array_equal(a.masks, b.masks)
+    man = json.loads((tmp_path / "a" / "manifest.json").read_text())
+    assert man["seed"] == 7 and man["version"] == 1 and man["counts"]["scenario1"] == 3
+    assert man["mounts"]["right_lane"] == "low"
+    c = load_dataset(tmp_path / "a")
+    np.testing.assert_array_equal(c.images, a.images)
+    assert set(c.meta["fov_deg"].tolist()) <= {15.0, 30.0}
+    with pytest.raises(FileNotFoundError, match=r"python -m robotics\.perception dataset"):
+        load_dataset(tmp_path / "missing")
+
+
+@pytest.mark.parametrize("name", ["height_band", "grid_gradient", "fcn_grid"])
+def test_real_scans_offset_moves_the_state_mass(name):
+    """Robot 0.1 m right vs 0.1 m left of the centre of a straight: the lane, and so the state's
+    mass, moves left by 0.2 m = 0.8 columns of an 8-column state (2 m / 8)."""
+    from robotics.perception.figure import scan_pose
+
+    p = make_perception(name, state_shape=(4, 8) if name != "fcn_grid" else (8, 8))
+    mass = []
+    for d in (+0.1, -0.1):
+        # scenario 1 starts with a 5 m straight; s = 0.5 m leaves 4.5 m of it ahead
+        pts = scan_pose("scenario1", s=0.5, lateral=d, fov_deg=30.0)["points"]
+        st = p(pts)
+        cols = np.arange(st.shape[1])
+        mass.append(float((st.sum(axis=0) * cols).sum() / st.sum()))
+    shift = mass[1] - mass[0]
+    assert 0.5 <= shift <= 1.1, (name, mass)
+
+
+def test_training_and_evaluation_run_end_to_end(tmp_path):
+    from robotics.perception.synthetic import synthetic_dataset
+    from robotics.perception.training import evaluate_fcn, train_fcn
+
+    ds = synthetic_dataset(40, seed=3)
+    ds.meta["scenario"][30:] = "held"
+    res = train_fcn(
+        ds,
+        tmp_path / "m.pt",
+        holdout="held",
+        epochs=2,
+        batch_size=8,
+        widths=(4, 4, 8, 8),
+        head=8,
+        progress=False,
+    )
+    assert res.model_path.is_file() and 1 <= res.best_epoch <= 2
+    assert len(res.history) == 2 and res.settings["holdout"] == "held"
+    _, _, info = load_model(res.model_path)
+    assert info["train"]["train_samples"] + info["train"]["val_samples"] == 30
+    r = evaluate_fcn(ds, res.model_path, scenario="held")
+    assert r["samples"] == 10 and 0.0 <= r["overall"]["iou"] <= 1.0
