@@ -124,11 +124,7 @@ class Kernel:
         self.ks = np.zeros(scheduler.K_SIZE, np.int64)
         self.buffers: dict[str, np.ndarray] = {}
         self.ring_len = 0
-        self.events = scheduler.Events(
-            np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64),
-            np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64),
-            np.zeros((0, 3)),
-        )
+        self.ev_int, self.ev_float = scheduler.new_event_buffers()
         self.register: Any = None
         self.args: tuple[Any, ...] | None = None
         self.structure_dirty = True
@@ -509,11 +505,10 @@ class Kernel:
         self.ks[scheduler.K_RING] = ring
         n_iaf = self.kinds[kinds.IAF_PSC_ALPHA].n
         n_parrot = self.kinds[kinds.PARROT_NEURON].n
-        for name, n, dtype in (("iaf_ex", n_iaf, np.float64), ("iaf_in", n_iaf, np.float64),
-                               ("iaf_cur", n_iaf, np.float64),
-                               ("parrot", n_parrot, np.int64)):
+        for name, shape, dtype in (("iaf", (ring, n_iaf, 3), np.float64),
+                                   ("parrot", (ring, n_parrot), np.int64)):
             old = self.buffers.get(name)
-            new = np.zeros((ring, n), dtype)
+            new = np.zeros(shape, dtype)
             if old is not None:
                 new[:, : old.shape[1]] = old
             self.buffers[name] = new
@@ -566,12 +561,8 @@ class Kernel:
         d = self._derived(kinds.IAF_PSC_ALPHA)
         c = iaf.cols
         iaf_arrays = scheduler.IafArrays(
-            iaf.gids, c["E_L"], c["I_e"], c["y3"], c["v_th_rel"], c["v_reset_rel"],
-            c["v_min_rel"], c["i_ex"], c["di_ex"], c["i_in"], c["di_in"], c["y0"],
-            c["refractory_steps_left"], d["p11_ex"], d["p21_ex"], d["p22_ex"], d["p31_ex"],
-            d["p32_ex"], d["p11_in"], d["p21_in"], d["p22_in"], d["p31_in"], d["p32_in"],
-            d["p30"], d["expm1_tau_m"], d["epsc_ex"], d["epsc_in"], d["refractory_counts"],
-            self.buffers["iaf_ex"], self.buffers["iaf_in"], self.buffers["iaf_cur"],
+            iaf.gids, iaf.packed, d["propagators"], c["refractory_steps_left"],
+            d["refractory_counts"], self.buffers["iaf"],
         )
         parrot = scheduler.ParrotArrays(k[kinds.PARROT_NEURON].gids, self.buffers["parrot"])
         pgk = k[kinds.POISSON_GENERATOR]
@@ -607,9 +598,9 @@ class Kernel:
         if any(impl.dirty for impl in self.kinds.values()):
             self._build_args()
         self.simulated = True
-        self.events = scheduler.run(
-            self.ks, self.rng_state, self.node_kind, self.node_local, *self.args, self.events,
-            n_steps,
+        scheduler.run(
+            self.ks, self.rng_state, self.node_kind, self.node_local, *self.args,
+            self.ev_int, self.ev_float, n_steps,
         )
         self._check_finite()
 
@@ -647,22 +638,31 @@ class Kernel:
                 )
 
     # ================================================================ recorder data
+    def _spike_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        n = int(self.ks[scheduler.K_N_SR])
+        ev = self.ev_int
+        return (ev[scheduler.EV_SR_REC][:n], ev[scheduler.EV_SR_SENDER][:n],
+                ev[scheduler.EV_SR_STAMP][:n])
+
+    def _sample_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        n = int(self.ks[scheduler.K_N_MM])
+        ev = self.ev_int
+        vals = self.ev_float[scheduler.EVF_MM_VALS][: n * scheduler.MM_VALUES_PER_ROW]
+        return (ev[scheduler.EV_MM_REC][:n], ev[scheduler.EV_MM_SENDER][:n],
+                ev[scheduler.EV_MM_STAMP][:n], vals.reshape(n, scheduler.MM_VALUES_PER_ROW))
+
     def recorder_events(self, kind: int, i: int) -> dict[str, np.ndarray]:
         """``events`` dict of recorder ``i`` (local index) of ``kind``."""
-        ev = self.events
         impl = self.kinds[kind]
         in_steps = bool(impl.cols["time_in_steps"][i])
         if kind == kinds.SPIKE_RECORDER:
-            n = int(self.ks[scheduler.K_N_SR])
-            mask = ev.sr_rec[:n] == i
-            senders = ev.sr_sender[:n][mask]
-            stamps = ev.sr_stamp[:n][mask]
-            return {"senders": senders, "times": self._times(stamps, in_steps)}
-        n = int(self.ks[scheduler.K_N_MM])
-        mask = (ev.mm_rec[:n] == i) & (ev.mm_stamp[:n] <= self.ks[scheduler.K_MM_VISIBLE])
-        senders = ev.mm_sender[:n][mask]
-        stamps = ev.mm_stamp[:n][mask]
-        vals = ev.mm_vals[:n][mask]
+            recs, senders, stamps = self._spike_rows()
+            mask = recs == i
+            return {"senders": senders[mask].copy(),
+                    "times": self._times(stamps[mask], in_steps)}
+        recs, senders, stamps, vals = self._sample_rows()
+        mask = (recs == i) & (stamps <= self.ks[scheduler.K_MM_VISIBLE])
+        senders, stamps, vals = senders[mask].copy(), stamps[mask], vals[mask]
         out: dict[str, np.ndarray] = {"senders": senders, "times": self._times(stamps, in_steps)}
         sender_kind = self.node_kind[senders] if len(senders) else np.zeros(0, np.int64)
         for name in impl.lists["record_from"][i]:
@@ -679,10 +679,8 @@ class Kernel:
         """Number of events recorder ``i`` holds."""
         if kind == kinds.SPIKE_RECORDER:
             return int(self.kinds[kind].cols["n_events"][i])
-        n = int(self.ks[scheduler.K_N_MM])
-        ev = self.events
-        return int(np.count_nonzero((ev.mm_rec[:n] == i)
-                                    & (ev.mm_stamp[:n] <= self.ks[scheduler.K_MM_VISIBLE])))
+        recs, _, stamps, _ = self._sample_rows()
+        return int(np.count_nonzero((recs == i) & (stamps <= self.ks[scheduler.K_MM_VISIBLE])))
 
     def _times(self, stamps: np.ndarray, in_steps: bool) -> np.ndarray:
         if in_steps:
@@ -691,22 +689,22 @@ class Kernel:
 
     def clear_events(self, kind: int, idx: np.ndarray) -> None:
         """Drop the recorded events of recorders ``idx`` (``n_events = 0``)."""
-        ev = self.events
         if kind == kinds.SPIKE_RECORDER:
-            n = int(self.ks[scheduler.K_N_SR])
-            keep = ~np.isin(ev.sr_rec[:n], idx)
+            recs, senders, stamps = self._spike_rows()
+            keep = ~np.isin(recs, idx)
             m = int(keep.sum())
-            for arr in (ev.sr_rec, ev.sr_sender, ev.sr_stamp):
-                arr[:m] = arr[:n][keep]
+            for col in (recs, senders, stamps):
+                col[:m] = col[keep]
             self.ks[scheduler.K_N_SR] = m
             self.kinds[kind].cols["n_events"][idx] = 0
         else:
-            n = int(self.ks[scheduler.K_N_MM])
-            visible = ev.mm_stamp[:n] <= self.ks[scheduler.K_MM_VISIBLE]
-            keep = ~(np.isin(ev.mm_rec[:n], idx) & visible)
+            recs, senders, stamps, vals = self._sample_rows()
+            visible = stamps <= self.ks[scheduler.K_MM_VISIBLE]
+            keep = ~(np.isin(recs, idx) & visible)
             m = int(keep.sum())
-            for arr in (ev.mm_rec, ev.mm_sender, ev.mm_stamp, ev.mm_vals):
-                arr[:m] = arr[:n][keep]
+            for col in (recs, senders, stamps):
+                col[:m] = col[keep]
+            vals[:m] = vals[keep]
             self.ks[scheduler.K_N_MM] = m
 
     def _write_ascii(self) -> None:

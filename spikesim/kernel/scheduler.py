@@ -28,6 +28,7 @@ from numba import njit
 from spikesim.kernel import kinds
 from spikesim.kernel.rng import poisson
 from spikesim.models import iaf_psc_alpha, parrot_neuron
+from spikesim.models.iaf_psc_alpha import BUF_CUR, BUF_EX, BUF_IN
 
 # indices into the int64 kernel-scalar array ``ks``
 K_STEP = 0
@@ -42,13 +43,7 @@ K_N_WR = 8
 K_SIZE = 9
 
 IafArrays = namedtuple(
-    "IafArrays",
-    [
-        "gid", "E_L", "I_e", "y3", "v_th_rel", "v_reset_rel", "v_min_rel", "i_ex", "di_ex",
-        "i_in", "di_in", "y0", "refractory_steps_left", "p11_ex", "p21_ex", "p22_ex",
-        "p31_ex", "p32_ex", "p11_in", "p21_in", "p22_in", "p31_in", "p32_in", "p30",
-        "expm1_tau_m", "epsc_ex", "epsc_in", "refractory_counts", "buf_ex", "buf_in", "buf_cur",
-    ],
+    "IafArrays", ["gid", "state", "propagators", "refractory_left", "refractory_counts", "buf"]
 )
 ParrotArrays = namedtuple("ParrotArrays", ["gid", "buf"])
 PoissonArrays = namedtuple("PoissonArrays", ["gid", "lam", "exp_neg_lam", "t_min", "t_max"])
@@ -63,31 +58,73 @@ MultimeterArrays = namedtuple(
 StaticConns = namedtuple("StaticConns", ["ptr", "tgt", "weight", "delay", "receptor"])
 RecorderLinks = namedtuple("RecorderLinks", ["ptr", "rec"])
 Register = namedtuple("Register", ["gid", "stamp", "mult"])
-Events = namedtuple(
-    "Events",
-    ["sr_rec", "sr_sender", "sr_stamp", "mm_rec", "mm_sender", "mm_stamp", "mm_vals"],
-)
+# Event buffers live in two numba typed Lists (int64 columns and float64 columns), so a
+# buffer can grow inside the compiled loop without loop-carried array variables (which cost
+# reference counting in every step). Rows: spike recorder (rec, sender, stamp); multimeter
+# (rec, sender, stamp) with 3 values per row in EVF_MM_VALS.
+EV_SR_REC = 0
+EV_SR_SENDER = 1
+EV_SR_STAMP = 2
+EV_MM_REC = 3
+EV_MM_SENDER = 4
+EV_MM_STAMP = 5
+N_EV_INT = 6
+EVF_MM_VALS = 0
+N_EV_FLOAT = 1
+MM_VALUES_PER_ROW = 3
+
+
+def new_event_buffers() -> tuple[Any, Any]:
+    """Empty event buffers (typed Lists of int64 and float64 arrays)."""
+    from numba import typed
+
+    ints = typed.List([np.zeros(1024, np.int64) for _ in range(N_EV_INT)])
+    floats = typed.List([np.zeros(1024 * MM_VALUES_PER_ROW, np.float64)
+                         for _ in range(N_EV_FLOAT)])
+    return ints, floats
 
 
 @njit(cache=True)
-def _grow1(arr: np.ndarray, need: int) -> np.ndarray:
-    if need <= arr.shape[0]:
-        return arr
-    out = np.empty(max(need, 2 * arr.shape[0], 1024), dtype=arr.dtype)
-    out[: arr.shape[0]] = arr
-    return out
+def _column(holder: Any, i: int, need: int) -> np.ndarray:
+    """Column ``i`` of an event holder with room for ``need`` entries (grown if needed)."""
+    arr = holder[i]
+    if need > arr.shape[0]:
+        out = np.empty(max(need, 2 * arr.shape[0]), dtype=arr.dtype)
+        out[: arr.shape[0]] = arr
+        holder[i] = out
+        arr = out
+    return arr
 
 
 @njit(cache=True)
-def _grow2(arr: np.ndarray, need: int) -> np.ndarray:
-    if need <= arr.shape[0]:
-        return arr
-    out = np.empty((max(need, 2 * arr.shape[0], 1024), arr.shape[1]), dtype=arr.dtype)
-    out[: arr.shape[0]] = arr
-    return out
+def record_spikes(ev_i: Any, n: int, rec: int, sender: int, stamp: int, m: int) -> int:
+    """Append ``m`` spike-recorder rows; return the new row count."""
+    need = n + m
+    recs = _column(ev_i, EV_SR_REC, need)
+    senders = _column(ev_i, EV_SR_SENDER, need)
+    stamps = _column(ev_i, EV_SR_STAMP, need)
+    for r in range(n, need):
+        recs[r] = rec
+        senders[r] = sender
+        stamps[r] = stamp
+    return need
 
 
 @njit(cache=True)
+def record_sample(ev_i: Any, ev_f: Any, n: int, rec: int, sender: int, stamp: int,
+                  values: np.ndarray) -> int:
+    """Append one multimeter row; return the new row count."""
+    need = n + 1
+    _column(ev_i, EV_MM_REC, need)[n] = rec
+    _column(ev_i, EV_MM_SENDER, need)[n] = sender
+    _column(ev_i, EV_MM_STAMP, need)[n] = stamp
+    vals = _column(ev_f, EVF_MM_VALS, need * MM_VALUES_PER_ROW)
+    for c in range(MM_VALUES_PER_ROW):
+        vals[n * MM_VALUES_PER_ROW + c] = values[c]
+    return need
+
+
+@njit(cache=True, inline="always")
 def _device_event(
     tgt_kind: int, li: int, slot: int, value: float, mult: int, receptor: int,
     iaf: Any, parrot: Any,
@@ -95,15 +132,15 @@ def _device_event(
     """Write a stimulator's spike event into a neuron's ring buffer."""
     if tgt_kind == kinds.IAF_PSC_ALPHA:
         if value > 0.0:
-            iaf.buf_ex[slot, li] += value
+            iaf.buf[slot, li, BUF_EX] += value
         else:
-            iaf.buf_in[slot, li] += value
+            iaf.buf[slot, li, BUF_IN] += value
     elif tgt_kind == kinds.PARROT_NEURON:
         if receptor == 0:
             parrot.buf[slot, li] += mult
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def deliver_register(
     ks: np.ndarray, node_kind: np.ndarray, node_local: np.ndarray, reg: Any, conns: Any,
     iaf: Any, parrot: Any,
@@ -125,11 +162,9 @@ def deliver_register(
             slot = (stamp + conns.delay[j] - 1) % ring
             if kind == kinds.IAF_PSC_ALPHA:
                 w = conns.weight[j]
+                channel = BUF_EX if w > 0.0 else BUF_IN
                 for _ in range(m):
-                    if w > 0.0:
-                        iaf.buf_ex[slot, li] += w
-                    else:
-                        iaf.buf_in[slot, li] += w
+                    iaf.buf[slot, li, channel] += w
             elif kind == kinds.PARROT_NEURON:
                 if conns.receptor[j] == 0:
                     parrot.buf[slot, li] += m
@@ -140,21 +175,19 @@ def deliver_register(
 def run(
     ks: np.ndarray, rng: np.ndarray, node_kind: np.ndarray, node_local: np.ndarray,
     iaf: Any, parrot: Any, pg: Any, sg: Any, dc: Any, sr: Any, mm: Any,
-    conns: Any, rec_links: Any, reg: Any, ev: Any, n_steps: int,
-) -> Any:
-    """Advance the network by ``n_steps`` steps from ``ks[K_STEP]``; return the event buffers."""
+    conns: Any, rec_links: Any, reg: Any, ev_i: Any, ev_f: Any, n_steps: int,
+) -> None:
+    """Advance the network by ``n_steps`` steps from ``ks[K_STEP]``."""
     md = ks[K_MIN_DELAY]
     ring = ks[K_RING]
     step = ks[K_STEP]
     end = step + n_steps
-    n_iaf = iaf.y3.shape[0]
+    n_iaf = iaf.state.shape[0]
     n_parrot = parrot.buf.shape[1]
     spiked = np.empty(max(n_iaf, n_parrot, 1), dtype=np.int64)
     spiked_mult = np.empty(max(n_parrot, 1), dtype=np.int64)
     values = np.zeros(3)
 
-    sr_rec, sr_sender, sr_stamp = ev.sr_rec, ev.sr_sender, ev.sr_stamp
-    mm_rec, mm_sender, mm_stamp, mm_vals = ev.mm_rec, ev.mm_sender, ev.mm_stamp, ev.mm_vals
     n_sr = ks[K_N_SR]
     n_mm = ks[K_N_MM]
 
@@ -181,15 +214,7 @@ def run(
                 if kind == kinds.SPIKE_RECORDER:
                     rec = node_local[t]
                     if sr.t_min[rec] < stamp <= sr.t_max[rec]:
-                        need = n_sr + k
-                        sr_rec = _grow1(sr_rec, need)
-                        sr_sender = _grow1(sr_sender, need)
-                        sr_stamp = _grow1(sr_stamp, need)
-                        for _ in range(k):
-                            sr_rec[n_sr] = rec
-                            sr_sender[n_sr] = src
-                            sr_stamp[n_sr] = stamp
-                            n_sr += 1
+                        n_sr = record_spikes(ev_i, n_sr, rec, src, stamp, k)
                         sr.n_events[rec] += k
                 else:
                     _device_event(kind, node_local[t], (stamp + conns.delay[j] - 1) % ring,
@@ -211,15 +236,7 @@ def run(
                         if kind == kinds.SPIKE_RECORDER:
                             rec = node_local[t]
                             if sr.t_min[rec] < stamp <= sr.t_max[rec] and m > 0:
-                                need = n_sr + m
-                                sr_rec = _grow1(sr_rec, need)
-                                sr_sender = _grow1(sr_sender, need)
-                                sr_stamp = _grow1(sr_stamp, need)
-                                for _ in range(m):
-                                    sr_rec[n_sr] = rec
-                                    sr_sender[n_sr] = src
-                                    sr_stamp[n_sr] = stamp
-                                    n_sr += 1
+                                n_sr = record_spikes(ev_i, n_sr, rec, src, stamp, m)
                                 sr.n_events[rec] += m
                         elif m > 0:
                             _device_event(kind, node_local[t],
@@ -237,13 +254,14 @@ def run(
             for j in range(conns.ptr[src], conns.ptr[src + 1]):
                 t = conns.tgt[j]
                 if node_kind[t] == kinds.IAF_PSC_ALPHA:
-                    iaf.buf_cur[(stamp + conns.delay[j] - 1) % ring, node_local[t]] += (
+                    iaf.buf[(stamp + conns.delay[j] - 1) % ring, node_local[t], BUF_CUR] += (
                         conns.weight[j] * dc.amplitude[g]
                     )
 
         # ---- neurons
-        n_spiked = iaf_psc_alpha.update(iaf, slot, spiked)
-        for s in range(n_spiked + 0):
+        n_spiked = iaf_psc_alpha.update(iaf.state, iaf.propagators, iaf.refractory_left,
+                                        iaf.refractory_counts, iaf.buf, slot, spiked)
+        for s in range(n_spiked):
             gid = iaf.gid[spiked[s]]
             r = ks[K_N_REG]
             reg.gid[r] = gid
@@ -253,14 +271,7 @@ def run(
             for q in range(rec_links.ptr[gid], rec_links.ptr[gid + 1]):
                 rec = rec_links.rec[q]
                 if sr.t_min[rec] < stamp <= sr.t_max[rec]:
-                    need = n_sr + 1
-                    sr_rec = _grow1(sr_rec, need)
-                    sr_sender = _grow1(sr_sender, need)
-                    sr_stamp = _grow1(sr_stamp, need)
-                    sr_rec[n_sr] = rec
-                    sr_sender[n_sr] = gid
-                    sr_stamp[n_sr] = stamp
-                    n_sr += 1
+                    n_sr = record_spikes(ev_i, n_sr, rec, gid, stamp, 1)
                     sr.n_events[rec] += 1
         n_spiked = parrot_neuron.update(parrot, slot, spiked, spiked_mult)
         for s in range(n_spiked):
@@ -274,15 +285,7 @@ def run(
             for q in range(rec_links.ptr[gid], rec_links.ptr[gid + 1]):
                 rec = rec_links.rec[q]
                 if sr.t_min[rec] < stamp <= sr.t_max[rec]:
-                    need = n_sr + m
-                    sr_rec = _grow1(sr_rec, need)
-                    sr_sender = _grow1(sr_sender, need)
-                    sr_stamp = _grow1(sr_stamp, need)
-                    for _ in range(m):
-                        sr_rec[n_sr] = rec
-                        sr_sender[n_sr] = gid
-                        sr_stamp[n_sr] = stamp
-                        n_sr += 1
+                    n_sr = record_spikes(ev_i, n_sr, rec, gid, stamp, m)
                     sr.n_events[rec] += m
 
         # ---- multimeters: state at the end of this step, stamp step+1
@@ -296,25 +299,14 @@ def run(
                 kind = node_kind[t]
                 li = node_local[t]
                 if kind == kinds.IAF_PSC_ALPHA:
-                    iaf_psc_alpha.sample(iaf, li, values)
+                    iaf_psc_alpha.sample(iaf.state, li, values)
                 elif kind == kinds.DC_GENERATOR:
                     values[0] = dc.I[li]
                     values[1] = 0.0
                     values[2] = 0.0
                 else:
                     continue
-                need = n_mm + 1
-                mm_rec = _grow1(mm_rec, need)
-                mm_sender = _grow1(mm_sender, need)
-                mm_stamp = _grow1(mm_stamp, need)
-                mm_vals = _grow2(mm_vals, need)
-                mm_rec[n_mm] = g
-                mm_sender[n_mm] = t
-                mm_stamp[n_mm] = stamp
-                mm_vals[n_mm, 0] = values[0]
-                mm_vals[n_mm, 1] = values[1]
-                mm_vals[n_mm, 2] = values[2]
-                n_mm += 1
+                n_mm = record_sample(ev_i, ev_f, n_mm, g, t, stamp, values)
 
         step += 1
         if step % md == 0:
@@ -323,4 +315,3 @@ def run(
     ks[K_STEP] = step
     ks[K_N_SR] = n_sr
     ks[K_N_MM] = n_mm
-    return Events(sr_rec, sr_sender, sr_stamp, mm_rec, mm_sender, mm_stamp, mm_vals)

@@ -36,6 +36,9 @@ class NodeKind:
     internal: ClassVar[dict[str, tuple[Any, Any]]] = {}
     #: user keys stored in translated form by the subclass (no column of their own)
     translated: ClassVar[frozenset[str]] = frozenset()
+    #: float64 columns kept side by side in one (n, k) matrix ``self.packed`` (row = node),
+    #: so the kernel touches one array; ``cols[name]`` are strided views into it
+    packed_columns: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self) -> None:
         self.n = 0
@@ -52,7 +55,20 @@ class NodeKind:
                 self.lists[name] = []
         for name, (dtype, _) in self.internal.items():
             self.cols[name] = np.zeros(0, dtype=dtype)
+        self.packed = np.zeros((0, len(self.packed_columns)))
+        self._repack()
         self.dirty = True
+
+    def _repack(self) -> None:
+        """Copy the packed columns into a fresh matrix and point ``cols`` at its columns."""
+        if not self.packed_columns:
+            return
+        n = len(self.cols[self.packed_columns[0]])
+        packed = np.empty((n, len(self.packed_columns)))
+        for j, name in enumerate(self.packed_columns):
+            packed[:, j] = self.cols[name]
+            self.cols[name] = packed[:, j]
+        self.packed = packed
 
     # ------------------------------------------------------------------ validation
     def unknown_key_error(self, key: str, model: str) -> UnknownParameter:
@@ -135,6 +151,7 @@ class NodeKind:
                 continue
             lst.extend(self.params[name].convert(model, name, self.params[name].default)
                        for _ in range(n))
+        self._repack()
         self.gids = np.concatenate([self.gids, np.asarray(gids, dtype=np.int64)])
         self.model_names.extend([model] * n)
         self.n += n
@@ -149,6 +166,7 @@ class NodeKind:
         """Drop nodes from local index ``n`` on (undo of a failed create)."""
         for name in self.cols:
             self.cols[name] = self.cols[name][:n]
+        self._repack()
         for name in self.lists:
             del self.lists[name][n:]
         self.gids = self.gids[:n]

@@ -97,6 +97,10 @@ class IafPscAlpha(NodeKind):
     params: ClassVar[dict[str, Param]] = PARAMS
     recordables = ("V_m", "I_syn_ex", "I_syn_in")
     translated = frozenset((*_RELATIVE, "I_syn_ex", "I_syn_in"))
+    packed_columns = (
+        "y3", "i_ex", "di_ex", "i_in", "di_in", "y0", "v_th_rel", "v_reset_rel", "v_min_rel",
+        "I_e", "E_L",
+    )
     internal: ClassVar[dict[str, tuple[Any, Any]]] = {
         "y3": (np.float64, 0.0),
         "v_th_rel": (np.float64, 15.0),
@@ -146,69 +150,85 @@ class IafPscAlpha(NodeKind):
         return super().read(idx, key)
 
     def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
-        """NEST's ``pre_run_hook``: propagators and refractory step counts for step ``h``."""
+        """NEST's ``pre_run_hook``: propagators (one row per neuron) and refractory steps."""
         c = self.cols
         tau_m, c_m = c["tau_m"], c["C_m"]
-        p11e, p21e, p22e, p31e, p32e = propagators(tau_m, c["tau_syn_ex"], c_m, h)
-        p11i, p21i, p22i, p31i, p32i = propagators(tau_m, c["tau_syn_in"], c_m, h)
+        ex = propagators(tau_m, c["tau_syn_ex"], c_m, h)
+        inh = propagators(tau_m, c["tau_syn_in"], c_m, h)
+        columns = [
+            *ex, *inh,
+            -tau_m / c_m * np.expm1(-h / tau_m),
+            np.expm1(-h / tau_m),
+            math.e / c["tau_syn_ex"],
+            math.e / c["tau_syn_in"],
+        ]
         return {
-            "p11_ex": p11e, "p21_ex": p21e, "p22_ex": p22e, "p31_ex": p31e, "p32_ex": p32e,
-            "p11_in": p11i, "p21_in": p21i, "p22_in": p22i, "p31_in": p31i, "p32_in": p32i,
-            "p30": -tau_m / c_m * np.expm1(-h / tau_m),
-            "expm1_tau_m": np.expm1(-h / tau_m),
-            "epsc_ex": math.e / c["tau_syn_ex"],
-            "epsc_in": math.e / c["tau_syn_in"],
+            "propagators": np.ascontiguousarray(np.stack(columns, axis=1).reshape(self.n, 14)),
             "refractory_counts": np.array(
                 [grid.duration_steps(float(t)) for t in c["t_ref"]], dtype=np.int64
             ),
         }
 
 
+# column indices of the packed state matrix (IafPscAlpha.packed_columns) ...
+Y3, I_EX, DI_EX, I_IN, DI_IN, Y0, V_TH, V_RESET, V_MIN, I_E, E_L = range(11)
+# ... of the propagator matrix (IafPscAlpha.derive) ...
+P11_EX, P21_EX, P22_EX, P31_EX, P32_EX = range(5)
+P11_IN, P21_IN, P22_IN, P31_IN, P32_IN = range(5, 10)
+P30, EXPM1_TAU_M, EPSC_EX, EPSC_IN = range(10, 14)
+# ... and of the input ring buffer (ring, n, 3)
+BUF_EX, BUF_IN, BUF_CUR = range(3)
+
+
 @njit(cache=True)
-def update(a: Any, slot: int, spiked: np.ndarray) -> int:
+def update(
+    s: np.ndarray, p: np.ndarray, refractory_left: np.ndarray, refractory_counts: np.ndarray,
+    buf: np.ndarray, slot: int, spiked: np.ndarray,
+) -> int:
     """Advance every ``iaf_psc_alpha`` by one step reading ring-buffer ``slot``.
 
-    ``a`` is the kernel's IafArrays tuple. Writes the local indices of the neurons that
-    spiked into ``spiked`` and returns their number. Order of operations as NEST §2.5.
+    ``s`` is the packed state (n, 11), ``p`` the propagators (n, 14), ``buf`` the input ring
+    buffer (ring, n, 3). Writes the local indices of the neurons that spiked into
+    ``spiked`` and returns their number. Order of operations as NEST (spec §2.5).
     """
     n_spiked = 0
-    for i in range(a.y3.shape[0]):
-        if a.refractory_steps_left[i] == 0:
+    for i in range(s.shape[0]):
+        if refractory_left[i] == 0:
             y3 = (
-                a.p30[i] * (a.y0[i] + a.I_e[i])
-                + a.p31_ex[i] * a.di_ex[i]
-                + a.p32_ex[i] * a.i_ex[i]
-                + a.p31_in[i] * a.di_in[i]
-                + a.p32_in[i] * a.i_in[i]
-                + a.expm1_tau_m[i] * a.y3[i]
-                + a.y3[i]
+                p[i, P30] * (s[i, Y0] + s[i, I_E])
+                + p[i, P31_EX] * s[i, DI_EX]
+                + p[i, P32_EX] * s[i, I_EX]
+                + p[i, P31_IN] * s[i, DI_IN]
+                + p[i, P32_IN] * s[i, I_IN]
+                + p[i, EXPM1_TAU_M] * s[i, Y3]
+                + s[i, Y3]
             )
-            if y3 < a.v_min_rel[i]:
-                y3 = a.v_min_rel[i]
-            a.y3[i] = y3
+            if y3 < s[i, V_MIN]:
+                y3 = s[i, V_MIN]
+            s[i, Y3] = y3
         else:
-            a.refractory_steps_left[i] -= 1
-        a.i_ex[i] = a.p21_ex[i] * a.di_ex[i] + a.p22_ex[i] * a.i_ex[i]
-        a.di_ex[i] = a.p11_ex[i] * a.di_ex[i]
-        a.di_ex[i] += a.epsc_ex[i] * a.buf_ex[slot, i]
-        a.i_in[i] = a.p21_in[i] * a.di_in[i] + a.p22_in[i] * a.i_in[i]
-        a.di_in[i] = a.p11_in[i] * a.di_in[i]
-        a.di_in[i] += a.epsc_in[i] * a.buf_in[slot, i]
-        if a.y3[i] >= a.v_th_rel[i]:
-            a.refractory_steps_left[i] = a.refractory_counts[i]
-            a.y3[i] = a.v_reset_rel[i]
+            refractory_left[i] -= 1
+        s[i, I_EX] = p[i, P21_EX] * s[i, DI_EX] + p[i, P22_EX] * s[i, I_EX]
+        s[i, DI_EX] = p[i, P11_EX] * s[i, DI_EX]
+        s[i, DI_EX] += p[i, EPSC_EX] * buf[slot, i, BUF_EX]
+        s[i, I_IN] = p[i, P21_IN] * s[i, DI_IN] + p[i, P22_IN] * s[i, I_IN]
+        s[i, DI_IN] = p[i, P11_IN] * s[i, DI_IN]
+        s[i, DI_IN] += p[i, EPSC_IN] * buf[slot, i, BUF_IN]
+        if s[i, Y3] >= s[i, V_TH]:
+            refractory_left[i] = refractory_counts[i]
+            s[i, Y3] = s[i, V_RESET]
             spiked[n_spiked] = i
             n_spiked += 1
-        a.y0[i] = a.buf_cur[slot, i]
-        a.buf_ex[slot, i] = 0.0
-        a.buf_in[slot, i] = 0.0
-        a.buf_cur[slot, i] = 0.0
+        s[i, Y0] = buf[slot, i, BUF_CUR]
+        buf[slot, i, BUF_EX] = 0.0
+        buf[slot, i, BUF_IN] = 0.0
+        buf[slot, i, BUF_CUR] = 0.0
     return n_spiked
 
 
 @njit(cache=True)
-def sample(a: Any, i: int, out: np.ndarray) -> None:
+def sample(s: np.ndarray, i: int, out: np.ndarray) -> None:
     """Write V_m, I_syn_ex, I_syn_in of neuron ``i`` into ``out[0:3]``."""
-    out[0] = a.y3[i] + a.E_L[i]
-    out[1] = a.i_ex[i]
-    out[2] = a.i_in[i]
+    out[0] = s[i, Y3] + s[i, E_L]
+    out[1] = s[i, I_EX]
+    out[2] = s[i, I_IN]

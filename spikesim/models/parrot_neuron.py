@@ -34,7 +34,7 @@ class ParrotNeuron(NodeKind):
         return {}
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def update(a: Any, slot: int, spiked: np.ndarray, multiplicity: np.ndarray) -> int:
     """Emit the spikes that arrive in ring-buffer ``slot``; return how many parrots fired."""
     n_spiked = 0
