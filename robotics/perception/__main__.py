@@ -4,10 +4,10 @@ Examples
 --------
 Generate a data set, train, evaluate on the held-out scenario::
 
-    python -m robotics.perception dataset --out out/perception/dataset-v1 --seed 0
-    python -m robotics.perception train --data out/perception/dataset-v1 \\
+    python -m robotics.perception dataset --out out/perception/dataset-v2 --seed 0
+    python -m robotics.perception train --data out/perception/dataset-v2 \\
         --out out/perception/fcn8s_80x40.pt
-    python -m robotics.perception evaluate --data out/perception/dataset-v1 \\
+    python -m robotics.perception evaluate --data out/perception/dataset-v2 \\
         --model out/perception/fcn8s_80x40.pt --scenario scenario3
 
 or all three in one go, writing the model the package loads by default::
@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-DEFAULT_DATA = Path("out/perception/dataset-v1")
+DEFAULT_DATA = Path("out/perception/dataset-v2")
 
 
 def _add_dataset_args(p: argparse.ArgumentParser) -> None:
@@ -106,7 +106,9 @@ def _evaluate(ds: Any, model: Path | None, scenario: str | None) -> dict[str, An
     print(
         f"{r['scenario'] or 'all'} ({r['samples']} images): IoU {o['iou']:.4f}, pixel accuracy "
         f"{o['pixel_accuracy']:.4f}; near returns IoU {n['iou']:.4f}, accuracy "
-        f"{n['pixel_accuracy']:.4f}; lower half IoU {lo['iou']:.4f}"
+        f"{n['pixel_accuracy']:.4f}; lower half IoU {lo['iou']:.4f}; Grid edge error "
+        f"(lower half) {r['grid_edge_error_lower_half']['mean_px']:.2f} px mean, "
+        f"{r['grid_edge_error_lower_half']['p95_px']:.1f} px p95"
     )
     return r
 

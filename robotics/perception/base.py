@@ -234,11 +234,20 @@ class Perception(ABC):
     mount_height : float
         LiDAR height above the ground (m); z bands defined for the 0.30 m mount are shifted
         by ``mount_height - 0.30`` so a low mount sees the same bands above the ground.
+    state_low, state_high : float
+        Bounds of every state cell, for observation spaces.
     """
 
     name: ClassVar[str] = "perception"
     state_shape: tuple[int, int]
     mount_height: float = REFERENCE_MOUNT_HEIGHT
+    #: Lower bound of every state cell (the envs build their observation space from it).
+    state_low: float = 0.0
+
+    @property
+    def state_high(self) -> float:
+        """Upper bound of every state cell (``inf`` unless a subclass knows better)."""
+        return float("inf")
 
     def __call__(self, points: ArrayLike) -> NDArray[np.float32]:
         """Return the state grid for ``points``.

@@ -12,8 +12,9 @@ lane of the driving direction.
 On disk (``<out>/``)::
 
     manifest.json   format, version, seed, generator settings, per-scenario counts, timing
-    data.npz        images uint8 (N, 2, H, W) (height 0..255, has-a-return 0/1),
-                    masks uint8 (N, H, W) (1 = drivable), and per-sample metadata arrays
+    data.npz        images uint8 (N, 2, H, W): height 0..255 and has-a-return 0 or 255
+                    (training divides both by 255, matching the run-time [0, 1] image);
+                    masks uint8 (N, H, W) (1 = drivable); per-sample metadata arrays
     png/            (optional) image/mask pairs as PNG for looking at
 
 Everything is drawn from one ``numpy.random.Generator`` seeded by ``seed``: the same settings
@@ -49,7 +50,7 @@ __all__ = [
 ]
 
 DATASET_FORMAT = "spikesim-perception-dataset"
-DATASET_VERSION = 1
+DATASET_VERSION = 2  # 2: the has-a-return channel is stored as 0/255 like the height
 _META_KEYS = (
     "scenario",
     "direction",
@@ -252,7 +253,7 @@ def _write(ds: PerceptionDataset, out: Path, png: bool) -> None:
         pdir.mkdir(exist_ok=True)
         for i in range(len(ds)):
             Image.fromarray(ds.images[i, 0]).save(pdir / f"{i:05d}_height.png")
-            Image.fromarray(ds.images[i, 1] * 255).save(pdir / f"{i:05d}_hit.png")
+            Image.fromarray(ds.images[i, 1]).save(pdir / f"{i:05d}_hit.png")
             Image.fromarray(ds.masks[i] * 255).save(pdir / f"{i:05d}_mask.png")
 
 
@@ -361,7 +362,7 @@ def generate_dataset(
                 pts = crop(pts)
                 img = birdseye_image(pts, bev)
                 images[i, 0] = to_uint8(img[0])
-                images[i, 1] = img[1].astype(np.uint8)
+                images[i, 1] = to_uint8(img[1])
                 origin, _ = sc.sensor_pose(pose["x"], pose["y"], pose["yaw"])
                 masks[i] = mask_for_pose(
                     track, float(origin[0]), float(origin[1]), pose["yaw"], pose["direction"], bev
@@ -394,7 +395,7 @@ def generate_dataset(
         "mounts": {s: DEFAULT_MOUNTS.get(s, "top") for s in cfg.samples_per_scenario},
         "mask_rule": "pixel centre within half a lane width of the lane centre "
         "(robotics.tracks.Track.in_drivable_area)",
-        "image_channels": ["height: max z clipped to z_range, 0..255", "has a return: 0/1"],
+        "image_channels": ["height: max z clipped to z_range, 0..255", "has a return: 0 or 255"],
         "drivable_fraction": float(masks.mean()),
         "seconds": round(seconds, 2),
     }

@@ -61,7 +61,7 @@ def grid_edges(mask: NDArray[np.generic]) -> NDArray[np.float32]:
 
 
 def laplacian_edges(
-    mask: NDArray[np.generic], sigma: float = 1.0, threshold: float = 0.05
+    mask: NDArray[np.generic], sigma: float = 1.0, threshold: float = 0.15
 ) -> NDArray[np.float32]:
     """Blur, Laplacian, absolute value and threshold of a mask.
 
@@ -71,9 +71,10 @@ def laplacian_edges(
         Drivable area as 0/1 (or a probability in ``[0, 1]``).
     sigma : float, default 1.0
         Gaussian blur standard deviation (pixels); 0 disables the blur.
-    threshold : float, default 0.05
+    threshold : float, default 0.15
         Edge where ``|Laplacian| > threshold`` (mask units per pixel²). For a blurred step
-        with ``sigma = 1`` the peak is about 0.24.
+        with ``sigma = 1`` the peak is about 0.24, one pixel either side of the border, so
+        the default marks about one pixel on each side (a 2 px wide edge).
 
     Returns
     -------
@@ -97,7 +98,7 @@ def extract_edges(
     method: Literal["grid", "laplacian"] = "grid",
     *,
     sigma: float = 1.0,
-    threshold: float = 0.05,
+    threshold: float = 0.15,
 ) -> NDArray[np.float32]:
     """Dispatch to :func:`grid_edges` or :func:`laplacian_edges` by name.
 

@@ -101,6 +101,11 @@ class FCN8s(nn.Module):
         Channels of the convolutional "fc6/fc7" head at 1/16.
     dropout : float, default 0.1
         Dropout in the head during training.
+    coords : bool, default True
+        Append two constant coordinate planes (row: 0 far .. 1 near; column: -1 left .. 1
+        right) to the input inside the network ("CoordConv"), so that it can tell the blind
+        band in front of the robot from the rest of the image and extrapolate the lane into
+        it. The input stays the two-channel bird's-eye image.
 
     Notes
     -----
@@ -113,6 +118,7 @@ class FCN8s(nn.Module):
         widths: tuple[int, int, int, int] = (16, 32, 48, 64),
         head: int = 128,
         dropout: float = 0.1,
+        coords: bool = True,
     ) -> None:
         super().__init__()
         if len(widths) != 4 or min(widths) < 1 or head < 1 or in_channels < 1:
@@ -126,8 +132,10 @@ class FCN8s(nn.Module):
             "widths": [w1, w2, w3, w4],
             "head": int(head),
             "dropout": float(dropout),
+            "coords": bool(coords),
         }
-        self.block1 = _block(in_channels, w1)  # 1/2
+        self.coords = bool(coords)
+        self.block1 = _block(in_channels + (2 if coords else 0), w1)  # 1/2
         self.block2 = _block(w1, w2)  # 1/4
         self.block3 = _block(w2, w3)  # 1/8
         self.block4 = _block(w3, w4)  # 1/16
@@ -151,6 +159,12 @@ class FCN8s(nn.Module):
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         """Return per-pixel logits of shape ``(B, 1, H, W)``."""
         h, w = x.shape[-2:]
+        if self.coords:
+            b = x.shape[0]
+            rows = torch.linspace(0.0, 1.0, h, dtype=x.dtype, device=x.device)
+            cols = torch.linspace(-1.0, 1.0, w, dtype=x.dtype, device=x.device)
+            grid = torch.stack(torch.meshgrid(rows, cols, indexing="ij"))
+            x = torch.cat([x, grid.expand(b, 2, h, w)], dim=1)
         ph = (-h) % _STRIDE
         pw = (-w) % _STRIDE
         if ph or pw:
@@ -276,6 +290,7 @@ def load_model(path: Path | str | None = None) -> tuple[FCN8s, BirdsEyeConfig, d
             widths=tuple(arch["widths"]),  # type: ignore[arg-type]
             head=int(arch["head"]),
             dropout=float(arch.get("dropout", 0.0)),
+            coords=bool(arch.get("coords", False)),
         )
         birdseye = BirdsEyeConfig.from_dict(blob["birdseye"])
     except (KeyError, TypeError, ValueError) as exc:

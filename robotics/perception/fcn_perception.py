@@ -45,7 +45,7 @@ class FCNPerception(Perception):
         Share of the image rows, from the robot outwards, that feed the state.
     laplacian_sigma : float, default 1.0
         Blur of the Laplacian method (pixels).
-    laplacian_threshold : float, default 0.05
+    laplacian_threshold : float, default 0.15
         Threshold of the Laplacian method.
     mount_height : float, default 0.30
         LiDAR height above the ground (m); the image's height band is shifted with it.
@@ -73,7 +73,7 @@ class FCNPerception(Perception):
         mask_threshold: float = 0.5,
         lower_fraction: float = 0.5,
         laplacian_sigma: float = 1.0,
-        laplacian_threshold: float = 0.05,
+        laplacian_threshold: float = 0.15,
         mount_height: float = REFERENCE_MOUNT_HEIGHT,
     ) -> None:
         from robotics.perception.fcn import load_model
@@ -99,6 +99,13 @@ class FCNPerception(Perception):
         self.laplacian_threshold = float(laplacian_threshold)
         self.mount_height = check_mount_height(mount_height)
         self.model, self.birdseye, self.model_info = load_model(model_path)
+
+    @property
+    def state_high(self) -> float:
+        """Largest possible cell value: the number of image pixels a state cell covers."""
+        h, w = self.birdseye.shape
+        rows = max(1, round(h * self.lower_fraction))
+        return (rows / self.state_shape[0]) * (w / self.state_shape[1])
 
     def process(self, points: ArrayLike) -> PerceptionResult:
         """Run the whole chain on one point cloud.

@@ -8,7 +8,6 @@ from typing import Any
 
 import numpy as np
 
-from robotics.perception.base import REFERENCE_MOUNT_HEIGHT
 from robotics.perception.dataset import DEFAULT_MOUNTS, mask_for_pose
 from robotics.perception.plots import plot_perception_figure
 from robotics.perception.registry import make_perception
@@ -111,7 +110,7 @@ def figure_for_pose(
         direction=direction,
         fov_deg=fov_deg,
     )
-    mh = scan["mount_height"] if scan["mount_height"] != REFERENCE_MOUNT_HEIGHT else 0.30
+    mh = float(scan["mount_height"])
     percs = {
         "height_band": make_perception("height_band", state_shape=(4, 4), mount_height=mh),
         "grid_gradient": make_perception("grid_gradient", state_shape=(4, 8), mount_height=mh),

@@ -107,6 +107,13 @@ class GridGradientPerception(Perception):
         self.threshold = thr
         self.mount_height = check_mount_height(mount_height)
 
+    @property
+    def state_high(self) -> float:
+        """Largest possible cell value: the number of fine cells a state cell covers."""
+        return (self.fine_shape[0] / self.state_shape[0]) * (
+            self.fine_shape[1] / self.state_shape[1]
+        )
+
     def process(self, points: ArrayLike) -> PerceptionResult:
         """Compute the height spread, the edge cells and the pooled state.
 

@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
-__all__ = ["near_returns_mask", "segmentation_metrics"]
+__all__ = ["grid_edge_error", "near_returns_mask", "segmentation_metrics"]
 
 
 def near_returns_mask(hit: NDArray[np.generic], radius: int = 1) -> NDArray[np.bool_]:
@@ -83,4 +83,43 @@ def segmentation_metrics(
         "pixel_accuracy": float(acc),
         "mean_image_iou": mean_iou,
         "pixels": int(v.sum()),
+    }
+
+
+def grid_edge_error(
+    pred: NDArray[np.generic], truth: NDArray[np.generic], lower_fraction: float = 0.5
+) -> dict[str, float]:
+    """Column error of the Grid edges (first / last drivable pixel per row) in the lower rows.
+
+    This is the error that reaches the ``fcn_grid`` state.
+
+    Parameters
+    ----------
+    pred, truth : ndarray, shape (N, H, W)
+        Predicted and true masks (nonzero = drivable).
+    lower_fraction : float, default 0.5
+        Share of the rows, from the bottom, that are scored.
+
+    Returns
+    -------
+    dict
+        ``"mean_px"`` and ``"p95_px"``: mean and 95th percentile of ``|column error|`` over
+        both edges of every row where both masks have a drivable pixel; ``"missed_rows"``:
+        share of scored rows where exactly one of the two has none.
+    """
+    p = np.asarray(pred) > 0
+    t = np.asarray(truth) > 0
+    _, h, w = p.shape
+    lo = h - max(1, round(h * lower_fraction))
+    p, t = p[:, lo:], t[:, lo:]
+    pa, ta = p.any(axis=2), t.any(axis=2)
+    both = pa & ta
+    first_p, first_t = p.argmax(axis=2), t.argmax(axis=2)
+    last_p = w - 1 - p[:, :, ::-1].argmax(axis=2)
+    last_t = w - 1 - t[:, :, ::-1].argmax(axis=2)
+    err = np.concatenate([np.abs(first_p - first_t)[both], np.abs(last_p - last_t)[both]])
+    return {
+        "mean_px": float(err.mean()) if err.size else 0.0,
+        "p95_px": float(np.percentile(err, 95)) if err.size else 0.0,
+        "missed_rows": float((pa ^ ta).mean()),
     }

@@ -155,7 +155,7 @@ def synthetic_dataset(
         pts = pts[rng.random(len(pts)) >= dropout]
         img = birdseye_image(pts, cfg)
         images[i, 0] = to_uint8(img[0])
-        images[i, 1] = img[1].astype(np.uint8)
+        images[i, 1] = to_uint8(img[1])
         masks[i] = straight_lane_mask(lateral[i], heading[i], width[i], pixel_size).astype(np.uint8)
     meta = {
         "scenario": np.array([scenario] * n),

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from robotics.perception.dataset import PerceptionDataset
 from robotics.perception.errors import PerceptionConfigError
-from robotics.perception.metrics import near_returns_mask, segmentation_metrics
+from robotics.perception.metrics import grid_edge_error, near_returns_mask, segmentation_metrics
 
 __all__ = ["TrainResult", "evaluate_fcn", "train_fcn"]
 
@@ -277,7 +277,9 @@ def evaluate_fcn(
     -------
     dict
         ``"overall"``, ``"near_returns"``, ``"lower_half"`` (each from
-        :func:`~robotics.perception.metrics.segmentation_metrics`), per-FOV breakdowns
+        :func:`~robotics.perception.metrics.segmentation_metrics`),
+        ``"grid_edge_error_lower_half"`` (:func:`~robotics.perception.metrics.grid_edge_error`,
+        pixels), per-FOV breakdowns
         ``"fov_15"`` / ``"fov_30"`` (overall IoU), ``"samples"``, ``"scenario"``, ``"model"``.
 
     Raises
@@ -319,6 +321,7 @@ def evaluate_fcn(
         "near_returns": segmentation_metrics(pred, truth, near),
         "lower_half": segmentation_metrics(pred, truth, lower),
         "near_radius_px": near_radius,
+        "grid_edge_error_lower_half": grid_edge_error(pred, truth),
     }
     fov = dataset.meta.get("fov_deg")
     if fov is not None:

@@ -241,3 +241,19 @@ def test_registry_names_hints_and_duplicates():
     with pytest.raises(PerceptionConfigError, match="already registered"):
         register_perception("height_band", HeightBandPerception)
     assert make_perception("height_band", state_shape=(4, 6)).state_shape == (4, 6)
+
+
+def test_state_bounds_for_observation_spaces():
+    g = GridGradientPerception(state_shape=(4, 8))
+    assert g.state_low == 0.0 and g.state_high == pytest.approx(12.5)  # 40×10 fine / 4×8
+    edges_everywhere = np.ones((40, 10), np.float32)
+    assert pool_sum(edges_everywhere, g.state_shape).max() == pytest.approx(g.state_high)
+    assert HeightBandPerception().state_high == np.inf
+
+
+def test_env_registry_finds_these_perceptions():
+    envp = pytest.importorskip("robotics.perceptions")
+    ctx = envp.PerceptionContext(sensor_height=0.12)
+    p = envp.make_perception("grid_gradient", ctx, state_shape=(4, 4))
+    assert isinstance(p, GridGradientPerception) and p.mount_height == 0.12
+    assert {"grid_gradient", "fcn_grid", "fcn_laplacian"} <= set(envp.perception_names())

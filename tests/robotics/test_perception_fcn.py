@@ -158,6 +158,25 @@ def test_generator_masks_match_the_scanned_curbs(heldout):
     assert (curb & near_border).sum() / curb.sum() > 0.95
 
 
+def test_stored_images_match_the_run_time_image():
+    """Data set encoding (uint8, both channels 0..255) / 255 == what the perception feeds the
+    network at run time, so the shipped model sees the same inputs it was trained on."""
+    from robotics.perception.birdseye import birdseye_image, to_uint8
+    from robotics.perception.fcn import predict_probability
+    from robotics.perception.figure import scan_pose
+
+    p = make_perception("fcn_grid")
+    sp = scan_pose("scenario1", s=11.0, lateral=0.1, fov_deg=15.0)
+    img = birdseye_image(p._prepare(sp["points"]), p.birdseye)
+    stored = np.stack([to_uint8(img[0]), to_uint8(img[1])])
+    assert set(np.unique(stored[1]).tolist()) == {0, 255}
+    np.testing.assert_allclose(stored / 255.0, img, atol=0.5 / 255)
+    a = predict_probability(p.model, img) > 0.5
+    b = predict_probability(p.model, (stored / 255.0).astype(np.float32)) > 0.5
+    assert (a == b).mean() > 0.995
+    np.testing.assert_array_equal(p.process(sp["points"]).images["mask"], a)
+
+
 def test_generator_is_deterministic_and_writes_a_manifest(tmp_path):
     from robotics.perception.dataset import DatasetConfig, generate_dataset, load_dataset
 
@@ -169,31 +188,67 @@ def test_generator_is_deterministic_and_writes_a_manifest(tmp_path):
     np.testing.assert_array_equal(a.images, b.images)
     np.testing.assert_array_equal(a.masks, b.masks)
     man = json.loads((tmp_path / "a" / "manifest.json").read_text())
-    assert man["seed"] == 7 and man["version"] == 1 and man["counts"]["scenario1"] == 3
+    assert man["seed"] == 7 and man["version"] == 2 and man["counts"]["scenario1"] == 3
     assert man["mounts"]["right_lane"] == "low"
     c = load_dataset(tmp_path / "a")
     np.testing.assert_array_equal(c.images, a.images)
     assert set(c.meta["fov_deg"].tolist()) <= {15.0, 30.0}
+    assert set(np.unique(c.images[:, 1]).tolist()) == {0, 255}
     with pytest.raises(FileNotFoundError, match=r"python -m robotics\.perception dataset"):
         load_dataset(tmp_path / "missing")
 
 
-@pytest.mark.parametrize("name", ["height_band", "grid_gradient", "fcn_grid"])
-def test_real_scans_offset_moves_the_state_mass(name):
-    """Robot 0.1 m right vs 0.1 m left of the centre of a straight: the lane, and so the state's
-    mass, moves left by 0.2 m = 0.8 columns of an 8-column state (2 m / 8)."""
+@pytest.fixture(scope="module")
+def offset_scans():
+    """Noise-free ±30° scans on the first straight of scenario 1 (4.5 m of it ahead), robot
+    0.1 m right (+) and 0.1 m left (-) of the centre: the curbs sit at y = +0.35/-0.15 m and
+    +0.15/-0.35 m in the sensor frame."""
     from robotics.perception.figure import scan_pose
 
-    p = make_perception(name, state_shape=(4, 8) if name != "fcn_grid" else (8, 8))
+    return {
+        d: scan_pose("scenario1", s=0.5, lateral=d, fov_deg=30.0)["points"] for d in (+0.1, -0.1)
+    }
+
+
+def _nonzero_cols(a: np.ndarray) -> list[int]:
+    return np.flatnonzero(a.sum(axis=0) > 0).tolist()
+
+
+def test_real_scans_height_band_moves_one_column(offset_scans):
+    # 5 columns of 0.4 m: borders at y = ±0.2, ±0.6 m; each curb moves one column right
+    p = make_perception("height_band", state_shape=(4, 5))
+    assert _nonzero_cols(p(offset_scans[+0.1])) == [1, 2]
+    assert _nonzero_cols(p(offset_scans[-0.1])) == [2, 3]
+
+
+def test_real_scans_grid_gradient_moves_one_fine_column(offset_scans):
+    # fine cells 0.2 m wide: +0.35 -> 3, -0.15 -> 5; +0.15 -> 4, -0.35 -> 6
+    p = make_perception("grid_gradient")
+    e_right = p.process(offset_scans[+0.1]).images["edges"]
+    e_left = p.process(offset_scans[-0.1]).images["edges"]
+    assert _nonzero_cols(e_right) == [3, 5]
+    assert _nonzero_cols(e_left) == [4, 6]
+
+
+def test_real_scans_fcn_grid_edges_move_four_pixels(offset_scans):
+    p = make_perception("fcn_grid")
     mass = []
     for d in (+0.1, -0.1):
-        # scenario 1 starts with a 5 m straight; s = 0.5 m leaves 4.5 m of it ahead
-        pts = scan_pose("scenario1", s=0.5, lateral=d, fov_deg=30.0)["points"]
-        st = p(pts)
-        cols = np.arange(st.shape[1])
-        mass.append(float((st.sum(axis=0) * cols).sum() / st.sum()))
-    shift = mass[1] - mass[0]
-    assert 0.5 <= shift <= 1.1, (name, mass)
+        r = p.process(offset_scans[d])
+        lower = r.images["edges"][40:]
+        mass.append(float((lower.sum(axis=0) * np.arange(40)).sum() / lower.sum()))
+        # lane y in [d - 0.25, d + 0.25] -> edge pixels 13/22 (d=+0.1) or 17/26 (d=-0.1),
+        # i.e. state columns 2/4 or 3/5 of 8 (5 px each)
+        first, last = (13, 22) if d > 0 else (17, 26)
+        rows = lower.any(axis=1)
+        assert rows.mean() > 0.9
+        got_first = lower[rows].argmax(axis=1)
+        got_last = 39 - lower[rows, ::-1].argmax(axis=1)
+        err = np.abs(np.concatenate([got_first - first, got_last - last]))
+        assert err.mean() <= 1.5, (d, err)  # blind band included: the mask is extrapolated
+        expect = [2, 4] if d > 0 else [3, 5]
+        assert r.state[:, expect].sum() >= 0.7 * r.state.sum(), (d, r.state)
+    assert mass[1] - mass[0] == pytest.approx(4.0, abs=1.0)  # 0.2 m = 4 px
 
 
 def test_training_and_evaluation_run_end_to_end(tmp_path):
@@ -218,3 +273,28 @@ def test_training_and_evaluation_run_end_to_end(tmp_path):
     assert info["train"]["train_samples"] + info["train"]["val_samples"] == 30
     r = evaluate_fcn(ds, res.model_path, scenario="held")
     assert r["samples"] == 10 and 0.0 <= r["overall"]["iou"] <= 1.0
+
+
+def test_figure_of_all_perceptions(tmp_path):
+    pytest.importorskip("matplotlib")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from robotics.perception.plots import plot_perception_figure
+    from robotics.perception.synthetic import straight_lane_mask, straight_lane_points
+
+    percs = [
+        make_perception(n) for n in ("height_band", "grid_gradient", "fcn_grid", "fcn_laplacian")
+    ]
+    fig = plot_perception_figure(
+        straight_lane_points(centre_y=0.05, min_range=1.1),
+        percs,
+        truth_mask=straight_lane_mask(centre_y=0.05),
+        title="synthetic",
+        path=tmp_path / "f.png",
+    )
+    assert (tmp_path / "f.png").stat().st_size > 10_000
+    assert len(fig.axes) == 10  # 6 image panels + 4 state grids
+    plt.close(fig)
