@@ -21,7 +21,9 @@ def _check_shape(shape: tuple[int, int], what: str) -> tuple[int, int]:
     try:
         rows, cols = (int(n) for n in shape)
     except (TypeError, ValueError):
-        raise ValueError(f"{what} must be two positive integers (rows, cols), got {shape!r}") from None
+        raise ValueError(
+            f"{what} must be two positive integers (rows, cols), got {shape!r}"
+        ) from None
     if rows < 1 or cols < 1 or rows > 1024 or cols > 1024:
         raise ValueError(f"{what} must have 1..1024 rows and columns, got {shape!r}")
     return rows, cols

@@ -250,9 +250,9 @@ class Lidar:
             flat = np.abs(d) < 1e-12
             with np.errstate(divide="ignore", invalid="ignore"):
                 a, b = lo / d, hi / d
-            t_min = np.where(flat, np.where((lo <= 0) & (0 <= hi), -np.inf, np.inf),
+            t_min = np.where(flat, np.where((lo <= 0) & (hi >= 0), -np.inf, np.inf),
                              np.minimum(a, b))
-            t_max = np.where(flat, np.where((lo <= 0) & (0 <= hi), np.inf, -np.inf),
+            t_max = np.where(flat, np.where((lo <= 0) & (hi >= 0), np.inf, -np.inf),
                              np.maximum(a, b))
             enter = np.maximum(enter, t_min)
             leave = np.minimum(leave, t_max)

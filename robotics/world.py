@@ -14,7 +14,10 @@ robot      2      ground only            no (rays ignore it)
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+
 import numpy as np
 import pybullet as p
 from numpy.typing import NDArray
@@ -231,6 +234,11 @@ class World:
         self.track = track
         self.curb_width = float(curb_width)
         self._check_curb(curb_height, curb_width)
+        if gui and not os.environ.get("DISPLAY"):
+            raise RuntimeError(
+                "gui=True (render_mode='human') needs a display, but DISPLAY is not set; "
+                "use the default DIRECT mode or render_mode='rgb_array'"
+            )
         self.client = p.connect(p.GUI if gui else p.DIRECT)
         if self.client < 0:
             raise RuntimeError("could not connect to PyBullet (is another GUI window open?)")
@@ -300,10 +308,8 @@ class World:
     def close(self) -> None:
         """Disconnect the PyBullet client (idempotent)."""
         if self.client >= 0:
-            try:
+            with contextlib.suppress(p.error):
                 p.disconnect(physicsClientId=self.client)
-            except p.error:
-                pass
             self.client = -1
 
     def __enter__(self) -> World:

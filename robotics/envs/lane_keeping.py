@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -69,7 +69,9 @@ class LaneKeepingBase(gym.Env):
         ``"human"`` opens PyBullet's GUI; ``"rgb_array"`` renders a bird's-eye image.
     """
 
-    metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
+    metadata: ClassVar[dict[str, Any]] = {
+        "render_modes": ["human", "rgb_array"], "render_fps": 20
+    }
     control_steps_per_action = 1
     default_episode_steps: int | None = None
 
@@ -208,6 +210,8 @@ class LaneKeepingBase(gym.Env):
         self._lane = self._tracker.update(x, y, yaw)
         self._steps = 0
         obs = self._observe()
+        if getattr(self, "flatten", False):
+            obs = obs.ravel()
         return obs, self._info(off_track=False)
 
     def _drive(self, omega_left: float, omega_right: float) -> tuple[bool, bool]:
@@ -353,8 +357,9 @@ class LaneKeepingDQNEnv(LaneKeepingBase):
     for 10 control steps of 50 ms.
 
     ## Observation Space
-    ``Box(0, 1, (32, 16), float32)``: the crop binned into a count grid and binarised
-    (rows far → near, columns left → right; 512 inputs).
+    ``Box(0, 1, (512,), float32)``: the crop binned into a 32×16 count grid and binarised
+    (rows far → near, columns left → right), flattened row by row (``flatten=False`` keeps
+    the (32, 16) grid).
 
     ## Rewards
     ``exp(-d² / (2 reward_sigma²))`` of the signed distance d (m), reward_sigma = 0.15 m.
@@ -364,8 +369,9 @@ class LaneKeepingDQNEnv(LaneKeepingBase):
     ``max_episode_steps`` (1 000).
 
     ## Arguments
-    ``grid_shape`` (default (32, 16)), ``v``, ``v_turn`` (rad/s), ``reward_sigma`` (m),
-    ``perception`` (to replace the occupancy grid) and those of :class:`LaneKeepingBase`.
+    ``grid_shape`` (default (32, 16)), ``flatten`` (default True), ``v``, ``v_turn``
+    (rad/s), ``reward_sigma`` (m), ``perception`` (to replace the occupancy grid) and those
+    of :class:`LaneKeepingBase`.
     """
 
     control_steps_per_action = 10
@@ -375,7 +381,7 @@ class LaneKeepingDQNEnv(LaneKeepingBase):
         self, scenario: str | Track = "scenario1", *, grid_shape: tuple[int, int] = (32, 16),
         v: float = 1.0, v_turn: float = 0.25, reward_sigma: float = 0.15,
         perception: str | Perception = "occupancy",
-        perception_kwargs: dict[str, Any] | None = None, **kwargs: Any,
+        perception_kwargs: dict[str, Any] | None = None, flatten: bool = True, **kwargs: Any,
     ) -> None:
         for name, value in (("v", v), ("v_turn", v_turn)):
             if not (math.isfinite(value) and abs(value) <= MAX_WHEEL_SPEED / 2):
@@ -394,6 +400,12 @@ class LaneKeepingDQNEnv(LaneKeepingBase):
         except Exception:
             self.close()
             raise
+        self.flatten = flatten
+        if flatten:
+            box = self.observation_space
+            self.observation_space = spaces.Box(
+                box.low.ravel(), box.high.ravel(), dtype=np.float32
+            )
         self.wheel_actions = (
             (v - v_turn, v + v_turn),
             (v, v),
@@ -418,6 +430,8 @@ class LaneKeepingDQNEnv(LaneKeepingBase):
             )
         off, lap = self._drive(*self.wheel_actions[index])
         obs = self._observe()
+        if self.flatten:
+            obs = obs.ravel()
         assert self._lane is not None
         d = self._lane.lateral
         reward = float(math.exp(-0.5 * (d / self.reward_sigma) ** 2))
