@@ -257,6 +257,7 @@ class Lidar:
             enter = np.maximum(enter, t_min)
             leave = np.minimum(leave, t_max)
         reach = (leave >= enter) & (leave >= rho_lo - _EPS) & (enter <= rho_hi + _EPS)
+        reach &= leave > 2 * _EPS  # backward rays touch the box only at the origin itself
         idx = np.flatnonzero(possible & reach)
         idx.setflags(write=False)
         self._fast_cache[key] = idx

@@ -46,6 +46,7 @@ __all__ = [
 ]
 
 TWO_PI = 2.0 * math.pi
+_LAP_TOL = 1e-9  # m, rounding slack of the lap-completed test
 
 
 def wrap_angle(angle: ArrayLike) -> NDArray[np.float64] | float:
@@ -360,7 +361,7 @@ class LaneState:
     progress : float
         Distance driven along the lane since the tracker was reset (m; negative if backwards).
     lap_completed : bool
-        ``progress >= lap length``.
+        ``progress >= lap length`` (within 1 nm of rounding).
     segment : int
         Index of the latched segment.
     curvature : float
@@ -433,7 +434,7 @@ class LaneTracker:
             heading_error=float(wrap_angle(yaw - float(lane_heading))),
             s=s,
             progress=self._progress,
-            lap_completed=self._progress >= length,
+            lap_completed=self._progress >= length - _LAP_TOL,
             segment=i,
             curvature=seg.curvature,
         )
