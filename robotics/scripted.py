@@ -38,11 +38,14 @@ class GeometricController:
         Gain on the distance (1/m²·m/s → rad/s per m per m/s); default ``1 / speed``.
     k_heading : float
         Gain on the heading error (1/s).
+    max_wheel_speed : float
+        Wheel commands are clipped to ±this (rad/s); 4 is the SNN env's action bound.
     """
 
     speed: float = 1.5 * WHEEL_RADIUS
     k_distance: float | None = None
     k_heading: float = 2.0
+    max_wheel_speed: float = 4.0
 
     def __call__(self, lane: LaneState) -> tuple[float, float]:
         """Wheel angular velocities ``(left, right)`` (rad/s) for a lane state."""
@@ -50,7 +53,10 @@ class GeometricController:
         k_d = self.k_distance if self.k_distance is not None else 1.0 / v
         omega = v * lane.curvature + k_d * v * lane.lateral - self.k_heading * lane.heading_error
         half = 0.5 * WHEEL_TRACK
-        return (v - omega * half) / WHEEL_RADIUS, (v + omega * half) / WHEEL_RADIUS
+        lim = self.max_wheel_speed
+        left = min(max((v - omega * half) / WHEEL_RADIUS, -lim), lim)
+        right = min(max((v + omega * half) / WHEEL_RADIUS, -lim), lim)
+        return left, right
 
 
 @dataclass
@@ -67,12 +73,15 @@ class LapResult:
         Whether the lap finished within the step cap.
     steps : int
         Control steps driven.
+    off_track : bool
+        Whether the drive stopped because |distance| exceeded ``stop_distance``.
     """
 
     xy: NDArray[np.float64]
     distance: NDArray[np.float64]
     lap_completed: bool
     steps: int
+    off_track: bool = False
 
     @property
     def max_abs_error(self) -> float:
@@ -93,7 +102,7 @@ class LapResult:
 def drive_lap(
     scenario: str | Track, direction: int = 1, *, mode: str = "kinematic",
     controller: GeometricController | None = None, max_steps: int | None = None,
-    world: World | None = None,
+    world: World | None = None, stop_distance: float = 1.0,
 ) -> LapResult:
     """Drive one lap of a scenario with the geometric controller (no LiDAR).
 
@@ -112,6 +121,8 @@ def drive_lap(
     world : World, optional
         Reuse a world (its track must be ``scenario``); a private one is made and closed
         otherwise.
+    stop_distance : float
+        Stop early when |distance| exceeds this (m).
     """
     track = scenario if isinstance(scenario, Track) else make_track(scenario)
     controller = controller or GeometricController()
@@ -127,14 +138,16 @@ def drive_lap(
         xy = [robot.pose[:2]]
         dist = [lane.lateral]
         steps = 0
-        while not lane.lap_completed and steps < max_steps:
+        off = False
+        while not lane.lap_completed and steps < max_steps and not off:
             x, y, yaw = robot.step(*controller(lane))
             lane = tracker.update(x, y, yaw)
             xy.append((x, y))
             dist.append(lane.lateral)
             steps += 1
+            off = abs(lane.lateral) > stop_distance
         p.removeBody(robot.body, physicsClientId=w.client)
     finally:
         if own:
             w.close()
-    return LapResult(np.asarray(xy), np.asarray(dist), lane.lap_completed, steps)
+    return LapResult(np.asarray(xy), np.asarray(dist), lane.lap_completed, steps, off)

@@ -58,7 +58,7 @@ class LaneKeepingBase(gym.Env):
     reset_distance : float, optional
         |distance| to the lane centre that ends an episode (m); default from the scenario
         (0.25, right lane 0.15).
-    max_episode_steps : int, optional
+    episode_steps : int, optional
         Step cap (truncation); default per env and scenario.
     start_noise : tuple of float
         Half-widths of uniform random start offsets: lateral (m) and heading (rad);
@@ -80,7 +80,7 @@ class LaneKeepingBase(gym.Env):
         mount: str | Mount | None = None, vertical_fov: float = 15.0,
         horizontal_resolution: float = 0.2, range_noise: float = 0.0, dropout: float = 0.0,
         fast_path: bool = True, curb_height: float = 0.06, reset_distance: float | None = None,
-        max_episode_steps: int | None = None, start_noise: tuple[float, float] = (0.0, 0.0),
+        episode_steps: int | None = None, start_noise: tuple[float, float] = (0.0, 0.0),
         info_points: bool = True, render_mode: str | None = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -100,12 +100,12 @@ class LaneKeepingBase(gym.Env):
         )
         if not (math.isfinite(self.reset_distance) and 0 < self.reset_distance <= 2.0):
             raise ValueError(f"reset_distance must be in (0, 2] m, got {reset_distance!r}")
-        cap = max_episode_steps
+        cap = episode_steps
         if cap is None:
             cap = self.default_episode_steps or self.track.episode_steps
         if int(cap) != cap or cap < 1:
-            raise ValueError(f"max_episode_steps must be a positive integer, got {cap!r}")
-        self.max_episode_steps = int(cap)
+            raise ValueError(f"episode_steps must be a positive integer, got {cap!r}")
+        self.episode_steps = int(cap)
         self.start_noise = (float(start_noise[0]), float(start_noise[1]))
         if not all(math.isfinite(v) and v >= 0 for v in self.start_noise):
             raise ValueError(f"start_noise must be two finite values >= 0, got {start_noise!r}")
@@ -141,10 +141,10 @@ class LaneKeepingBase(gym.Env):
         self.perception = perception
         low = getattr(perception, "state_low", 0.0)
         high = getattr(perception, "state_high", np.inf)
+        self._state_low = np.broadcast_to(np.asarray(low, np.float32), perception.state_shape)
+        self._state_high = np.broadcast_to(np.asarray(high, np.float32), perception.state_shape)
         self.observation_space = spaces.Box(
-            low=np.broadcast_to(np.asarray(low, np.float32), perception.state_shape).copy(),
-            high=np.broadcast_to(np.asarray(high, np.float32), perception.state_shape).copy(),
-            dtype=np.float32,
+            low=self._state_low.copy(), high=self._state_high.copy(), dtype=np.float32
         )
 
     def _observe(self) -> NDArray[np.float32]:
@@ -159,7 +159,7 @@ class LaneKeepingBase(gym.Env):
         )
         t1 = time.perf_counter()
         obs = np.asarray(self.perception(self.last_points), dtype=np.float32)
-        obs = np.clip(obs, self.observation_space.low, self.observation_space.high)
+        obs = np.clip(obs, self._state_low, self._state_high)
         self.timings["lidar"] += t1 - t0
         self.timings["perception"] += time.perf_counter() - t1
         return obs
@@ -292,7 +292,7 @@ class LaneKeepingSNNEnv(LaneKeepingBase):
 
     ## Episode End
     Terminated when |d| > ``reset_distance`` (``info["off_track"]``) or the lap is complete
-    (``info["lap_completed"]``); truncated at ``max_episode_steps`` (10 000; scenario 2 and
+    (``info["lap_completed"]``); truncated at ``episode_steps`` (10 000; scenario 2 and
     right lane 2 000).
 
     ## Arguments
@@ -344,7 +344,7 @@ class LaneKeepingSNNEnv(LaneKeepingBase):
         obs = self._observe()
         assert self._lane is not None
         reward = float(self._lane.lateral)
-        truncated = not (off or lap) and self._steps >= self.max_episode_steps
+        truncated = not (off or lap) and self._steps >= self.episode_steps
         return obs, reward, off or lap, truncated, self._info(off)
 
 
@@ -366,7 +366,7 @@ class LaneKeepingDQNEnv(LaneKeepingBase):
 
     ## Episode End
     Terminated when |d| > ``reset_distance`` (0.25 m) or the lap is complete; truncated at
-    ``max_episode_steps`` (1 000).
+    ``episode_steps`` (1 000).
 
     ## Arguments
     ``grid_shape`` (default (32, 16)), ``flatten`` (default True), ``v``, ``v_turn``
@@ -435,5 +435,5 @@ class LaneKeepingDQNEnv(LaneKeepingBase):
         assert self._lane is not None
         d = self._lane.lateral
         reward = float(math.exp(-0.5 * (d / self.reward_sigma) ** 2))
-        truncated = not (off or lap) and self._steps >= self.max_episode_steps
+        truncated = not (off or lap) and self._steps >= self.episode_steps
         return obs, reward, off or lap, truncated, self._info(off)

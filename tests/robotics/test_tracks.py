@@ -28,7 +28,7 @@ def test_lap_length_and_closed(name: str, direction: int) -> None:
     track = make_track(name)
     path = track.path(direction)
     assert path.length == pytest.approx(LAPS[name, direction], abs=1e-9)
-    x, y, yaw = path.start_pose
+    x, y, _yaw = path.start_pose
     assert path.pose_at(path.length - 1e-12)[:2] == pytest.approx((x, y), abs=1e-9)
     # every segment is tangent-continuous with the next
     for a, b in zip(path.segments, path.segments[1:] + path.segments[:1], strict=True):
