@@ -31,7 +31,7 @@ from spikesim.errors import (
 )
 from spikesim.kernel import kinds, scheduler
 from spikesim.kernel.connections import ConnectionTable
-from spikesim.kernel.rng import construction_rng, seeded_state
+from spikesim.kernel.rng import connection_keys, construction_rng
 from spikesim.kernel.timeconv import STEPS_INF, TimeGrid
 from spikesim.models.base import NodeKind
 from spikesim.models.dc_generator import DcGenerator
@@ -101,7 +101,6 @@ class Kernel:
         """Forget every node, connection and setting (``ResetKernel``)."""
         self.grid = TimeGrid(0.1)
         self.rng_seed = DEFAULT_RNG_SEED
-        self.rng_state = seeded_state(self.rng_seed)
         self.construction_calls = 0
         self.kinds: dict[int, NodeKind] = {k: cls() for k, cls in KIND_CLASSES.items()}
         for impl in self.kinds.values():
@@ -125,7 +124,10 @@ class Kernel:
         self.buffers: dict[str, np.ndarray] = {}
         self.ring_len = 0
         self.ev_int, self.ev_float = scheduler.new_event_buffers()
+        self._ev_views: tuple[list[np.ndarray], list[np.ndarray]] | None = None
         self.register: Any = None
+        self.pg_streams: dict[str, np.ndarray] | None = None
+        self.pg_lam_used = np.zeros(0)
         self.args: tuple[Any, ...] | None = None
         self.structure_dirty = True
         self.print_time = False
@@ -256,8 +258,8 @@ class Kernel:
         ):
             raise BadProperty(f"rng_seed must be an integer in [1, 2**32 - 1], got {seed!r}.")
         self.rng_seed = int(seed)
-        self.rng_state = seeded_state(self.rng_seed)
         self.construction_calls = 0
+        self.structure_dirty = True
 
     def construction_generator(self) -> np.random.Generator:
         """A fresh numpy Generator for one randomised Create/Connect call."""
@@ -316,10 +318,9 @@ class Kernel:
             sub = {k: _select(v, sel, n) for k, v in updates.items()}
             plans.append((impl, idx, sub, model))
         self.kinds[kinds.SPIKE_GENERATOR].now_step = int(self.ks[scheduler.K_STEP])
-        for impl, idx, sub, model in plans:
-            impl.check(idx, impl.convert_updates(sub, len(idx), model), model)
-        for impl, idx, sub, model in plans:
-            impl.set(idx, sub, model)
+        checked = [(impl, idx, impl.validate(idx, sub, model)) for impl, idx, sub, model in plans]
+        for impl, idx, new in checked:
+            impl.commit(idx, new)
 
     # ================================================================ connections
     def add_connections(
@@ -487,7 +488,7 @@ class Kernel:
             raise KernelStateError("Prepare() called twice; call Cleanup() first.")
         if self.structure_dirty:
             self._build_structure()
-        self._build_args()
+            self.args = None
         self.prepared = True
 
     def _build_structure(self) -> None:
@@ -540,9 +541,34 @@ class Kernel:
             )
         self.mm_targets = _csr_local(mm_local, tgt[mm_rows].astype(np.int64),
                                      self.kinds[kinds.MULTIMETER].n)
+        self._build_poisson_streams(static, src_kind)
         self.structure_dirty = False
         for impl in self.kinds.values():
             impl.dirty = True
+
+    def _build_poisson_streams(self, static: ConnectionTable, src_kind: np.ndarray) -> None:
+        """List the generator→target connections with their streams; keep the stream state
+        (draw counter, next non-empty step) of connections that existed before."""
+        rows = np.flatnonzero(src_kind == kinds.POISSON_GENERATOR)
+        owner = self.node_local[static.cols["source"][rows]]
+        order = np.argsort(owner, kind="stable")
+        rows, owner = rows[order], owner[order]
+        ids = static.conn_id[rows]
+        counters = np.zeros(len(rows), np.uint64)
+        next_step = np.full(len(rows), -1, np.int64)
+        old = self.pg_streams
+        if old is not None and len(old["ids"]):
+            pos = np.clip(np.searchsorted(old["ids"], ids, sorter=old["sorter"]), 0,
+                          len(old["ids"]) - 1)
+            src_pos = old["sorter"][pos]
+            known = old["ids"][src_pos] == ids
+            counters[known] = old["counters"][src_pos[known]]
+            next_step[known] = old["next_step"][src_pos[known]]
+        self.pg_streams = {
+            "ids": ids, "sorter": np.argsort(ids), "owner": owner, "rows": rows,
+            "keys": connection_keys(self.rng_seed, ids), "counters": counters,
+            "next_step": next_step,
+        }
 
     def _derived(self, kind: int) -> dict[str, np.ndarray]:
         impl = self.kinds[kind]
@@ -554,7 +580,7 @@ class Kernel:
     _derived_cache: dict[int, dict[str, np.ndarray]]
 
     def _build_args(self) -> None:
-        if not hasattr(self, "_derived_cache") or self.args is None:
+        if self.args is None:
             self._derived_cache = {}
         k = self.kinds
         iaf = k[kinds.IAF_PSC_ALPHA]
@@ -567,15 +593,24 @@ class Kernel:
         parrot = scheduler.ParrotArrays(k[kinds.PARROT_NEURON].gids, self.buffers["parrot"])
         pgk = k[kinds.POISSON_GENERATOR]
         d = self._derived(kinds.POISSON_GENERATOR)
-        pg = scheduler.PoissonArrays(pgk.gids, d["lam"], d["exp_neg_lam"], d["t_min"], d["t_max"])
+        lam = d["lam"]
+        streams = self.pg_streams
+        n_old = min(len(self.pg_lam_used), len(lam))
+        changed = np.flatnonzero(self.pg_lam_used[:n_old] != lam[:n_old])
+        if len(changed):
+            # a new rate invalidates the drawn gaps of that generator's targets
+            streams["next_step"][np.isin(streams["owner"], changed)] = -1
+        self.pg_lam_used = lam.copy()
+        pg = scheduler.PoissonArrays(pgk.gids, lam, d["exp_neg_lam"], d["t_min"], d["t_max"],
+                                     streams["owner"], streams["rows"], streams["keys"],
+                                     streams["counters"], streams["next_step"])
         sgk = k[kinds.SPIKE_GENERATOR]
         d = self._derived(kinds.SPIKE_GENERATOR)
         sg = scheduler.SpikeGenArrays(sgk.gids, d["ptr"], d["stamps"], d["factors"], d["mults"],
                                       sgk.cols["position"], d["t_min"], d["t_max"])
         dck = k[kinds.DC_GENERATOR]
         d = self._derived(kinds.DC_GENERATOR)
-        dc = scheduler.DcArrays(dck.gids, dck.cols["amplitude"], dck.cols["I"], d["t_min"],
-                                d["t_max"])
+        dc = scheduler.DcArrays(dck.gids, dck.cols["amplitude"], d["t_min"], d["t_max"])
         srk = k[kinds.SPIKE_RECORDER]
         d = self._derived(kinds.SPIKE_RECORDER)
         sr = scheduler.RecorderArrays(d["t_min"], d["t_max"], srk.cols["n_events"])
@@ -595,11 +630,11 @@ class Kernel:
         if n_steps == 0:
             return
         # parameters may have changed since prepare (e.g. rates in a closed loop)
-        if any(impl.dirty for impl in self.kinds.values()):
+        if self.args is None or any(impl.dirty for impl in self.kinds.values()):
             self._build_args()
         self.simulated = True
         scheduler.run(
-            self.ks, self.rng_state, self.node_kind, self.node_local, *self.args,
+            self.ks, self.node_kind, self.node_local, *self.args,
             self.ev_int, self.ev_float, n_steps,
         )
         self._check_finite()
@@ -638,16 +673,29 @@ class Kernel:
                 )
 
     # ================================================================ recorder data
+    def _event_views(self) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """numpy views of the event buffers, refreshed only when the kernel grew them
+        (reading an element of a numba typed List from Python is slow)."""
+        views = self._ev_views
+        if (views is None
+                or len(views[0][scheduler.EV_SR_REC]) != self.ks[scheduler.K_SR_CAPACITY]
+                or len(views[0][scheduler.EV_MM_REC]) != self.ks[scheduler.K_MM_CAPACITY]):
+            views = ([a for a in self.ev_int], [a for a in self.ev_float])
+            self.ks[scheduler.K_SR_CAPACITY] = len(views[0][scheduler.EV_SR_REC])
+            self.ks[scheduler.K_MM_CAPACITY] = len(views[0][scheduler.EV_MM_REC])
+            self._ev_views = views
+        return views
+
     def _spike_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         n = int(self.ks[scheduler.K_N_SR])
-        ev = self.ev_int
+        ev = self._event_views()[0]
         return (ev[scheduler.EV_SR_REC][:n], ev[scheduler.EV_SR_SENDER][:n],
                 ev[scheduler.EV_SR_STAMP][:n])
 
     def _sample_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         n = int(self.ks[scheduler.K_N_MM])
-        ev = self.ev_int
-        vals = self.ev_float[scheduler.EVF_MM_VALS][: n * scheduler.MM_VALUES_PER_ROW]
+        ev, evf = self._event_views()
+        vals = evf[scheduler.EVF_MM_VALS][: n * scheduler.MM_VALUES_PER_ROW]
         return (ev[scheduler.EV_MM_REC][:n], ev[scheduler.EV_MM_SENDER][:n],
                 ev[scheduler.EV_MM_STAMP][:n], vals.reshape(n, scheduler.MM_VALUES_PER_ROW))
 

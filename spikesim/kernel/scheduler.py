@@ -26,7 +26,7 @@ import numpy as np
 from numba import njit
 
 from spikesim.kernel import kinds
-from spikesim.kernel.rng import poisson
+from spikesim.kernel.rng import geometric_steps, poisson, poisson_nonzero
 from spikesim.models import iaf_psc_alpha, parrot_neuron
 from spikesim.models.iaf_psc_alpha import BUF_CUR, BUF_EX, BUF_IN
 
@@ -40,17 +40,30 @@ K_N_REG = 5
 K_N_SR = 6
 K_N_MM = 7
 K_N_WR = 8
-K_SIZE = 9
+K_SR_CAPACITY = 9
+K_MM_CAPACITY = 10
+K_SIZE = 11
 
 IafArrays = namedtuple(
     "IafArrays", ["gid", "state", "propagators", "refractory_left", "refractory_counts", "buf"]
 )
 ParrotArrays = namedtuple("ParrotArrays", ["gid", "buf"])
-PoissonArrays = namedtuple("PoissonArrays", ["gid", "lam", "exp_neg_lam", "t_min", "t_max"])
+PoissonArrays = namedtuple(
+    "PoissonArrays",
+    [
+        "gid", "lam", "exp_neg_lam", "t_min", "t_max",
+        # per generator→target connection: owner (local generator index), table row,
+        # stream key and draw counter, next non-empty step
+        "conn_owner", "conn_rows", "keys", "counters", "next_step",
+    ],
+)
+#: up to this mean per step a generator draws the gap to each target's next non-empty step
+#: (one draw per event instead of one per step); above it, one Poisson draw per step
+POISSON_SKIP_MAX_LAMBDA = 0.5
 SpikeGenArrays = namedtuple(
     "SpikeGenArrays", ["gid", "ptr", "stamps", "factors", "mults", "position", "t_min", "t_max"]
 )
-DcArrays = namedtuple("DcArrays", ["gid", "amplitude", "I", "t_min", "t_max"])
+DcArrays = namedtuple("DcArrays", ["gid", "amplitude", "t_min", "t_max"])
 RecorderArrays = namedtuple("RecorderArrays", ["t_min", "t_max", "n_events"])
 MultimeterArrays = namedtuple(
     "MultimeterArrays", ["interval", "offset", "t_min", "t_max", "tgt_ptr", "tgt_gid"]
@@ -124,20 +137,24 @@ def record_sample(ev_i: Any, ev_f: Any, n: int, rec: int, sender: int, stamp: in
     return need
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _device_event(
     tgt_kind: int, li: int, slot: int, value: float, mult: int, receptor: int,
-    iaf: Any, parrot: Any,
+    iaf_buf: np.ndarray, parrot_buf: np.ndarray,
 ) -> None:
-    """Write a stimulator's spike event into a neuron's ring buffer."""
+    """Write a stimulator's spike event into a neuron's ring buffer.
+
+    Helpers take plain arrays, not the per-kind tuples: passing a tuple of many arrays into
+    a helper costs reference counting and alias checks at every call.
+    """
     if tgt_kind == kinds.IAF_PSC_ALPHA:
         if value > 0.0:
-            iaf.buf[slot, li, BUF_EX] += value
+            iaf_buf[slot, li, BUF_EX] += value
         else:
-            iaf.buf[slot, li, BUF_IN] += value
+            iaf_buf[slot, li, BUF_IN] += value
     elif tgt_kind == kinds.PARROT_NEURON:
         if receptor == 0:
-            parrot.buf[slot, li] += mult
+            parrot_buf[slot, li] += mult
 
 
 @njit(cache=True, inline="always")
@@ -172,8 +189,103 @@ def deliver_register(
 
 
 @njit(cache=True)
+def _deliver_device_spike(
+    stamp: int, j: int, k: float, mult: int, src: int, conns: Any, node_kind: np.ndarray,
+    node_local: np.ndarray, ring: int, iaf_buf: np.ndarray, parrot_buf: np.ndarray, sr: Any,
+    ev_i: Any, n_sr: int,
+) -> int:
+    """Hand a stimulator's spike (stamp, multiplicity ``mult``, weight factor ``k``) through
+    connection row ``j``; return the new spike-recorder row count."""
+    t = conns.tgt[j]
+    kind = node_kind[t]
+    li = node_local[t]
+    if kind == kinds.SPIKE_RECORDER:
+        if sr.t_min[li] < stamp <= sr.t_max[li]:
+            n_sr = record_spikes(ev_i, n_sr, li, src, stamp, mult)
+            sr.n_events[li] += mult
+    else:
+        _device_event(kind, li, (stamp + conns.delay[j] - 1) % ring, conns.weight[j] * k,
+                      mult, conns.receptor[j], iaf_buf, parrot_buf)
+    return n_sr
+
+
+@njit(cache=True)
+def stimulate(
+    first: int, last: int, ring: int, node_kind: np.ndarray, node_local: np.ndarray,
+    iaf_buf: np.ndarray, parrot_buf: np.ndarray, pg: Any, sg: Any, dc: Any, sr: Any,
+    conns: Any, ev_i: Any, n_sr: int,
+) -> int:
+    """Events of all stimulators for update steps ``first … last-1`` (within one slice).
+
+    Devices hand their events to the targets at once; since every delay is at least one
+    slice long, writing a whole slice's device events at its start fills only ring slots
+    that no target has read yet. Returns the new spike-recorder row count.
+    """
+    # poisson_generator: an independent train per connection, one stream per connection
+    for q in range(pg.conn_rows.shape[0]):
+        g = pg.conn_owner[q]
+        lam = pg.lam[g]
+        if lam <= 0.0:
+            continue
+        lo = max(first, pg.t_min[g] + 1)  # active update steps: t_min < k <= t_max
+        hi = min(last, pg.t_max[g] + 1)
+        j = pg.conn_rows[q]
+        src = pg.gid[g]
+        if lam <= POISSON_SKIP_MAX_LAMBDA:
+            nxt = pg.next_step[q]
+            if nxt < lo:  # not drawn yet, or drawn for an inactive stretch
+                nxt = lo + geometric_steps(pg.keys, pg.counters, q, lam) - 1
+            while nxt < hi:
+                m = poisson_nonzero(pg.keys, pg.counters, q, lam, pg.exp_neg_lam[g])
+                n_sr = _deliver_device_spike(nxt + 1, j, float(m), m, src, conns, node_kind,
+                                             node_local, ring, iaf_buf, parrot_buf, sr, ev_i,
+                                             n_sr)
+                nxt += geometric_steps(pg.keys, pg.counters, q, lam)
+            pg.next_step[q] = nxt
+        else:
+            for step in range(lo, hi):
+                m = poisson(pg.keys, pg.counters, q, lam, pg.exp_neg_lam[g])
+                if m > 0:
+                    n_sr = _deliver_device_spike(step + 1, j, float(m), m, src, conns,
+                                                 node_kind, node_local, ring, iaf_buf,
+                                                 parrot_buf, sr, ev_i, n_sr)
+    # spike_generator: spikes with stamps first+1 … last, earlier ones are dropped
+    for g in range(sg.gid.shape[0]):
+        base = sg.ptr[g]
+        end = sg.ptr[g + 1]
+        p = base + sg.position[g]
+        while p < end and sg.stamps[p] <= first:
+            p += 1  # at or before the current time: dropped
+        src = sg.gid[g]
+        while p < end and sg.stamps[p] <= last:
+            stamp = sg.stamps[p]
+            m = sg.mults[p]
+            if m > 0 and sg.t_min[g] < stamp <= sg.t_max[g]:
+                for j in range(conns.ptr[src], conns.ptr[src + 1]):
+                    n_sr = _deliver_device_spike(stamp, j, sg.factors[p] * m, m, src, conns,
+                                                 node_kind, node_local, ring, iaf_buf,
+                                                 parrot_buf, sr, ev_i, n_sr)
+            p += 1
+        sg.position[g] = p - base
+    # dc_generator: update step k is active when t_min < k+2 <= t_max
+    for g in range(dc.gid.shape[0]):
+        lo = max(first, dc.t_min[g] - 1)
+        hi = min(last, dc.t_max[g] - 1)
+        src = dc.gid[g]
+        for j in range(conns.ptr[src], conns.ptr[src + 1]):
+            t = conns.tgt[j]
+            if node_kind[t] != kinds.IAF_PSC_ALPHA:
+                continue
+            li = node_local[t]
+            current = conns.weight[j] * dc.amplitude[g]
+            for step in range(lo, hi):
+                iaf_buf[(step + conns.delay[j]) % ring, li, BUF_CUR] += current
+    return n_sr
+
+
+@njit(cache=True)
 def run(
-    ks: np.ndarray, rng: np.ndarray, node_kind: np.ndarray, node_local: np.ndarray,
+    ks: np.ndarray, node_kind: np.ndarray, node_local: np.ndarray,
     iaf: Any, parrot: Any, pg: Any, sg: Any, dc: Any, sr: Any, mm: Any,
     conns: Any, rec_links: Any, reg: Any, ev_i: Any, ev_f: Any, n_steps: int,
 ) -> None:
@@ -186,132 +298,77 @@ def run(
     n_parrot = parrot.buf.shape[1]
     spiked = np.empty(max(n_iaf, n_parrot, 1), dtype=np.int64)
     spiked_mult = np.empty(max(n_parrot, 1), dtype=np.int64)
-    values = np.zeros(3)
-
+    values = np.zeros(MM_VALUES_PER_ROW)
     n_sr = ks[K_N_SR]
     n_mm = ks[K_N_MM]
 
     while step < end:
-        slot = step % ring
-        stamp = step + 1
         if step % md == 0:
             if ks[K_PENDING]:
                 deliver_register(ks, node_kind, node_local, reg, conns, iaf, parrot)
                 ks[K_PENDING] = 0
             ks[K_MM_VISIBLE] = step
-
-        # ---- stimulators: events go straight to their targets
-        for g in range(pg.gid.shape[0]):
-            if pg.lam[g] <= 0.0 or not (pg.t_min[g] < step <= pg.t_max[g]):
-                continue
-            src = pg.gid[g]
-            for j in range(conns.ptr[src], conns.ptr[src + 1]):
-                k = poisson(rng, pg.lam[g], pg.exp_neg_lam[g])
-                if k == 0:
-                    continue
-                t = conns.tgt[j]
-                kind = node_kind[t]
-                if kind == kinds.SPIKE_RECORDER:
-                    rec = node_local[t]
+        chunk_end = min(end, (step // md + 1) * md)
+        n_sr = stimulate(step, chunk_end, ring, node_kind, node_local, iaf.buf, parrot.buf,
+                         pg, sg, dc, sr, conns, ev_i, n_sr)
+        for step in range(step, chunk_end):  # noqa: B020 - the loop continues from step
+            slot = step % ring
+            stamp = step + 1
+            # ---- neurons
+            n_spiked = iaf_psc_alpha.update(iaf.state, iaf.propagators, iaf.refractory_left,
+                                            iaf.refractory_counts, iaf.buf, slot, spiked)
+            for s in range(n_spiked):
+                gid = iaf.gid[spiked[s]]
+                r = ks[K_N_REG]
+                reg.gid[r] = gid
+                reg.stamp[r] = stamp
+                reg.mult[r] = 1
+                ks[K_N_REG] = r + 1
+                for q in range(rec_links.ptr[gid], rec_links.ptr[gid + 1]):
+                    rec = rec_links.rec[q]
                     if sr.t_min[rec] < stamp <= sr.t_max[rec]:
-                        n_sr = record_spikes(ev_i, n_sr, rec, src, stamp, k)
-                        sr.n_events[rec] += k
-                else:
-                    _device_event(kind, node_local[t], (stamp + conns.delay[j] - 1) % ring,
-                                  conns.weight[j] * k, k, conns.receptor[j], iaf, parrot)
-        for g in range(sg.gid.shape[0]):
-            p = sg.position[g]
-            last = sg.ptr[g + 1]
-            base = sg.ptr[g]
-            while base + p < last and sg.stamps[base + p] <= step:
-                p += 1  # spikes at or before the current time are dropped
-            src = sg.gid[g]
-            while base + p < last and sg.stamps[base + p] == stamp:
-                if sg.t_min[g] < stamp <= sg.t_max[g]:
-                    m = sg.mults[base + p]
-                    factor = sg.factors[base + p]
-                    for j in range(conns.ptr[src], conns.ptr[src + 1]):
-                        t = conns.tgt[j]
-                        kind = node_kind[t]
-                        if kind == kinds.SPIKE_RECORDER:
-                            rec = node_local[t]
-                            if sr.t_min[rec] < stamp <= sr.t_max[rec] and m > 0:
-                                n_sr = record_spikes(ev_i, n_sr, rec, src, stamp, m)
-                                sr.n_events[rec] += m
-                        elif m > 0:
-                            _device_event(kind, node_local[t],
-                                          (stamp + conns.delay[j] - 1) % ring,
-                                          conns.weight[j] * factor * m, m, conns.receptor[j],
-                                          iaf, parrot)
-                p += 1
-            sg.position[g] = p
-        for g in range(dc.gid.shape[0]):
-            active = dc.t_min[g] < step + 2 <= dc.t_max[g]
-            dc.I[g] = dc.amplitude[g] if active else 0.0
-            if not active:
-                continue
-            src = dc.gid[g]
-            for j in range(conns.ptr[src], conns.ptr[src + 1]):
-                t = conns.tgt[j]
-                if node_kind[t] == kinds.IAF_PSC_ALPHA:
-                    iaf.buf[(stamp + conns.delay[j] - 1) % ring, node_local[t], BUF_CUR] += (
-                        conns.weight[j] * dc.amplitude[g]
-                    )
-
-        # ---- neurons
-        n_spiked = iaf_psc_alpha.update(iaf.state, iaf.propagators, iaf.refractory_left,
-                                        iaf.refractory_counts, iaf.buf, slot, spiked)
-        for s in range(n_spiked):
-            gid = iaf.gid[spiked[s]]
-            r = ks[K_N_REG]
-            reg.gid[r] = gid
-            reg.stamp[r] = stamp
-            reg.mult[r] = 1
-            ks[K_N_REG] = r + 1
-            for q in range(rec_links.ptr[gid], rec_links.ptr[gid + 1]):
-                rec = rec_links.rec[q]
-                if sr.t_min[rec] < stamp <= sr.t_max[rec]:
-                    n_sr = record_spikes(ev_i, n_sr, rec, gid, stamp, 1)
-                    sr.n_events[rec] += 1
-        n_spiked = parrot_neuron.update(parrot, slot, spiked, spiked_mult)
-        for s in range(n_spiked):
-            gid = parrot.gid[spiked[s]]
-            m = spiked_mult[s]
-            r = ks[K_N_REG]
-            reg.gid[r] = gid
-            reg.stamp[r] = stamp
-            reg.mult[r] = m
-            ks[K_N_REG] = r + 1
-            for q in range(rec_links.ptr[gid], rec_links.ptr[gid + 1]):
-                rec = rec_links.rec[q]
-                if sr.t_min[rec] < stamp <= sr.t_max[rec]:
-                    n_sr = record_spikes(ev_i, n_sr, rec, gid, stamp, m)
-                    sr.n_events[rec] += m
-
-        # ---- multimeters: state at the end of this step, stamp step+1
-        for g in range(mm.interval.shape[0]):
-            if stamp < mm.offset[g] or (stamp - mm.offset[g]) % mm.interval[g] != 0:
-                continue
-            if not (mm.t_min[g] < stamp <= mm.t_max[g]):
-                continue
-            for q in range(mm.tgt_ptr[g], mm.tgt_ptr[g + 1]):
-                t = mm.tgt_gid[q]
-                kind = node_kind[t]
-                li = node_local[t]
-                if kind == kinds.IAF_PSC_ALPHA:
-                    iaf_psc_alpha.sample(iaf.state, li, values)
-                elif kind == kinds.DC_GENERATOR:
-                    values[0] = dc.I[li]
-                    values[1] = 0.0
-                    values[2] = 0.0
-                else:
+                        n_sr = record_spikes(ev_i, n_sr, rec, gid, stamp, 1)
+                        sr.n_events[rec] += 1
+            n_spiked = parrot_neuron.update(parrot, slot, spiked, spiked_mult)
+            for s in range(n_spiked):
+                gid = parrot.gid[spiked[s]]
+                m = spiked_mult[s]
+                r = ks[K_N_REG]
+                reg.gid[r] = gid
+                reg.stamp[r] = stamp
+                reg.mult[r] = m
+                ks[K_N_REG] = r + 1
+                for q in range(rec_links.ptr[gid], rec_links.ptr[gid + 1]):
+                    rec = rec_links.rec[q]
+                    if sr.t_min[rec] < stamp <= sr.t_max[rec]:
+                        n_sr = record_spikes(ev_i, n_sr, rec, gid, stamp, m)
+                        sr.n_events[rec] += m
+            # ---- multimeters: state at the end of this step, stamp step+1
+            for g in range(mm.interval.shape[0]):
+                if stamp < mm.offset[g] or (stamp - mm.offset[g]) % mm.interval[g] != 0:
                     continue
-                n_mm = record_sample(ev_i, ev_f, n_mm, g, t, stamp, values)
-
-        step += 1
+                if not (mm.t_min[g] < stamp <= mm.t_max[g]):
+                    continue
+                for q in range(mm.tgt_ptr[g], mm.tgt_ptr[g + 1]):
+                    t = mm.tgt_gid[q]
+                    kind = node_kind[t]
+                    li = node_local[t]
+                    if kind == kinds.IAF_PSC_ALPHA:
+                        iaf_psc_alpha.sample(iaf.state, li, values)
+                    elif kind == kinds.DC_GENERATOR:
+                        active = dc.t_min[li] < stamp + 1 <= dc.t_max[li]
+                        values[0] = dc.amplitude[li] if active else 0.0
+                        values[1] = 0.0
+                        values[2] = 0.0
+                    else:
+                        continue
+                    n_mm = record_sample(ev_i, ev_f, n_mm, g, t, stamp, values)
+        step = chunk_end
         if step % md == 0:
             ks[K_PENDING] = 1
 
     ks[K_STEP] = step
     ks[K_N_SR] = n_sr
     ks[K_N_MM] = n_mm
+    ks[K_SR_CAPACITY] = ev_i[EV_SR_REC].shape[0]
+    ks[K_MM_CAPACITY] = ev_i[EV_MM_REC].shape[0]

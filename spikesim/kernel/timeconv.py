@@ -101,6 +101,20 @@ class TimeGrid:
         """True if ``ms`` lies on the step grid after rounding to the nearest tic."""
         return math.isinf(ms) or self.ms_to_tics(ms) % self.tics_per_step == 0
 
+    def time_steps_array(self, ms: np.ndarray, name: str = "time") -> np.ndarray:
+        """Vectorised :meth:`time_steps` (±inf map to ±STEPS_INF)."""
+        ms = np.asarray(ms, dtype=np.float64)
+        finite = np.isfinite(ms)
+        tics = np.floor(np.where(finite, ms, 0.0) * self.tics_per_ms + 0.5).astype(np.int64)
+        off = finite & (tics % self.tics_per_step != 0)
+        if np.any(off):
+            raise BadProperty(
+                f"{name} {ms[off][0]} ms is not representable in current resolution "
+                f"({self.resolution} ms)."
+            )
+        steps = tics // self.tics_per_step
+        return np.where(finite, steps, np.where(ms > 0, STEPS_INF, -STEPS_INF)).astype(np.int64)
+
     def window_steps(self, origin: float, start: float, stop: float) -> tuple[int, int]:
         """Return ``(t_min, t_max)`` in steps of a device's activity window."""
         t_min = self.time_steps(origin + start) if math.isfinite(start) else self.time_steps(start)

@@ -39,6 +39,8 @@ class NodeKind:
     #: float64 columns kept side by side in one (n, k) matrix ``self.packed`` (row = node),
     #: so the kernel touches one array; ``cols[name]`` are strided views into it
     packed_columns: ClassVar[tuple[str, ...]] = ()
+    #: keys whose change needs no new derived constants (e.g. ``n_events``)
+    runtime_keys: ClassVar[frozenset[str]] = frozenset()
 
     def __init__(self) -> None:
         self.n = 0
@@ -177,10 +179,19 @@ class NodeKind:
         self, idx: np.ndarray, updates: dict[str, Any], model: str, creating: bool = False
     ) -> None:
         """Transactional set: all values are checked before any is stored."""
+        self.commit(idx, self.validate(idx, updates, model), creating)
+
+    def validate(self, idx: np.ndarray, updates: dict[str, Any], model: str) -> dict[str, Any]:
+        """Convert and check ``updates`` for nodes ``idx``; nothing is stored."""
         new = self.convert_updates(updates, len(idx), model)
         self.check(idx, new, model)
+        return new
+
+    def commit(self, idx: np.ndarray, new: dict[str, Any], creating: bool = False) -> None:
+        """Store values returned by :meth:`validate`."""
         self._store_values(idx, new, creating)
-        self.dirty = True
+        if creating or set(new) - self.runtime_keys:
+            self.dirty = True
 
     def _store_values(self, idx: np.ndarray, new: dict[str, Any], creating: bool) -> None:
         for key, value in new.items():

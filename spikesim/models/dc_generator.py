@@ -30,7 +30,6 @@ class DcGenerator(NodeKind):
         **WINDOW_PARAMS,
     }
     recordables = ("I",)
-    internal: ClassVar[dict[str, tuple[Any, Any]]] = {"I": (np.float64, 0.0)}
 
     def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
         """Window rule (start ≤ stop)."""

@@ -32,9 +32,14 @@ def check_window(kind: Any, idx: np.ndarray, new: dict[str, Any], model: str) ->
 def window_steps(kind: Any, grid: Any) -> tuple[np.ndarray, np.ndarray]:
     """Return ``(t_min, t_max)`` step arrays of every device of ``kind``."""
     c = kind.cols
-    pairs = [
-        grid.window_steps(float(o), float(s), float(e))
-        for o, s, e in zip(c["origin"], c["start"], c["stop"], strict=True)
-    ]
-    arr = np.array(pairs, dtype=np.int64).reshape(-1, 2)
-    return arr[:, 0].copy(), arr[:, 1].copy()
+    key = (c["origin"].tobytes(), c["start"].tobytes(), c["stop"].tobytes(), grid.resolution)
+    cached = getattr(kind, "_window_cache", None)
+    if cached is not None and cached[0] == key:
+        return cached[1], cached[2]
+    origin = c["origin"]
+    t_min = grid.time_steps_array(np.where(np.isfinite(c["start"]), origin + c["start"],
+                                           c["start"]), f"{kind.nest_name} origin+start")
+    t_max = grid.time_steps_array(np.where(np.isfinite(c["stop"]), origin + c["stop"],
+                                           c["stop"]), f"{kind.nest_name} origin+stop")
+    kind._window_cache = (key, t_min, t_max)
+    return t_min, t_max

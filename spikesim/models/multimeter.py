@@ -27,6 +27,7 @@ class Multimeter(NodeKind):
     nest_name = "multimeter"
     kind = kinds.MULTIMETER
     element_type = "recorder"
+    runtime_keys = frozenset({"n_events"})
     params: ClassVar[dict[str, Param]] = {
         "record_from": param([], "", "Recordables to sample", kind="strs"),
         "interval": param(1.0, "ms", "Sampling interval", gt=0.0),

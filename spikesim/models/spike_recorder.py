@@ -46,6 +46,7 @@ class SpikeRecorder(NodeKind):
     nest_name = "spike_recorder"
     kind = kinds.SPIKE_RECORDER
     element_type = "recorder"
+    runtime_keys = frozenset({"n_events"})
     params: ClassVar[dict[str, Param]] = RECORDER_PARAMS
 
     def __init__(self) -> None:
