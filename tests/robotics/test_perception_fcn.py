@@ -25,16 +25,24 @@ from robotics.perception.fcn import (  # noqa: E402
 
 pytestmark = [pytest.mark.robotics, pytest.mark.torch]
 
-#: Floor for the shipped model's IoU on a freshly generated held-out (scenario 3) set. The
-#: model measured 0.92 overall on 200 held-out images (README); a 30-image set scatters by a
-#: few hundredths, so the floor sits below with margin.
-HELDOUT_IOU_FLOOR = 0.85
-NEAR_IOU_FLOOR = 0.88
+#: Floors for the shipped model on a freshly generated held-out (scenario 3) set of 30 images.
+#: Measured: 0.916 overall / 0.950 near returns on the 200 held-out images of the training data
+#: set, and 0.918-0.920 / 0.949-0.956 (Grid edge error 0.23-0.27 px) on 30-image sets with
+#: seeds 12345, 1, 2. The floors leave about 0.03 for scatter.
+HELDOUT_IOU_FLOOR = 0.88
+NEAR_IOU_FLOOR = 0.92
+EDGE_ERROR_CEILING_PX = 0.6
 
 
 def _small() -> FCN8s:
     torch.manual_seed(0)
     return FCN8s(widths=(4, 4, 8, 8), head=8)
+
+
+def test_coordinate_planes_are_internal():
+    m = FCN8s()
+    assert m.block1[0].in_channels == 4 and m.arch["in_channels"] == 2
+    assert FCN8s(coords=False).block1[0].in_channels == 2
 
 
 @pytest.mark.parametrize(("pixel", "shape"), [(0.05, (80, 40)), (0.025, (160, 80))])
@@ -47,7 +55,7 @@ def test_fcn_output_matches_input_size(pixel, shape):
 
 
 def test_fcn_has_score_layers_at_three_scales():
-    m = FCN8s()
+    m = FCN8s(coords=False)
     x = torch.zeros(1, 2, 80, 48)
     f4 = m.block2(m.block1(x))
     f8 = m.block3(f4)
@@ -139,6 +147,7 @@ def test_shipped_model_iou_on_a_fresh_heldout_set(heldout):
     assert r["samples"] == 30
     assert r["overall"]["iou"] >= HELDOUT_IOU_FLOOR, r
     assert r["near_returns"]["iou"] >= NEAR_IOU_FLOOR, r
+    assert r["grid_edge_error_lower_half"]["mean_px"] <= EDGE_ERROR_CEILING_PX, r
 
 
 def test_generator_masks_match_the_scanned_curbs(heldout):
@@ -245,9 +254,9 @@ def test_real_scans_fcn_grid_edges_move_four_pixels(offset_scans):
         got_first = lower[rows].argmax(axis=1)
         got_last = 39 - lower[rows, ::-1].argmax(axis=1)
         err = np.abs(np.concatenate([got_first - first, got_last - last]))
-        assert err.mean() <= 1.5, (d, err)  # blind band included: the mask is extrapolated
+        assert err.mean() <= 1.0, (d, err)  # blind band included: the mask is extrapolated
         expect = [2, 4] if d > 0 else [3, 5]
-        assert r.state[:, expect].sum() >= 0.7 * r.state.sum(), (d, r.state)
+        assert r.state[:, expect].sum() >= 0.9 * r.state.sum(), (d, r.state)
     assert mass[1] - mass[0] == pytest.approx(4.0, abs=1.0)  # 0.2 m = 4 px
 
 
