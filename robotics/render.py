@@ -59,12 +59,13 @@ def plot_top_view(
 
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 6))
+    from robotics.world import curb_centre_lines
+
     half = 0.5 * track.lane_width
-    road = track.road
-    for curb in track.curbs:
-        pts, _ = (road.offset(curb.offset) if curb.offset else road).sample(0.05)
-        ax.plot(pts[:, 0], pts[:, 1], color="0.3", lw=1.5 if not curb.dashed else 0.8,
-                ls="--" if curb.dashed else "-")
+    for pts, _, closed in curb_centre_lines(track):
+        if closed:
+            pts = np.concatenate([pts, pts[:1]])
+        ax.plot(pts[:, 0], pts[:, 1], color="0.3", lw=1.5)
     centre, _ = track.path(direction).sample(0.05)
     ax.plot(centre[:, 0], centre[:, 1], color="0.6", lw=0.8, ls=":", label="lane centre")
     x0, y0, yaw0 = track.start_pose(direction)

@@ -31,6 +31,7 @@ __all__ = [
     "PHYSICS_DT",
     "RAY_MASK",
     "World",
+    "curb_centre_lines",
     "curb_mesh",
 ]
 
@@ -166,6 +167,37 @@ def _strip_mesh(
     return verts.reshape(-1, 3), idx
 
 
+def curb_centre_lines(
+    track: Track, width: float = 0.05
+) -> list[tuple[NDArray[np.float64], NDArray[np.float64], bool]]:
+    """Centre lines of all curbs and dashes, cut at the track's crossings.
+
+    Parameters
+    ----------
+    track : Track
+        Scenario geometry.
+    width : float
+        Curb width (m); the cut boxes grow by half of it.
+
+    Returns
+    -------
+    list of (xy, heading, closed)
+        Sampled runs: points (M, 2) (m), headings (M,) (rad), whether the run is a loop.
+    """
+    half_w = 0.5 * width
+    boxes = tuple(
+        (b[0] - half_w, b[1] + half_w, b[2] - half_w, b[3] + half_w) for b in track.cut_boxes
+    )
+    runs = []
+    for curb in track.curbs:
+        line = track.road.offset(curb.offset) if curb.offset else track.road
+        if curb.dashed:
+            runs.extend(_dash_samples(line, track.dash_length, track.dash_gap))
+        else:
+            runs.extend(_strip_samples(line, boxes))
+    return runs
+
+
 def curb_mesh(
     track: Track, height: float = 0.06, width: float = 0.05
 ) -> tuple[NDArray[np.float64], NDArray[np.int32]]:
@@ -185,23 +217,13 @@ def curb_mesh(
     indices : ndarray of int32, shape (3T,)
         Triangle vertex indices.
     """
-    half_w = 0.5 * width
-    boxes = tuple(
-        (b[0] - half_w, b[1] + half_w, b[2] - half_w, b[3] + half_w) for b in track.cut_boxes
-    )
     all_v, all_i = [], []
     base = 0
-    for curb in track.curbs:
-        line = track.road.offset(curb.offset) if curb.offset else track.road
-        if curb.dashed:
-            runs = _dash_samples(line, track.dash_length, track.dash_gap)
-        else:
-            runs = _strip_samples(line, boxes)
-        for xy, heading, closed in runs:
-            v, i = _strip_mesh(xy, heading, closed, width, height)
-            all_v.append(v)
-            all_i.append(np.asarray(i, dtype=np.int32) + base)
-            base += len(v)
+    for xy, heading, closed in curb_centre_lines(track, width):
+        v, i = _strip_mesh(xy, heading, closed, width, height)
+        all_v.append(v)
+        all_i.append(np.asarray(i, dtype=np.int32) + base)
+        base += len(v)
     return np.concatenate(all_v), np.concatenate(all_i)
 
 
