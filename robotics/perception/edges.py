@@ -38,7 +38,8 @@ def grid_edges(mask: NDArray[np.generic]) -> NDArray[np.float32]:
     -------
     ndarray of float32, shape (H, W)
         1 at each row's leftmost and rightmost drivable pixel (one pixel when they
-        coincide), 0 elsewhere; rows without drivable pixels stay 0.
+        coincide), 0 elsewhere; rows without drivable pixels stay 0. Where the drivable area
+        runs off the side of the image the border column is the edge (as in the thesis).
 
     Examples
     --------

@@ -59,8 +59,9 @@ class FCNPerception(Perception):
 
     Notes
     -----
-    Inference runs on the CPU with whatever ``torch.get_num_threads()`` is set; the 80 × 40
-    model takes about 1–2 ms per frame on one core (``benchmarks/bench_perception.py``).
+    Inference runs on the CPU with whatever ``torch.get_num_threads()`` is set; the whole
+    chain with the 80 × 40 model takes about 3 ms per frame on one core, 2.6 ms of it in the
+    network (``benchmarks/bench_perception.py``).
     """
 
     name = "fcn_grid"

@@ -307,3 +307,32 @@ def test_figure_of_all_perceptions(tmp_path):
     assert (tmp_path / "f.png").stat().st_size > 10_000
     assert len(fig.axes) == 10  # 6 image panels + 4 state grids
     plt.close(fig)
+
+
+@pytest.mark.parametrize(("name", "shape"), [("fcn_grid", (8, 8)), ("grid_gradient", (4, 8))])
+def test_selectable_by_name_in_the_snn_env(name, shape):
+    gym = pytest.importorskip("gymnasium")
+    pytest.importorskip("robotics.envs")
+
+    env = gym.make("spikesim/LaneKeepingSNN-v0", perception=name)
+    try:
+        obs, _ = env.reset(seed=0)
+        assert obs.shape == shape and obs.dtype == np.float32
+        assert env.observation_space.contains(obs) and obs.sum() > 0
+        obs, *_ = env.step(np.array([1.5, 1.5], np.float32))
+        assert env.observation_space.contains(obs)
+    finally:
+        env.close()
+
+
+def test_command_line_dataset_and_evaluate(tmp_path, capsys):
+    from robotics.perception.__main__ import main
+
+    data = tmp_path / "ds"
+    assert main(["dataset", "--out", str(data), "--samples", "scenario3=6", "--seed", "3"]) == 0
+    assert (data / "manifest.json").is_file()
+    out_json = tmp_path / "m.json"
+    assert main(["evaluate", "--data", str(data), "--json", str(out_json)]) == 0
+    r = json.loads(out_json.read_text())
+    assert r["samples"] == 6 and 0.0 <= r["overall"]["iou"] <= 1.0
+    assert "IoU" in capsys.readouterr().out
