@@ -66,8 +66,9 @@ def test_points_in_sensor_frame(scanner15: PoseScanner) -> None:
 )
 def test_fast_path_equals_crop_of_full_scan(scenario, fov, mount, curb_height) -> None:
     rng = np.random.default_rng(7)
-    with PoseScanner(scenario, LidarConfig(vertical_fov=fov), mount=mount,
-                     curb_height=curb_height) as sc:
+    with PoseScanner(
+        scenario, LidarConfig(vertical_fov=fov), mount=mount, curb_height=curb_height
+    ) as sc:
         path = sc.track.path(1)
         n_fast = len(sc.lidar.fast_ray_indices(sc.mount.z, curb_height))
         assert n_fast < sc.lidar.n_rays
@@ -127,10 +128,15 @@ def test_noise_and_dropout_from_rng() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"chunk_size": 20000}, r"chunk_size 20000 exceeds pybullet's ray limit: rayTestBatch "
-                                r"returns at most 16383 results per call"),
-        ({"horizontal_resolution": 0.01, "channels": 32},
-         r"LidarConfig gives 1152000 rays per scan .* over the limit of 500000"),
+        (
+            {"chunk_size": 20000},
+            r"chunk_size 20000 exceeds pybullet's ray limit: rayTestBatch "
+            r"returns at most 16383 results per call",
+        ),
+        (
+            {"horizontal_resolution": 0.01, "channels": 32},
+            r"LidarConfig gives 1152000 rays per scan .* over the limit of 500000",
+        ),
         ({"vertical_fov": 95.0}, r"LidarConfig.vertical_fov must be in \[0.0, 89.0\], got 95.0"),
         ({"dropout": 1.0}, r"LidarConfig.dropout must be in \[0.0, 0.999\], got 1.0"),
         ({"range_noise": math.nan}, r"LidarConfig.range_noise must be in \[0.0, 0.5\], got nan"),
@@ -142,8 +148,28 @@ def test_bad_lidar_config(kwargs: dict, message: str) -> None:
 
 
 def test_crop_points_bounds() -> None:
-    pts = np.array([[0.0, 1.0, 0], [4.0, -1.0, 0], [-0.01, 0, 0], [1, 1.01, 0], [4.01, 0, 0]],
-                   dtype=np.float32)
+    pts = np.array(
+        [[0.0, 1.0, 0], [4.0, -1.0, 0], [-0.01, 0, 0], [1, 1.01, 0], [4.01, 0, 0]], dtype=np.float32
+    )
     assert len(crop_points(pts)) == 2
     with pytest.raises(ValueError, match=r"points must have shape \(N, 3\), got \(3,\)"):
         crop_points(np.zeros(3))
+
+
+def test_fast_path_exact_on_tilting_dynamic_robot() -> None:
+    from robotics.robot import DiffDriveRobot
+    from robotics.tracks import make_track
+    from robotics.world import World
+
+    track = make_track("scenario1")
+    with World(track) as world:
+        robot = DiffDriveRobot(world, mode="dynamic", pose=track.start_pose(1))
+        lidar = Lidar()
+        for k in range(30):
+            robot.step(2.5, 1.0 if k < 10 else 3.0)  # hard accelerations rock the chassis
+            if k % 10 == 9:
+                origin, rot = robot.sensor_pose()
+                full = crop_points(lidar.scan(world.client, origin, rot))
+                fast = lidar.scan_crop(world.client, origin, rot, max_obstacle_height=0.06,
+                                       tilt_margin=math.radians(3.0))
+                np.testing.assert_array_equal(fast, full)
