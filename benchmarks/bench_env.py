@@ -63,18 +63,27 @@ def bench(env_id: str, steps: int, label: str, **kwargs: object) -> dict[str, fl
                 env.reset()
                 t_reset += time.perf_counter() - t1
         wall = time.perf_counter() - t0 - t_reset
-        n_rays = (len(env.lidar.fast_ray_indices(env.robot.mount.z, env.world.max_obstacle_height))
-                  if env.fast_path else env.lidar.n_rays)
+        n_rays = (
+            len(env.lidar.fast_ray_indices(env.robot.mount.z, env.world.max_obstacle_height))
+            if env.fast_path
+            else env.lidar.n_rays
+        )
     finally:
         env.close()
     per_step = {k: 1e3 * v / steps for k, v in env.timings.items()}
     per_step["other"] = 1e3 * wall / steps - sum(per_step.values())
     sim_per_step = env.control_steps_per_action * 0.05
-    result = {"steps_per_s": steps / wall, "rtf": steps * sim_per_step / wall, "rays": n_rays,
-              **per_step}
+    result = {
+        "steps_per_s": steps / wall,
+        "rtf": steps * sim_per_step / wall,
+        "rays": n_rays,
+        **per_step,
+    }
     parts = "  ".join(f"{k} {v:6.3f}" for k, v in per_step.items())
-    print(f"{label:<44} {result['steps_per_s']:8.1f} steps/s  ×{result['rtf']:5.1f} real time  "
-          f"rays {n_rays:6d}  ms/step: {parts}")
+    print(
+        f"{label:<44} {result['steps_per_s']:8.1f} steps/s  ×{result['rtf']:5.1f} real time  "
+        f"rays {n_rays:6d}  ms/step: {parts}"
+    )
     return result
 
 
@@ -90,15 +99,26 @@ def main(argv: list[str] | None = None) -> int:
     bench(dqn, max(1, args.steps // 10), "DQN kinematic fast path ±15° (0.5 s steps)")
     if not args.quick:
         bench(snn, args.steps, "SNN kinematic fast path ±15°, info points", info_points=True)
-        bench(snn, args.steps, "SNN kinematic fast path ±30°", vertical_fov=30.0,
-              info_points=False)
-        bench(snn, max(1, args.steps // 5), "SNN kinematic full 360° scan ±15°", fast_path=False,
-              info_points=False)
-        bench(snn, max(1, args.steps // 5), "SNN dynamic fast path ±15°", mode="dynamic",
-              info_points=False)
+        bench(snn, args.steps, "SNN kinematic fast path ±30°", vertical_fov=30.0, info_points=False)
+        bench(
+            snn,
+            max(1, args.steps // 5),
+            "SNN kinematic full 360° scan ±15°",
+            fast_path=False,
+            info_points=False,
+        )
+        bench(
+            snn,
+            max(1, args.steps // 5),
+            "SNN dynamic fast path ±15°",
+            mode="dynamic",
+            info_points=False,
+        )
     verdict = "meets" if head["steps_per_s"] >= TARGET else "MISSES"
-    print(f"SNN env (kinematic, fast path, ±15°): {head['steps_per_s']:.1f} control steps/s "
-          f"{verdict} the target of {TARGET:.0f}")
+    print(
+        f"SNN env (kinematic, fast path, ±15°): {head['steps_per_s']:.1f} control steps/s "
+        f"{verdict} the target of {TARGET:.0f}"
+    )
     return 0
 
 

@@ -28,16 +28,21 @@ LIMIT = 0.06  # m, the issue's bound on the distance to the lane centre
 def main(argv: list[str] | None = None) -> int:
     """Drive the laps; exit status 1 if a lap fails or leaves the 0.06 m band."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--quick", action="store_true",
-                        default=os.environ.get("SPIKESIM_QUICK") == "1",
-                        help="kinematic mode only")
+    parser.add_argument(
+        "--quick",
+        action="store_true",
+        default=os.environ.get("SPIKESIM_QUICK") == "1",
+        help="kinematic mode only",
+    )
     parser.add_argument("--out", default=os.path.join("out", "robotics", "laps"))
     args = parser.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
     modes = ["kinematic"] if args.quick else ["kinematic", "dynamic"]
     ok = True
-    print(f"{'scenario':<11} {'mode':<9} {'dir':>3} {'lap':>4} {'steps':>6} {'max|d| m':>9} "
-          f"{'mean|d| m':>9} {'rms m':>8} {'time s':>7}")
+    print(
+        f"{'scenario':<11} {'mode':<9} {'dir':>3} {'lap':>4} {'steps':>6} {'max|d| m':>9} "
+        f"{'mean|d| m':>9} {'rms m':>8} {'time s':>7}"
+    )
     for mode in modes:
         for name in SCENARIOS:
             track = make_track(name)
@@ -46,14 +51,22 @@ def main(argv: list[str] | None = None) -> int:
                 lap = drive_lap(track, direction, mode=mode)
                 dt = time.perf_counter() - t0
                 ok &= lap.lap_completed and lap.max_abs_error < LIMIT
-                print(f"{name:<11} {mode:<9} {direction:>+3d} {lap.lap_completed!s:>4} "
-                      f"{lap.steps:>6d} {lap.max_abs_error:>9.4f} {lap.mean_abs_error:>9.4f} "
-                      f"{lap.rms_error:>8.4f} {dt:>7.2f}")
+                print(
+                    f"{name:<11} {mode:<9} {direction:>+3d} {lap.lap_completed!s:>4} "
+                    f"{lap.steps:>6d} {lap.max_abs_error:>9.4f} {lap.mean_abs_error:>9.4f} "
+                    f"{lap.rms_error:>8.4f} {dt:>7.2f}"
+                )
                 tag = "ccw" if direction == 1 else "cw"
                 path = os.path.join(args.out, f"{name}_{mode}_{tag}.png")
-                save_top_view(path, track, lap.xy, lap.distance, direction=direction,
-                              title=f"{name}, {mode}, direction {direction:+d}: "
-                                    f"max |d| = {lap.max_abs_error * 100:.2f} cm")
+                save_top_view(
+                    path,
+                    track,
+                    lap.xy,
+                    lap.distance,
+                    direction=direction,
+                    title=f"{name}, {mode}, direction {direction:+d}: "
+                    f"max |d| = {lap.max_abs_error * 100:.2f} cm",
+                )
     print(f"pictures in {args.out}/; all laps within {LIMIT} m: {ok}")
     return 0 if ok else 1
 

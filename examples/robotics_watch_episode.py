@@ -38,15 +38,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--steps", type=int, default=1200, help="control steps (50 ms each)")
     parser.add_argument("--every", type=int, default=20, help="render every N steps")
     parser.add_argument("--gui", action="store_true", help="open the PyBullet GUI")
-    parser.add_argument("--quick", action="store_true",
-                        default=os.environ.get("SPIKESIM_QUICK") == "1")
+    parser.add_argument(
+        "--quick", action="store_true", default=os.environ.get("SPIKESIM_QUICK") == "1"
+    )
     parser.add_argument("--out", default=os.path.join("out", "robotics"))
     args = parser.parse_args(argv)
     if args.quick:
         args.steps, args.every = 60, 20
     os.makedirs(args.out, exist_ok=True)
-    env = gym.make("spikesim/LaneKeepingSNN-v0", scenario=args.scenario,
-                   render_mode="human" if args.gui else "rgb_array").unwrapped
+    env = gym.make(
+        "spikesim/LaneKeepingSNN-v0",
+        scenario=args.scenario,
+        render_mode="human" if args.gui else "rgb_array",
+    ).unwrapped
     ctl = GeometricController()
     frames, xy, dist = [], [], []
     try:
@@ -67,8 +71,16 @@ def main(argv: list[str] | None = None) -> int:
         env.close()
     if frames:
         print("wrote", save_gif(frames, os.path.join(args.out, "episode.gif"), fps=10))
-    print("wrote", save_top_view(os.path.join(args.out, "episode_top.png"), track,
-                                 np.array(xy), np.array(dist), direction=direction))
+    print(
+        "wrote",
+        save_top_view(
+            os.path.join(args.out, "episode_top.png"),
+            track,
+            np.array(xy),
+            np.array(dist),
+            direction=direction,
+        ),
+    )
     fig, (a0, a1) = plt.subplots(1, 2, figsize=(9, 4.5))
     sc = a0.scatter(-points[:, 1], points[:, 0], c=points[:, 2], s=2, cmap="viridis")
     a0.set_xlabel("right (m)")
@@ -84,8 +96,10 @@ def main(argv: list[str] | None = None) -> int:
     fig.savefig(path, dpi=110)
     plt.close(fig)
     print("wrote", path)
-    print(f"{len(dist) - 1} steps, mean |d| = {np.mean(np.abs(dist)):.4f} m, "
-          f"max |d| = {np.max(np.abs(dist)):.4f} m")
+    print(
+        f"{len(dist) - 1} steps, mean |d| = {np.mean(np.abs(dist)):.4f} m, "
+        f"max |d| = {np.max(np.abs(dist)):.4f} m"
+    )
     return 0
 
 

@@ -30,7 +30,8 @@ def _check_shape(shape: tuple[int, int], what: str) -> tuple[int, int]:
 
 
 def count_grid(
-    points: NDArray[np.floating], shape: tuple[int, int],
+    points: NDArray[np.floating],
+    shape: tuple[int, int],
     crop: tuple[float, float, float, float] = _CROP,
 ) -> NDArray[np.float32]:
     """Count sensor-frame points per cell of a grid over the crop.
@@ -85,8 +86,12 @@ class HeightBandGrid:
     """
 
     def __init__(
-        self, state_shape: tuple[int, int] = (4, 4), *, sensor_height: float = 0.30,
-        band: tuple[float, float] = (0.04, 0.08), crop: tuple[float, float, float, float] = _CROP,
+        self,
+        state_shape: tuple[int, int] = (4, 4),
+        *,
+        sensor_height: float = 0.30,
+        band: tuple[float, float] = (0.04, 0.08),
+        crop: tuple[float, float, float, float] = _CROP,
         max_count: int = 28_800,
     ) -> None:
         self.state_shape = _check_shape(state_shape, "state_shape")
@@ -122,7 +127,8 @@ class OccupancyGrid:
     """
 
     def __init__(
-        self, state_shape: tuple[int, int] = (32, 16),
+        self,
+        state_shape: tuple[int, int] = (32, 16),
         crop: tuple[float, float, float, float] = _CROP,
     ) -> None:
         self.state_shape = _check_shape(state_shape, "state_shape")

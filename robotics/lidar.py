@@ -183,7 +183,8 @@ class Lidar:
     """
 
     def __init__(
-        self, config: LidarConfig | None = None,
+        self,
+        config: LidarConfig | None = None,
         crop: tuple[float, float, float, float] = CROP,
     ) -> None:
         self.config = config or LidarConfig()
@@ -250,10 +251,12 @@ class Lidar:
             flat = np.abs(d) < 1e-12
             with np.errstate(divide="ignore", invalid="ignore"):
                 a, b = lo / d, hi / d
-            t_min = np.where(flat, np.where((lo <= 0) & (hi >= 0), -np.inf, np.inf),
-                             np.minimum(a, b))
-            t_max = np.where(flat, np.where((lo <= 0) & (hi >= 0), np.inf, -np.inf),
-                             np.maximum(a, b))
+            t_min = np.where(
+                flat, np.where((lo <= 0) & (hi >= 0), -np.inf, np.inf), np.minimum(a, b)
+            )
+            t_max = np.where(
+                flat, np.where((lo <= 0) & (hi >= 0), np.inf, -np.inf), np.maximum(a, b)
+            )
             enter = np.maximum(enter, t_min)
             leave = np.minimum(leave, t_max)
         reach = (leave >= enter) & (leave >= rho_lo - _EPS) & (enter <= rho_hi + _EPS)
@@ -264,8 +267,12 @@ class Lidar:
         return idx
 
     def cast(
-        self, client: int, origin: NDArray[np.float64], rotation: NDArray[np.float64],
-        indices: NDArray[np.int64] | None = None, rng: np.random.Generator | None = None,
+        self,
+        client: int,
+        origin: NDArray[np.float64],
+        rotation: NDArray[np.float64],
+        indices: NDArray[np.int64] | None = None,
+        rng: np.random.Generator | None = None,
     ) -> NDArray[np.float32]:
         """Cast rays and return the returns as sensor-frame points.
 
@@ -313,8 +320,10 @@ class Lidar:
         chunk = cfg.chunk_size
         for start in range(0, n, chunk):
             res = p.rayTestBatch(
-                frm[start:start + chunk], to[start:start + chunk],
-                numThreads=cfg.num_threads, collisionFilterMask=RAY_MASK,
+                frm[start : start + chunk],
+                to[start : start + chunk],
+                numThreads=cfg.num_threads,
+                collisionFilterMask=RAY_MASK,
                 physicsClientId=client,
             )
             if len(res) != min(chunk, n - start):
@@ -338,16 +347,26 @@ class Lidar:
         return pts
 
     def scan(
-        self, client: int, origin: NDArray[np.float64], rotation: NDArray[np.float64],
+        self,
+        client: int,
+        origin: NDArray[np.float64],
+        rotation: NDArray[np.float64],
         rng: np.random.Generator | None = None,
     ) -> NDArray[np.float32]:
         """Full 360° scan: all returns, sensor frame (N, 3) float32 (m)."""
         return self.cast(client, origin, rotation, None, rng)
 
     def scan_crop(
-        self, client: int, origin: NDArray[np.float64], rotation: NDArray[np.float64], *,
-        max_obstacle_height: float, rng: np.random.Generator | None = None,
-        fast: bool = True, sensor_height: float | None = None, tilt_margin: float = 0.0,
+        self,
+        client: int,
+        origin: NDArray[np.float64],
+        rotation: NDArray[np.float64],
+        *,
+        max_obstacle_height: float,
+        rng: np.random.Generator | None = None,
+        fast: bool = True,
+        sensor_height: float | None = None,
+        tilt_margin: float = 0.0,
     ) -> NDArray[np.float32]:
         """Points inside the crop box, sensor frame (M, 3) float32 (m).
 
@@ -392,8 +411,13 @@ class PoseScanner:
     """
 
     def __init__(
-        self, scenario: object, config: LidarConfig | None = None, *,
-        mount: object = "top", curb_height: float = 0.06, fast: bool = True,
+        self,
+        scenario: object,
+        config: LidarConfig | None = None,
+        *,
+        mount: object = "top",
+        curb_height: float = 0.06,
+        fast: bool = True,
     ) -> None:
         from robotics.robot import MOUNTS, Mount
         from robotics.tracks import Track, make_track
@@ -430,8 +454,12 @@ class PoseScanner:
         """Cropped sensor-frame points (M, 3) float32 for a robot at ``(x, y, yaw)``."""
         origin, rot = self.sensor_pose(x, y, yaw)
         return self.lidar.scan_crop(
-            self.world.client, origin, rot, max_obstacle_height=self.world.max_obstacle_height,
-            rng=rng, fast=self.fast,
+            self.world.client,
+            origin,
+            rot,
+            max_obstacle_height=self.world.max_obstacle_height,
+            rng=rng,
+            fast=self.fast,
         )
 
     def close(self) -> None:

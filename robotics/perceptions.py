@@ -189,8 +189,12 @@ def _register_builtin() -> None:
     from robotics.height_band import HeightBandGrid, OccupancyGrid
 
     def height_band(context: PerceptionContext, **kw: Any) -> Perception:
-        return HeightBandGrid(sensor_height=context.sensor_height, crop=context.crop,
-                              max_count=context.max_points, **kw)
+        return HeightBandGrid(
+            sensor_height=context.sensor_height,
+            crop=context.crop,
+            max_count=context.max_points,
+            **kw,
+        )
 
     def occupancy(context: PerceptionContext, **kw: Any) -> Perception:
         return OccupancyGrid(crop=context.crop, **kw)

@@ -26,8 +26,13 @@ __all__ = ["birdseye_image", "plot_top_view", "save_gif", "save_top_view"]
 
 
 def plot_top_view(
-    track: Track, xy: ArrayLike | None = None, errors: ArrayLike | None = None, *,
-    direction: int = 1, ax: Axes | None = None, vmax: float | None = None,
+    track: Track,
+    xy: ArrayLike | None = None,
+    errors: ArrayLike | None = None,
+    *,
+    direction: int = 1,
+    ax: Axes | None = None,
+    vmax: float | None = None,
     title: str | None = None,
 ) -> Axes:
     """Top view of a track with an optional trajectory coloured by |error|.
@@ -69,8 +74,12 @@ def plot_top_view(
     centre, _ = track.path(direction).sample(0.05)
     ax.plot(centre[:, 0], centre[:, 1], color="0.6", lw=0.8, ls=":", label="lane centre")
     x0, y0, yaw0 = track.start_pose(direction)
-    ax.annotate("", xy=(x0 + 0.6 * math.cos(yaw0), y0 + 0.6 * math.sin(yaw0)), xytext=(x0, y0),
-                arrowprops={"arrowstyle": "->", "color": "tab:green", "lw": 2})
+    ax.annotate(
+        "",
+        xy=(x0 + 0.6 * math.cos(yaw0), y0 + 0.6 * math.sin(yaw0)),
+        xytext=(x0, y0),
+        arrowprops={"arrowstyle": "->", "color": "tab:green", "lw": 2},
+    )
     if xy is not None:
         pts = np.asarray(xy, dtype=np.float64)
         if errors is None:
@@ -104,7 +113,11 @@ def save_top_view(path: str, track: Track, xy: ArrayLike, errors: ArrayLike, **k
 
 
 def birdseye_image(
-    world: World, pose: Sequence[float], *, size: int = 256, extent: float = 5.0,
+    world: World,
+    pose: Sequence[float],
+    *,
+    size: int = 256,
+    extent: float = 5.0,
 ) -> NDArray[np.uint8]:
     """Render the world from above, centred 1.5 m ahead of the robot.
 
@@ -130,8 +143,10 @@ def birdseye_image(
     height = 10.0
     fov = math.degrees(2.0 * math.atan(0.5 * extent / height))
     view = p.computeViewMatrix(
-        cameraEyePosition=[cx, cy, height], cameraTargetPosition=[cx, cy, 0.0],
-        cameraUpVector=[math.cos(yaw), math.sin(yaw), 0.0], physicsClientId=world.client,
+        cameraEyePosition=[cx, cy, height],
+        cameraTargetPosition=[cx, cy, 0.0],
+        cameraUpVector=[math.cos(yaw), math.sin(yaw), 0.0],
+        physicsClientId=world.client,
     )
     proj = p.computeProjectionMatrixFOV(fov, 1.0, 1.0, 20.0, physicsClientId=world.client)
     _, _, rgba, _, _ = p.getCameraImage(
@@ -147,6 +162,7 @@ def save_gif(frames: Sequence[NDArray[np.uint8]], path: str, fps: float = 10.0) 
     if not frames:
         raise ValueError("save_gif needs at least one frame")
     images = [Image.fromarray(np.asarray(f, dtype=np.uint8)) for f in frames]
-    images[0].save(path, save_all=True, append_images=images[1:],
-                   duration=max(1, round(1000.0 / fps)), loop=0)
+    images[0].save(
+        path, save_all=True, append_images=images[1:], duration=max(1, round(1000.0 / fps)), loop=0
+    )
     return path

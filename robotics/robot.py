@@ -91,8 +91,11 @@ class Mount:
 
     def __post_init__(self) -> None:
         """Reject impossible mount poses."""
-        for name, value, lo, hi in (("x", self.x, -0.5, 0.5), ("y", self.y, -0.5, 0.5),
-                                    ("z", self.z, 0.02, 2.0)):
+        for name, value, lo, hi in (
+            ("x", self.x, -0.5, 0.5),
+            ("y", self.y, -0.5, 0.5),
+            ("z", self.z, 0.02, 2.0),
+        ):
             if not (math.isfinite(value) and lo <= value <= hi):
                 raise ValueError(
                     f"impossible LiDAR mount: {name} = {value!r} m; allowed {lo} <= {name} <= "
@@ -146,7 +149,11 @@ class DiffDriveRobot:
     """
 
     def __init__(
-        self, world: World, *, mode: str = "kinematic", mount: str | Mount = "top",
+        self,
+        world: World,
+        *,
+        mode: str = "kinematic",
+        mount: str | Mount = "top",
         pose: tuple[float, float, float] = (0.0, 0.0, 0.0),
     ) -> None:
         if mode not in MODES:
@@ -180,8 +187,12 @@ class DiffDriveRobot:
         for j in self.wheel_joints:
             p.changeDynamics(self.body, j, lateralFriction=1.0, physicsClientId=c)
         p.changeDynamics(
-            self.body, links["caster"], lateralFriction=0.0, rollingFriction=0.0,
-            spinningFriction=0.0, physicsClientId=c,
+            self.body,
+            links["caster"],
+            lateralFriction=0.0,
+            rollingFriction=0.0,
+            spinningFriction=0.0,
+            physicsClientId=c,
         )
         self._pose = (0.0, 0.0, 0.0)
         self.reset(*pose)
@@ -202,7 +213,11 @@ class DiffDriveRobot:
         for j in self.wheel_joints:
             p.resetJointState(self.body, j, 0.0, 0.0, physicsClientId=c)
             p.setJointMotorControl2(
-                self.body, j, p.VELOCITY_CONTROL, targetVelocity=0.0, force=MOTOR_FORCE,
+                self.body,
+                j,
+                p.VELOCITY_CONTROL,
+                targetVelocity=0.0,
+                force=MOTOR_FORCE,
                 physicsClientId=c,
             )
 
@@ -244,8 +259,11 @@ class DiffDriveRobot:
             return self._pose
         c = self.world.client
         p.setJointMotorControlArray(
-            self.body, list(self.wheel_joints), p.VELOCITY_CONTROL,
-            targetVelocities=[omega_left, omega_right], forces=[MOTOR_FORCE, MOTOR_FORCE],
+            self.body,
+            list(self.wheel_joints),
+            p.VELOCITY_CONTROL,
+            targetVelocities=[omega_left, omega_right],
+            forces=[MOTOR_FORCE, MOTOR_FORCE],
             physicsClientId=c,
         )
         for _ in range(SUBSTEPS):

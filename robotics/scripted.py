@@ -100,9 +100,14 @@ class LapResult:
 
 
 def drive_lap(
-    scenario: str | Track, direction: int = 1, *, mode: str = "kinematic",
-    controller: GeometricController | None = None, max_steps: int | None = None,
-    world: World | None = None, stop_distance: float = 1.0,
+    scenario: str | Track,
+    direction: int = 1,
+    *,
+    mode: str = "kinematic",
+    controller: GeometricController | None = None,
+    max_steps: int | None = None,
+    world: World | None = None,
+    stop_distance: float = 1.0,
 ) -> LapResult:
     """Drive one lap of a scenario with the geometric controller (no LiDAR).
 

@@ -200,9 +200,7 @@ class Segment:
         return Segment(x, y, self.heading0, self.length * scale, self.curvature / scale)
 
 
-def _chain(
-    x: float, y: float, heading: float, pieces: list[tuple[float, float]]
-) -> list[Segment]:
+def _chain(x: float, y: float, heading: float, pieces: list[tuple[float, float]]) -> list[Segment]:
     """Build tangent-continuous segments from ``(length, curvature)`` pieces (m, 1/m)."""
     segments = []
     s0 = 0.0
@@ -564,8 +562,8 @@ class Track:
 
 
 def _lane_path(track: Track, direction: int) -> TrackPath:
-    road = track.road if direction == 1 else track.road.reversed().rotated(
-        track.reverse_start_segment
+    road = (
+        track.road if direction == 1 else track.road.reversed().rotated(track.reverse_start_segment)
     )
     return road.offset(track.lane_offset) if track.lane_offset else road
 
@@ -618,8 +616,10 @@ def _scenario2() -> Track:
 def _scenario3() -> Track:
     quarter = (0.5 * math.pi * 2.0, 0.5)
     road = TrackPath.from_pieces(
-        2.5, 0.5, 0.0, [(5.0, 0.0), quarter, (5.0, 0.0), quarter, (5.0, 0.0), quarter,
-                        (5.0, 0.0), quarter]
+        2.5,
+        0.5,
+        0.0,
+        [(5.0, 0.0), quarter, (5.0, 0.0), quarter, (5.0, 0.0), quarter, (5.0, 0.0), quarter],
     )
     return Track(
         name="scenario3",

@@ -131,7 +131,10 @@ def _dash_samples(
 
 
 def _strip_mesh(
-    xy: NDArray[np.float64], heading: NDArray[np.float64], closed: bool, width: float,
+    xy: NDArray[np.float64],
+    heading: NDArray[np.float64],
+    closed: bool,
+    width: float,
     height: float,
 ) -> tuple[NDArray[np.float64], list[int]]:
     """Vertices and triangle indices of a curb strip with a rectangular cross-section."""
@@ -250,7 +253,11 @@ class World:
     """
 
     def __init__(
-        self, track: Track, *, curb_height: float = 0.06, curb_width: float = 0.05,
+        self,
+        track: Track,
+        *,
+        curb_height: float = 0.06,
+        curb_width: float = 0.05,
         gui: bool = False,
     ) -> None:
         self.track = track
@@ -275,8 +282,10 @@ class World:
             baseMass=0.0,
             baseCollisionShapeIndex=p.createCollisionShape(p.GEOM_PLANE, physicsClientId=c),
             baseVisualShapeIndex=p.createVisualShape(
-                p.GEOM_BOX, halfExtents=[_GROUND_HALF_SIZE, _GROUND_HALF_SIZE, 0.0005],
-                visualFramePosition=[0.0, 0.0, -0.0005], rgbaColor=[0.35, 0.37, 0.4, 1.0],
+                p.GEOM_BOX,
+                halfExtents=[_GROUND_HALF_SIZE, _GROUND_HALF_SIZE, 0.0005],
+                visualFramePosition=[0.0, 0.0, -0.0005],
+                rgbaColor=[0.35, 0.37, 0.4, 1.0],
                 physicsClientId=c,
             ),
             physicsClientId=c,
@@ -289,9 +298,7 @@ class World:
     @staticmethod
     def _check_curb(height: float, width: float) -> None:
         if not (math.isfinite(height) and 0.0 < height <= _MAX_CURB_HEIGHT):
-            raise ValueError(
-                f"curb_height must be in (0, {_MAX_CURB_HEIGHT}] m, got {height!r}"
-            )
+            raise ValueError(f"curb_height must be in (0, {_MAX_CURB_HEIGHT}] m, got {height!r}")
         if not (math.isfinite(width) and 0.0 < width <= 0.5):
             raise ValueError(f"curb_width must be in (0, 0.5] m, got {width!r}")
 
@@ -309,22 +316,28 @@ class World:
         verts, idx = curb_mesh(self.track, height, self.curb_width)
         vlist, ilist = verts.tolist(), idx.tolist()
         col = p.createCollisionShape(
-            p.GEOM_MESH, vertices=vlist, indices=ilist, flags=p.GEOM_FORCE_CONCAVE_TRIMESH,
+            p.GEOM_MESH,
+            vertices=vlist,
+            indices=ilist,
+            flags=p.GEOM_FORCE_CONCAVE_TRIMESH,
             physicsClientId=c,
         )
         vis = p.createVisualShape(
-            p.GEOM_MESH, vertices=vlist, indices=ilist, rgbaColor=[0.9, 0.9, 0.9, 1.0],
+            p.GEOM_MESH,
+            vertices=vlist,
+            indices=ilist,
+            rgbaColor=[0.9, 0.9, 0.9, 1.0],
             physicsClientId=c,
         )
         if col < 0 or vis < 0:
             raise RuntimeError(f"PyBullet could not build the curb mesh ({len(verts)} vertices)")
         self.curb_id = p.createMultiBody(
-            baseMass=0.0, baseCollisionShapeIndex=col, baseVisualShapeIndex=vis,
+            baseMass=0.0,
+            baseCollisionShapeIndex=col,
+            baseVisualShapeIndex=vis,
             physicsClientId=c,
         )
-        p.setCollisionFilterGroupMask(
-            self.curb_id, -1, GROUP_CURB, GROUP_GROUND, physicsClientId=c
-        )
+        p.setCollisionFilterGroupMask(self.curb_id, -1, GROUP_CURB, GROUP_GROUND, physicsClientId=c)
         self.curb_height = float(height)
 
     def close(self) -> None:

@@ -69,19 +69,27 @@ class LaneKeepingBase(gym.Env):
         ``"human"`` opens PyBullet's GUI; ``"rgb_array"`` renders a bird's-eye image.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {
-        "render_modes": ["human", "rgb_array"], "render_fps": 20
-    }
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
     control_steps_per_action = 1
     default_episode_steps: int | None = None
 
     def __init__(
-        self, scenario: str | Track = "scenario1", *, mode: str = "kinematic",
-        mount: str | Mount | None = None, vertical_fov: float = 15.0,
-        horizontal_resolution: float = 0.2, range_noise: float = 0.0, dropout: float = 0.0,
-        fast_path: bool = True, curb_height: float = 0.06, reset_distance: float | None = None,
-        episode_steps: int | None = None, start_noise: tuple[float, float] = (0.0, 0.0),
-        info_points: bool = True, render_mode: str | None = None,
+        self,
+        scenario: str | Track = "scenario1",
+        *,
+        mode: str = "kinematic",
+        mount: str | Mount | None = None,
+        vertical_fov: float = 15.0,
+        horizontal_resolution: float = 0.2,
+        range_noise: float = 0.0,
+        dropout: float = 0.0,
+        fast_path: bool = True,
+        curb_height: float = 0.06,
+        reset_distance: float | None = None,
+        episode_steps: int | None = None,
+        start_noise: tuple[float, float] = (0.0, 0.0),
+        info_points: bool = True,
+        render_mode: str | None = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
@@ -114,18 +122,29 @@ class LaneKeepingBase(gym.Env):
         self.fast_path = fast_path
         self.world = World(self.track, curb_height=curb_height, gui=render_mode == "human")
         try:
-            self.robot = DiffDriveRobot(self.world, mode=mode, mount=mount,
-                                        pose=self.track.start_pose(self.track.directions[0]))
-            self.lidar = Lidar(LidarConfig(
-                vertical_fov=vertical_fov, horizontal_resolution=horizontal_resolution,
-                range_noise=range_noise, dropout=dropout,
-            ))
+            self.robot = DiffDriveRobot(
+                self.world,
+                mode=mode,
+                mount=mount,
+                pose=self.track.start_pose(self.track.directions[0]),
+            )
+            self.lidar = Lidar(
+                LidarConfig(
+                    vertical_fov=vertical_fov,
+                    horizontal_resolution=horizontal_resolution,
+                    range_noise=range_noise,
+                    dropout=dropout,
+                )
+            )
         except Exception:
             self.world.close()
             raise
         self.perception_context = PerceptionContext(
-            sensor_height=self.robot.mount.z, crop=self.lidar.crop,
-            max_points=self.lidar.n_rays, curb_height=curb_height, scenario=self.track.name,
+            sensor_height=self.robot.mount.z,
+            crop=self.lidar.crop,
+            max_points=self.lidar.n_rays,
+            curb_height=curb_height,
+            scenario=self.track.name,
             vertical_fov=vertical_fov,
         )
         self.timings = dict.fromkeys(_TIMING_KEYS, 0.0)
@@ -152,8 +171,12 @@ class LaneKeepingBase(gym.Env):
         origin, rot = self.robot.sensor_pose()
         tilt = 0.0 if self.robot.mode == "kinematic" else math.radians(3.0)
         self.last_points = self.lidar.scan_crop(
-            self.world.client, origin, rot, max_obstacle_height=self.world.max_obstacle_height,
-            rng=self.np_random, fast=self.fast_path,
+            self.world.client,
+            origin,
+            rot,
+            max_obstacle_height=self.world.max_obstacle_height,
+            rng=self.np_random,
+            fast=self.fast_path,
             sensor_height=self.robot.mount.z if self.robot.mode == "kinematic" else None,
             tilt_margin=tilt,
         )
@@ -302,8 +325,12 @@ class LaneKeepingSNNEnv(LaneKeepingBase):
     """
 
     def __init__(
-        self, scenario: str | Track = "scenario1", *, perception: str | Perception = "height_band",
-        perception_kwargs: dict[str, Any] | None = None, max_wheel_command: float = 4.0,
+        self,
+        scenario: str | Track = "scenario1",
+        *,
+        perception: str | Perception = "height_band",
+        perception_kwargs: dict[str, Any] | None = None,
+        max_wheel_command: float = 4.0,
         **kwargs: Any,
     ) -> None:
         if not (math.isfinite(max_wheel_command) and 0 < max_wheel_command <= MAX_WHEEL_SPEED):
@@ -378,10 +405,17 @@ class LaneKeepingDQNEnv(LaneKeepingBase):
     default_episode_steps = 1_000
 
     def __init__(
-        self, scenario: str | Track = "scenario1", *, grid_shape: tuple[int, int] = (32, 16),
-        v: float = 1.0, v_turn: float = 0.25, reward_sigma: float = 0.15,
+        self,
+        scenario: str | Track = "scenario1",
+        *,
+        grid_shape: tuple[int, int] = (32, 16),
+        v: float = 1.0,
+        v_turn: float = 0.25,
+        reward_sigma: float = 0.15,
         perception: str | Perception = "occupancy",
-        perception_kwargs: dict[str, Any] | None = None, flatten: bool = True, **kwargs: Any,
+        perception_kwargs: dict[str, Any] | None = None,
+        flatten: bool = True,
+        **kwargs: Any,
     ) -> None:
         for name, value in (("v", v), ("v_turn", v_turn)):
             if not (math.isfinite(value) and abs(value) <= MAX_WHEEL_SPEED / 2):
@@ -403,9 +437,7 @@ class LaneKeepingDQNEnv(LaneKeepingBase):
         self.flatten = flatten
         if flatten:
             box = self.observation_space
-            self.observation_space = spaces.Box(
-                box.low.ravel(), box.high.ravel(), dtype=np.float32
-            )
+            self.observation_space = spaces.Box(box.low.ravel(), box.high.ravel(), dtype=np.float32)
         self.wheel_actions = (
             (v - v_turn, v + v_turn),
             (v, v),

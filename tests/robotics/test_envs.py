@@ -127,8 +127,13 @@ def test_reward_is_signed_distance_and_reset_distance_terminates() -> None:
 
 
 def test_lap_completion_terminates_snn_env() -> None:
-    env = make("spikesim/LaneKeepingSNN-v0", scenario="scenario2", info_points=False,
-               episode_steps=5000, **FAST)
+    env = make(
+        "spikesim/LaneKeepingSNN-v0",
+        scenario="scenario2",
+        info_points=False,
+        episode_steps=5000,
+        **FAST,
+    )
     ctl = GeometricController()
     try:
         env.reset(seed=0)
@@ -167,8 +172,11 @@ def test_dqn_actions_and_reward() -> None:
         assert reward == pytest.approx(math.exp(-0.5 * (info["distance"] / 0.15) ** 2))
         _, _, *_, info_left = env.step(0)
         assert info_left["pose"][2] > 0  # left turns counter-clockwise
-        with pytest.raises(ValueError, match=r"action 3 is not allowed; use 0 \(left\), "
-                                             r"1 \(straight\) or 2 \(right\)"):
+        with pytest.raises(
+            ValueError,
+            match=r"action 3 is not allowed; use 0 \(left\), "
+            r"1 \(straight\) or 2 \(right\)",
+        ):
             env.step(3)
     finally:
         env.close()
@@ -177,8 +185,11 @@ def test_dqn_actions_and_reward() -> None:
 @pytest.mark.parametrize(
     ("action", "message"),
     [
-        ([math.nan, 1.0], r"wheel commands \[nan, 1.0\] rad/s are not allowed; each must be "
-                          r"finite and within \[-4.0, 4.0\] rad/s"),
+        (
+            [math.nan, 1.0],
+            r"wheel commands \[nan, 1.0\] rad/s are not allowed; each must be "
+            r"finite and within \[-4.0, 4.0\] rad/s",
+        ),
         ([1.0, 50.0], r"wheel commands \[1.0, 50.0\] rad/s are not allowed"),
         ([1.0], r"action must be 2 wheel speeds \(left, right\) in rad/s, got shape \(1,\)"),
     ],
@@ -196,11 +207,17 @@ def test_bad_wheel_commands_in_env(action, message) -> None:
 def test_bad_env_arguments() -> None:
     with pytest.raises(ValueError, match=r"unknown scenario 'oval'; allowed: right_lane, "):
         gym.make("spikesim/LaneKeepingSNN-v0", scenario="oval")
-    with pytest.raises(ValueError, match=r"unknown perception 'height_bnd'.*Did you mean "
-                                         r"'height_band'\?"):
+    with pytest.raises(
+        ValueError,
+        match=r"unknown perception 'height_bnd'.*Did you mean "
+        r"'height_band'\?",
+    ):
         gym.make("spikesim/LaneKeepingSNN-v0", perception="height_bnd")
-    with pytest.raises(ValueError, match=r"render_mode 'movie' is not supported; allowed: None, "
-                                         r"human, rgb_array"):
+    with pytest.raises(
+        ValueError,
+        match=r"render_mode 'movie' is not supported; allowed: None, "
+        r"human, rgb_array",
+    ):
         gym.make("spikesim/LaneKeepingDQN-v0", render_mode="movie")
     with pytest.raises(ValueError, match=r"unknown LiDAR mount 'roof'"):
         gym.make("spikesim/LaneKeepingDQN-v0", mount="roof")
@@ -244,12 +261,15 @@ def test_pluggable_perception_object_and_registry() -> None:
 def test_height_band_counts_curb_hits() -> None:
     ctx = PerceptionContext(sensor_height=0.30)
     hb = make_perception("height_band", ctx)
-    pts = np.array([
-        [3.9, 0.9, -0.24],   # far left, curb height -> row 0, col 0
-        [0.1, -0.9, -0.24],  # near right -> row 3, col 3
-        [0.1, -0.9, -0.30],  # ground: not counted
-        [0.1, -0.9, -0.10],  # above the band: not counted
-    ], dtype=np.float32)
+    pts = np.array(
+        [
+            [3.9, 0.9, -0.24],  # far left, curb height -> row 0, col 0
+            [0.1, -0.9, -0.24],  # near right -> row 3, col 3
+            [0.1, -0.9, -0.30],  # ground: not counted
+            [0.1, -0.9, -0.10],  # above the band: not counted
+        ],
+        dtype=np.float32,
+    )
     state = hb(pts)
     expected = np.zeros((4, 4), np.float32)
     expected[0, 0] = expected[3, 3] = 1

@@ -9,8 +9,11 @@ from robotics.tracks import make_track
 
 pytestmark = pytest.mark.robotics
 
-CASES = [(name, d) for name in ("scenario1", "scenario2", "scenario3", "right_lane")
-         for d in make_track(name).directions]
+CASES = [
+    (name, d)
+    for name in ("scenario1", "scenario2", "scenario3", "right_lane")
+    for d in make_track(name).directions
+]
 
 
 @pytest.mark.parametrize(("scenario", "direction"), CASES)

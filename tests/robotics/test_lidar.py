@@ -170,6 +170,11 @@ def test_fast_path_exact_on_tilting_dynamic_robot() -> None:
             if k % 10 == 9:
                 origin, rot = robot.sensor_pose()
                 full = crop_points(lidar.scan(world.client, origin, rot))
-                fast = lidar.scan_crop(world.client, origin, rot, max_obstacle_height=0.06,
-                                       tilt_margin=math.radians(3.0))
+                fast = lidar.scan_crop(
+                    world.client,
+                    origin,
+                    rot,
+                    max_obstacle_height=0.06,
+                    tilt_margin=math.radians(3.0),
+                )
                 np.testing.assert_array_equal(fast, full)

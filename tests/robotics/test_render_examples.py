@@ -57,8 +57,12 @@ def test_birdseye_and_gif(tmp_path) -> None:
 def test_example_quick(script: str, tmp_path) -> None:
     env = {**os.environ, "MPLBACKEND": "Agg", "SPIKESIM_QUICK": "1"}
     proc = subprocess.run(
-        [sys.executable, os.path.join(ROOT, "examples", script), "--quick", "--out",
-         str(tmp_path)], capture_output=True, text=True, timeout=120, env=env, cwd=ROOT,
+        [sys.executable, os.path.join(ROOT, "examples", script), "--quick", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=env,
+        cwd=ROOT,
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert any(name.endswith(".png") for name in os.listdir(tmp_path))

@@ -130,13 +130,19 @@ def test_tracker_progress_and_lap_completed() -> None:
 
 
 def test_unknown_scenario_names_value_and_allowed() -> None:
-    with pytest.raises(ValueError, match=r"unknown scenario 'scenario4'; allowed: right_lane, "
-                                         r"scenario1, scenario2, scenario3"):
+    with pytest.raises(
+        ValueError,
+        match=r"unknown scenario 'scenario4'; allowed: right_lane, "
+        r"scenario1, scenario2, scenario3",
+    ):
         make_track("scenario4")
     assert set(SCENARIOS) == {"scenario1", "scenario2", "scenario3", "right_lane"}
 
 
 def test_direction_not_allowed() -> None:
-    with pytest.raises(ValueError, match=r"scenario2: driving direction -1 is not allowed; "
-                                         r"allowed: \(1,\)"):
+    with pytest.raises(
+        ValueError,
+        match=r"scenario2: driving direction -1 is not allowed; "
+        r"allowed: \(1,\)",
+    ):
         make_track("scenario2").path(-1)

@@ -36,8 +36,12 @@ def test_urdf_matches_constants() -> None:
     wheels = [j for j in root.iter("joint") if j.get("name", "").endswith("wheel_joint")]
     ys = sorted(float(j.find("origin").get("xyz").split()[1]) for j in wheels)
     assert ys[1] - ys[0] == pytest.approx(WHEEL_TRACK)
-    radii = {float(c.get("radius")) for link in root.iter("link")
-             if link.get("name", "").endswith("wheel") for c in link.iter("cylinder")}
+    radii = {
+        float(c.get("radius"))
+        for link in root.iter("link")
+        if link.get("name", "").endswith("wheel")
+        for c in link.iter("cylinder")
+    }
     assert radii == {WHEEL_RADIUS}
     box = next(link for link in root.iter("link") if link.get("name") == "chassis")
     size = tuple(float(v) for v in box.find("collision/geometry/box").get("size").split())
@@ -62,8 +66,12 @@ def test_rays_hit_curbs_but_not_robot(world: World) -> None:
     c = world.client
     robot = DiffDriveRobot(world, mode="dynamic", pose=(5.0, 0.5, 0.0))
     try:
-        down = p.rayTestBatch([[5.0, 0.75, 1.0], [5.0, 0.5, 1.0]], [[5.0, 0.75, -1.0],
-                              [5.0, 0.5, -1.0]], collisionFilterMask=5, physicsClientId=c)
+        down = p.rayTestBatch(
+            [[5.0, 0.75, 1.0], [5.0, 0.5, 1.0]],
+            [[5.0, 0.75, -1.0], [5.0, 0.5, -1.0]],
+            collisionFilterMask=5,
+            physicsClientId=c,
+        )
         assert down[0][0] == world.curb_id
         assert down[0][3][2] == pytest.approx(world.curb_height)
         assert down[1][0] == world.ground_id  # through the robot's chassis onto the ground
@@ -121,8 +129,11 @@ def test_dynamic_mode_tracks_kinematic(world: World) -> None:
 def test_bad_wheel_commands(world: World, value: float) -> None:
     robot = DiffDriveRobot(world)
     try:
-        with pytest.raises(ValueError, match=r"left wheel command .* rad/s is not allowed; "
-                                             r".*\|omega\| <= 12.0"):
+        with pytest.raises(
+            ValueError,
+            match=r"left wheel command .* rad/s is not allowed; "
+            r".*\|omega\| <= 12.0",
+        ):
             robot.step(value, 1.0)
     finally:
         p.removeBody(robot.body, physicsClientId=world.client)
@@ -142,8 +153,11 @@ def test_impossible_mount(kwargs: dict, message: str) -> None:
 
 
 def test_bad_robot_arguments(world: World) -> None:
-    with pytest.raises(ValueError, match=r"unknown robot mode 'fast'; allowed: kinematic, "
-                                         r"dynamic"):
+    with pytest.raises(
+        ValueError,
+        match=r"unknown robot mode 'fast'; allowed: kinematic, "
+        r"dynamic",
+    ):
         DiffDriveRobot(world, mode="fast")
     with pytest.raises(ValueError, match=r"unknown LiDAR mount 'roof'; allowed: top, low"):
         DiffDriveRobot(world, mount="roof")
