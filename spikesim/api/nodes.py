@@ -52,6 +52,15 @@ class NodeCollection:
         arr = np.asarray([] if gids is None else gids, dtype=np.int64).ravel()
         object.__setattr__(self, "_gids", arr)
 
+    def __copy__(self) -> NodeCollection:
+        return self
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> NodeCollection:
+        return self  # immutable
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (NodeCollection, (self._gids.tolist(),))
+
     # ---------------------------------------------------------------- sequence protocol
     @property
     def global_id(self) -> int | tuple[int, ...]:

@@ -42,7 +42,10 @@ from spikesim.models.poisson_generator import PoissonGenerator
 from spikesim.models.spike_generator import SpikeGenerator
 from spikesim.models.spike_recorder import SpikeRecorder
 from spikesim.params import Param
-from spikesim.synapses import static_synapse
+from spikesim.models.volume_transmitter import VolumeTransmitter
+from spikesim.models.weight_recorder import WeightRecorder
+from spikesim.synapses import static_synapse, stdp_dopamine_synapse, stdp_synapse
+from spikesim.kernel import archiving
 
 DEFAULT_RNG_SEED = 143202461
 
@@ -54,7 +57,10 @@ KIND_CLASSES: dict[int, type[NodeKind]] = {
     kinds.DC_GENERATOR: DcGenerator,
     kinds.SPIKE_RECORDER: SpikeRecorder,
     kinds.MULTIMETER: Multimeter,
+    kinds.VOLUME_TRANSMITTER: VolumeTransmitter,
+    kinds.WEIGHT_RECORDER: WeightRecorder,
 }
+HISTORY_START_CAPACITY = 16
 
 
 @dataclass
@@ -109,11 +115,26 @@ class Kernel:
                     setattr(impl, attr, self if attr == "kernel" else self.grid)
         self.node_models = _builtin_node_models()
         self.synapse_models: dict[str, SynapseModel] = {}
-        self._register_synapse("static_synapse", static_synapse.KIND, static_synapse.PARAMS)
+        self._register_synapse("static_synapse", static_synapse.KIND, static_synapse.PARAMS,
+                               {"weight_recorder": None})
+        self._register_synapse("stdp_synapse", stdp_synapse.KIND, stdp_synapse.PARAMS,
+                               {"weight_recorder": None})
+        self._register_synapse(
+            "stdp_dopamine_synapse", stdp_dopamine_synapse.KIND, stdp_dopamine_synapse.PARAMS,
+            {"volume_transmitter": None,
+             **{k: p.default for k, p in stdp_dopamine_synapse.COMMON.items()},
+             "weight_recorder": None},
+        )
         self.node_kind = np.full(1, -1, np.int64)
         self.node_local = np.full(1, -1, np.int64)
         self.n_nodes = 0
-        self.tables: dict[str, ConnectionTable] = {"static": ConnectionTable()}
+        self.tables: dict[str, ConnectionTable] = {
+            "static": ConnectionTable(),
+            "stdp": ConnectionTable(stdp_synapse.COLUMNS),
+            "dopa": ConnectionTable(stdp_dopamine_synapse.COLUMNS),
+        }
+        self.history = archiving.empty_history(0, HISTORY_START_CAPACITY)
+        self.dopa_lists: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.min_delay_steps: int | None = None
         self.max_delay_steps: int | None = None
         self.delay_extrema_set = False
@@ -145,7 +166,28 @@ class Kernel:
         )
 
     def validate_synapse_common(self, model: SynapseModel, common: dict[str, Any]) -> None:
-        """Check the common properties of a synapse model (none for static synapses)."""
+        """Check the common properties of a synapse model (raises before anything changes)."""
+        for key, kind in (("weight_recorder", kinds.WEIGHT_RECORDER),
+                          ("volume_transmitter", kinds.VOLUME_TRANSMITTER)):
+            if key not in common or common[key] is None:
+                continue
+            ids = np.atleast_1d(np.asarray(common[key], dtype=np.int64))
+            if len(ids) != 1 or not 1 <= ids[0] <= self.n_nodes or (
+                    self.node_kind[ids[0]] != kind):
+                raise BadProperty(
+                    f"{model.name}: {key} must be a single {KIND_CLASSES[kind].nest_name} "
+                    f"node, got {common[key]!r}."
+                )
+        if model.implementation == "dopa":
+            for key, p in stdp_dopamine_synapse.COMMON.items():
+                common[key] = p.convert(model.name, key, common[key])
+            if not common["Wmin"] <= common["Wmax"]:
+                raise BadProperty(
+                    f"{model.name}: Wmin ({common['Wmin']}) must not exceed Wmax "
+                    f"({common['Wmax']})."
+                )
+        self.args = None
+
 
     def node_model(self, name: str) -> NodeModel:
         """Return the node model ``name`` or raise ``UnknownModelName`` with a hint."""
@@ -337,17 +379,35 @@ class Kernel:
         self._check_kinds(syn, src_kind, tgt_kind, receptors)
         if not np.all(np.isfinite(weights)):
             raise BadProperty(f"{syn.name}: weight must be finite, got {weights[~np.isfinite(weights)][0]}.")
+        extra = self._plastic_columns(syn, weights, len(sources), dict(extra or {}))
         delay_steps = self.grid.check_delays(delays_ms)
         self._update_delay_extrema(delay_steps, delays_ms)
         table = self.tables[syn.implementation]
         cols = {
             "source": sources, "target": targets, "weight": weights, "delay": delay_steps,
             "receptor": receptors, "synapse_id": np.full(len(sources), syn.synapse_id),
-            **(extra or {}),
+            **extra,
         }
         ids = table.append(cols)
         self.structure_dirty = True
         return ids
+
+    def _plastic_columns(self, syn: SynapseModel, weights: np.ndarray, n: int,
+                         extra: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Per-connection state columns of a plastic synapse, checked."""
+        if syn.implementation == "stdp":
+            _check_same_sign(syn.name, weights, extra["Wmax"])
+            extra["t_lastspike"] = np.zeros(n)
+        elif syn.implementation == "dopa":
+            if syn.common.get("volume_transmitter") is None:
+                raise BadProperty(
+                    f"{syn.name}: No volume transmitter has been assigned to the dopamine "
+                    f"synapse model; set it first with SetDefaults('{syn.name}', "
+                    "{'volume_transmitter': vt}) or CopyModel."
+                )
+            extra["t_last_update"] = np.zeros(n)
+            extra["dopa_index"] = np.zeros(n, np.int64)
+        return extra
 
     def _check_kinds(self, syn: SynapseModel, src_kind: np.ndarray, tgt_kind: np.ndarray,
                      receptors: np.ndarray) -> None:
@@ -369,6 +429,21 @@ class Kernel:
                 )
             if tk in kinds.STIMULATOR_KINDS and sk != kinds.MULTIMETER:
                 raise IllegalConnection(f"{t_name} cannot receive spikes or currents.")
+            if tk == kinds.VOLUME_TRANSMITTER and (sk not in kinds.NEURON_KINDS
+                                                   or syn.implementation != "static"):
+                raise IllegalConnection(
+                    f"{s_name} cannot be connected to a volume_transmitter through {syn.name}: "
+                    "dopamine must come from neurons (e.g. a parrot_neuron) through a static "
+                    "synapse."
+                )
+            if tk in (kinds.SPIKE_RECORDER, kinds.WEIGHT_RECORDER) and \
+                    syn.implementation != "static":
+                raise IllegalConnection(f"{t_name} can only be connected with a static synapse.")
+            if tk == kinds.WEIGHT_RECORDER:
+                raise IllegalConnection(
+                    "a weight_recorder is not connected: assign it to a synapse model with "
+                    "CopyModel(..., {'weight_recorder': wr}) or SetDefaults."
+                )
             if sk == kinds.DC_GENERATOR and tk != kinds.IAF_PSC_ALPHA:
                 raise IllegalConnection(f"dc_generator cannot send current to {t_name}.")
             if sk in kinds.STIMULATOR_KINDS and syn.implementation != "static":
@@ -506,8 +581,10 @@ class Kernel:
         self.ks[scheduler.K_RING] = ring
         n_iaf = self.kinds[kinds.IAF_PSC_ALPHA].n
         n_parrot = self.kinds[kinds.PARROT_NEURON].n
+        n_vt = self.kinds[kinds.VOLUME_TRANSMITTER].n
         for name, shape, dtype in (("iaf", (ring, n_iaf, 3), np.float64),
-                                   ("parrot", (ring, n_parrot), np.int64)):
+                                   ("parrot", (ring, n_parrot), np.int64),
+                                   ("vt", (ring, n_vt), np.int64)):
             old = self.buffers.get(name)
             new = np.zeros(shape, dtype)
             if old is not None:
@@ -542,9 +619,63 @@ class Kernel:
         self.mm_targets = _csr_local(mm_local, tgt[mm_rows].astype(np.int64),
                                      self.kinds[kinds.MULTIMETER].n)
         self._build_poisson_streams(static, src_kind)
+        self._build_plastic_structure(ring, md)
+        self.ks[scheduler.K_TICS_PER_STEP] = self.grid.tics_per_step
         self.structure_dirty = False
         for impl in self.kinds.values():
             impl.dirty = True
+
+    def _build_plastic_structure(self, ring: int, md: int) -> None:
+        """Spike histories of plastic targets, incoming-plastic index, dopamine lists."""
+        stdp, dopa = self.tables["stdp"], self.tables["dopa"]
+        n = self.n_nodes
+        old = self.history
+        cap = old.t.shape[1]
+        hist = archiving.empty_history(n, cap)
+        m = len(old.count)
+        for new_arr, old_arr in zip(hist, old, strict=True):
+            new_arr[:m] = old_arr[:m]
+        hist.archiving[np.concatenate([stdp.cols["target"], dopa.cols["target"]])] = True
+        self.history = hist
+        targets = np.concatenate([stdp.cols["target"], dopa.cols["target"]]).astype(np.int64)
+        table = np.concatenate([np.zeros(len(stdp.conn_id), np.int64),
+                                np.ones(len(dopa.conn_id), np.int64)])
+        rows = np.concatenate([np.arange(len(stdp.conn_id)), np.arange(len(dopa.conn_id))])
+        order = np.argsort(targets, kind="stable")
+        counts = np.bincount(targets, minlength=n + 1)[: n + 1]
+        ptr = np.zeros(n + 2, np.int64)
+        np.cumsum(counts, out=ptr[1:])
+        self.plastic_in = scheduler.PlasticIn(ptr, table[order], rows[order].astype(np.int64))
+        vtk = self.kinds[kinds.VOLUME_TRANSMITTER]
+        cap_dopa = int(vtk.cols["deliver_interval"].max(initial=1)) * md + 2
+        dopa_t = np.zeros((vtk.n, cap_dopa))
+        dopa_m = np.zeros((vtk.n, cap_dopa))
+        dopa_count = np.ones(vtk.n, np.int64)
+        if self.dopa_lists is not None:
+            ot, om, oc = self.dopa_lists
+            k = min(ot.shape[1], cap_dopa)
+            dopa_t[: len(oc), :k] = ot[:, :k]
+            dopa_m[: len(oc), :k] = om[:, :k]
+            dopa_count[: len(oc)] = oc
+        self.dopa_lists = (dopa_t, dopa_m, dopa_count)
+
+    def _synapse_model_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per synapse model id: dopamine common properties, transmitter and recorder index."""
+        n = len(self.synapse_models)
+        common = np.zeros((n, 8))
+        vt_of = np.full(n, -1, np.int64)
+        wr_of = np.full(n, -1, np.int64)
+        keys = list(stdp_dopamine_synapse.COMMON)
+        for m in self.synapse_models.values():
+            wr = m.common.get("weight_recorder")
+            if wr is not None:
+                wr_of[m.synapse_id] = self.node_local[int(np.atleast_1d(np.asarray(wr))[0])]
+            if m.implementation == "dopa":
+                common[m.synapse_id] = [m.common[k] for k in keys]
+                vt = m.common.get("volume_transmitter")
+                if vt is not None:
+                    vt_of[m.synapse_id] = self.node_local[int(np.atleast_1d(np.asarray(vt))[0])]
+        return common, vt_of, wr_of
 
     def _build_poisson_streams(self, static: ConnectionTable, src_kind: np.ndarray) -> None:
         """List the generator→target connections with their streams; keep the stream state
@@ -617,10 +748,38 @@ class Kernel:
         d = self._derived(kinds.MULTIMETER)
         mm = scheduler.MultimeterArrays(d["interval"], d["offset"], d["t_min"], d["t_max"],
                                         self.mm_targets[0], self.mm_targets[1])
+        common, vt_of, wr_of = self._synapse_model_arrays()
+        vtk = k[kinds.VOLUME_TRANSMITTER]
+        dopa_t, dopa_m, dopa_count = self.dopa_lists
+        dt = self.tables["dopa"]
+        vt_rows = np.flatnonzero(vt_of[dt.cols["synapse_id"]] >= 0)
+        vt_ptr, vt_rows = _csr_local(vt_of[dt.cols["synapse_id"][vt_rows]], vt_rows, vtk.n)
+        vt = scheduler.VtArrays(vtk.gids, vtk.cols["deliver_interval"], self.buffers["vt"],
+                                dopa_t, dopa_m, dopa_count, vt_ptr, vt_rows)
+        wrk = k[kinds.WEIGHT_RECORDER]
+        d = self._derived(kinds.WEIGHT_RECORDER)
+        wr = scheduler.WrArrays(wr_of, d["t_min"], d["t_max"], d["sender_ok"], d["target_ok"])
         st = self.tables["static"]
         conns = scheduler.StaticConns(st.ptr, st.cols["target"], st.cols["weight"],
-                                      st.cols["delay"], st.cols["receptor"])
-        self.args = (iaf_arrays, parrot, pg, sg, dc, sr, mm, conns, self.rec_links, self.register)
+                                      st.cols["delay"], st.cols["receptor"],
+                                      st.cols["synapse_id"], st.conn_id)
+        pt = self.tables["stdp"]
+        c = pt.cols
+        stdp = scheduler.StdpConns(pt.ptr, c["target"], c["weight"], c["delay"], c["receptor"],
+                                   c["synapse_id"], pt.conn_id, c["Kplus"], c["t_lastspike"],
+                                   c["tau_plus"], c["lambda"], c["alpha"], c["mu_plus"],
+                                   c["mu_minus"], c["Wmax"])
+        c = dt.cols
+        dopa = scheduler.DopaConns(dt.ptr, c["target"], c["weight"], c["delay"], c["receptor"],
+                                   c["synapse_id"], dt.conn_id, c["c"], c["n"], c["Kplus"],
+                                   c["t_last_update"], c["dopa_index"], common, vt_of)
+        hist = self.history
+        tau_minus = hist.tau_minus
+        for kind in kinds.NEURON_KINDS:
+            impl = k[kind]
+            tau_minus[impl.gids] = impl.cols["tau_minus"]
+        self.args = (iaf_arrays, parrot, pg, sg, dc, sr, mm, vt, conns, stdp, dopa, wr, hist,
+                     self.plastic_in, self.rec_links, self.register)
 
     def run(self, t_ms: float) -> None:
         """Advance by ``t_ms`` (NEST ``Run``); Prepare must have been called."""
@@ -633,11 +792,29 @@ class Kernel:
         if self.args is None or any(impl.dirty for impl in self.kinds.values()):
             self._build_args()
         self.simulated = True
-        scheduler.run(
-            self.ks, self.node_kind, self.node_local, *self.args,
-            self.ev_int, self.ev_float, n_steps,
-        )
+        end = int(self.ks[scheduler.K_STEP]) + n_steps
+        while True:
+            scheduler.run(
+                self.ks, self.grid.ms_per_tic, self.node_kind, self.node_local, *self.args,
+                self.ev_int, self.ev_float, end - int(self.ks[scheduler.K_STEP]),
+            )
+            if not self.ks[scheduler.K_HIST_FULL]:
+                break
+            self._grow_history()
         self._check_finite()
+
+    def _grow_history(self) -> None:
+        """Double the per-node capacity of the spike histories and rebuild the arguments."""
+        old = self.history
+        cap = old.t.shape[1]
+        new = archiving.empty_history(len(old.count) - 1, 2 * cap)
+        for name in ("archiving", "tau_minus", "last_spike", "k_minus", "count"):
+            getattr(new, name)[:] = getattr(old, name)
+        for name in ("t", "k", "m"):
+            getattr(new, name)[:, :cap] = getattr(old, name)
+        self.history = new
+        self.ks[scheduler.K_HIST_FULL] = 0
+        self._build_args()
 
     def steps_of_run(self, t_ms: float) -> int:
         """Validate a simulation time and convert it to steps."""
@@ -699,10 +876,25 @@ class Kernel:
         return (ev[scheduler.EV_MM_REC][:n], ev[scheduler.EV_MM_SENDER][:n],
                 ev[scheduler.EV_MM_STAMP][:n], vals.reshape(n, scheduler.MM_VALUES_PER_ROW))
 
+    def _weight_rows(self) -> tuple[list[np.ndarray], np.ndarray]:
+        n = int(self.ks[scheduler.K_N_WR])
+        ev, evf = self._event_views()
+        cols = [ev[c][:n] for c in (scheduler.EV_WR_REC, scheduler.EV_WR_SENDER,
+                                    scheduler.EV_WR_TARGET, scheduler.EV_WR_STAMP,
+                                    scheduler.EV_WR_RECEPTOR, scheduler.EV_WR_PORT)]
+        return cols, evf[scheduler.EVF_WR_WEIGHT][:n]
+
     def recorder_events(self, kind: int, i: int) -> dict[str, np.ndarray]:
         """``events`` dict of recorder ``i`` (local index) of ``kind``."""
         impl = self.kinds[kind]
         in_steps = bool(impl.cols["time_in_steps"][i])
+        if kind == kinds.WEIGHT_RECORDER:
+            (recs, senders, targets, stamps, receptors, ports), weights = self._weight_rows()
+            mask = recs == i
+            return {"senders": senders[mask].copy(), "targets": targets[mask].copy(),
+                    "times": self._times(stamps[mask], in_steps),
+                    "weights": weights[mask].copy(), "receptors": receptors[mask].copy(),
+                    "ports": ports[mask].copy()}
         if kind == kinds.SPIKE_RECORDER:
             recs, senders, stamps = self._spike_rows()
             mask = recs == i
@@ -727,6 +919,8 @@ class Kernel:
         """Number of events recorder ``i`` holds."""
         if kind == kinds.SPIKE_RECORDER:
             return int(self.kinds[kind].cols["n_events"][i])
+        if kind == kinds.WEIGHT_RECORDER:
+            return int(np.count_nonzero(self._weight_rows()[0][0] == i))
         recs, _, stamps, _ = self._sample_rows()
         return int(np.count_nonzero((recs == i) & (stamps <= self.ks[scheduler.K_MM_VISIBLE])))
 
@@ -745,6 +939,13 @@ class Kernel:
                 col[:m] = col[keep]
             self.ks[scheduler.K_N_SR] = m
             self.kinds[kind].cols["n_events"][idx] = 0
+        elif kind == kinds.WEIGHT_RECORDER:
+            cols, weights = self._weight_rows()
+            keep = ~np.isin(cols[0], idx)
+            m = int(keep.sum())
+            for col in (*cols, weights):
+                col[:m] = col[keep]
+            self.ks[scheduler.K_N_WR] = m
         else:
             recs, senders, stamps, vals = self._sample_rows()
             visible = stamps <= self.ks[scheduler.K_MM_VISIBLE]
@@ -774,6 +975,17 @@ class Kernel:
                     fh.write("sender\t" + "\t".join(keys) + "\n")
                     for row in zip(events["senders"], *[events[k] for k in keys], strict=True):
                         fh.write("\t".join(str(v) for v in row) + "\n")
+
+
+def _check_same_sign(model: str, weights: np.ndarray, wmax: np.ndarray) -> None:
+    """stdp_synapse: weight and Wmax must have the same sign (0 counts as positive)."""
+    bad = (np.asarray(weights) >= 0) != (np.asarray(wmax) >= 0)
+    if np.any(bad):
+        i = int(np.argmax(bad))
+        raise BadProperty(
+            f"{model}: weight ({np.asarray(weights)[i]}) and Wmax ({np.asarray(wmax)[i]}) "
+            "must have the same sign."
+        )
 
 
 def _select(value: Any, sel: np.ndarray, n: int) -> Any:

@@ -25,10 +25,11 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from spikesim.kernel import kinds
+from spikesim.kernel import archiving, kinds
 from spikesim.kernel.rng import geometric_steps, poisson, poisson_nonzero
 from spikesim.models import iaf_psc_alpha, parrot_neuron
 from spikesim.models.iaf_psc_alpha import BUF_CUR, BUF_EX, BUF_IN
+from spikesim.synapses import stdp_dopamine_synapse, stdp_synapse
 
 # indices into the int64 kernel-scalar array ``ks``
 K_STEP = 0
@@ -42,7 +43,10 @@ K_N_MM = 7
 K_N_WR = 8
 K_SR_CAPACITY = 9
 K_MM_CAPACITY = 10
-K_SIZE = 11
+K_STIM_UNTIL = 11  # stimulator events are generated up to this step
+K_HIST_FULL = 12  # set when a spike history row is full: the run stops to let it grow
+K_TICS_PER_STEP = 13
+K_SIZE = 14
 
 IafArrays = namedtuple(
     "IafArrays", ["gid", "state", "propagators", "refractory_left", "refractory_counts", "buf"]
@@ -68,7 +72,26 @@ RecorderArrays = namedtuple("RecorderArrays", ["t_min", "t_max", "n_events"])
 MultimeterArrays = namedtuple(
     "MultimeterArrays", ["interval", "offset", "t_min", "t_max", "tgt_ptr", "tgt_gid"]
 )
-StaticConns = namedtuple("StaticConns", ["ptr", "tgt", "weight", "delay", "receptor"])
+StaticConns = namedtuple(
+    "StaticConns", ["ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "conn_id"]
+)
+StdpConns = namedtuple(
+    "StdpConns",
+    ["ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "conn_id", "Kplus",
+     "t_lastspike", "tau_plus", "lam", "alpha", "mu_plus", "mu_minus", "Wmax"],
+)
+DopaConns = namedtuple(
+    "DopaConns",
+    ["ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "conn_id", "c", "n", "Kplus",
+     "t_last_update", "dopa_index", "common", "vt_of_model"],
+)
+VtArrays = namedtuple(
+    "VtArrays",
+    ["gid", "deliver_interval", "buf", "dopa_t", "dopa_m", "dopa_count", "syn_ptr", "syn_rows"],
+)
+WrArrays = namedtuple("WrArrays", ["of_model", "t_min", "t_max", "sender_ok", "target_ok"])
+#: incoming plastic connections per node (CSR): table (0 stdp, 1 dopa) and row, for pruning
+PlasticIn = namedtuple("PlasticIn", ["ptr", "table", "row"])
 RecorderLinks = namedtuple("RecorderLinks", ["ptr", "rec"])
 Register = namedtuple("Register", ["gid", "stamp", "mult"])
 # Event buffers live in two numba typed Lists (int64 columns and float64 columns), so a
@@ -81,9 +104,16 @@ EV_SR_STAMP = 2
 EV_MM_REC = 3
 EV_MM_SENDER = 4
 EV_MM_STAMP = 5
-N_EV_INT = 6
+EV_WR_REC = 6
+EV_WR_SENDER = 7
+EV_WR_TARGET = 8
+EV_WR_STAMP = 9
+EV_WR_RECEPTOR = 10
+EV_WR_PORT = 11
+N_EV_INT = 12
 EVF_MM_VALS = 0
-N_EV_FLOAT = 1
+EVF_WR_WEIGHT = 1
+N_EV_FLOAT = 2
 MM_VALUES_PER_ROW = 3
 
 
@@ -92,8 +122,8 @@ def new_event_buffers() -> tuple[Any, Any]:
     from numba import typed
 
     ints = typed.List([np.zeros(1024, np.int64) for _ in range(N_EV_INT)])
-    floats = typed.List([np.zeros(1024 * MM_VALUES_PER_ROW, np.float64)
-                         for _ in range(N_EV_FLOAT)])
+    floats = typed.List([np.zeros(1024 * MM_VALUES_PER_ROW, np.float64),
+                         np.zeros(1024, np.float64)])
     return ints, floats
 
 
@@ -120,6 +150,21 @@ def record_spikes(ev_i: Any, n: int, rec: int, sender: int, stamp: int, m: int) 
         recs[r] = rec
         senders[r] = sender
         stamps[r] = stamp
+    return need
+
+
+@njit(cache=True)
+def record_weight(ev_i: Any, ev_f: Any, n: int, rec: int, sender: int, target: int,
+                  stamp: int, receptor: int, port: int, weight: float) -> int:
+    """Append one weight-recorder row; return the new row count."""
+    need = n + 1
+    _column(ev_i, EV_WR_REC, need)[n] = rec
+    _column(ev_i, EV_WR_SENDER, need)[n] = sender
+    _column(ev_i, EV_WR_TARGET, need)[n] = target
+    _column(ev_i, EV_WR_STAMP, need)[n] = stamp
+    _column(ev_i, EV_WR_RECEPTOR, need)[n] = receptor
+    _column(ev_i, EV_WR_PORT, need)[n] = port
+    _column(ev_f, EVF_WR_WEIGHT, need)[n] = weight
     return need
 
 
@@ -157,35 +202,156 @@ def _device_event(
             parrot_buf[slot, li] += mult
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
+def _to_target(kind: int, li: int, slot: int, w: float, receptor: int, iaf_buf: np.ndarray,
+               parrot_buf: np.ndarray, vt_buf: np.ndarray) -> None:
+    """Write one neuron-emitted event of multiplicity 1 and weight ``w`` into a target."""
+    if kind == kinds.IAF_PSC_ALPHA:
+        iaf_buf[slot, li, BUF_EX if w > 0.0 else BUF_IN] += w
+    elif kind == kinds.PARROT_NEURON:
+        if receptor == 0:
+            parrot_buf[slot, li] += 1
+    elif kind == kinds.VOLUME_TRANSMITTER:
+        vt_buf[slot, li] += 1
+
+
+@njit(cache=True)
+def _wr_row(ev_i: Any, ev_f: Any, n_wr: int, wr: Any, synapse_id: int, src: int, tgt: int,
+            stamp: int, receptor: int, port: int, w: float) -> int:
+    """Weight-recorder row for a transmitted spike, if the synapse model has a recorder."""
+    rec = wr.of_model[synapse_id]
+    if rec >= 0 and wr.t_min[rec] < stamp <= wr.t_max[rec] and wr.sender_ok[rec, src] \
+            and wr.target_ok[rec, tgt]:
+        n_wr = record_weight(ev_i, ev_f, n_wr, rec, src, tgt, stamp, receptor, port, w)
+    return n_wr
+
+
+@njit(cache=True)
 def deliver_register(
-    ks: np.ndarray, node_kind: np.ndarray, node_local: np.ndarray, reg: Any, conns: Any,
-    iaf: Any, parrot: Any,
+    ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray, node_local: np.ndarray,
+    reg: Any, conns: Any, stdp: Any, dopa: Any, vt: Any, hist: Any, wr: Any,
+    iaf_buf: np.ndarray, parrot_buf: np.ndarray, ev_i: Any, ev_f: Any,
 ) -> None:
-    """Deliver the neuron spikes of the last full slice through the static connections.
+    """Deliver the neuron spikes of the last full slice, in time order, through every
+    connection of their sources (static, stdp_synapse, stdp_dopamine_synapse).
 
     Multiplicity m is unrolled into m events of multiplicity 1 (NEST's kernel does so for
-    neuron-emitted spikes).
+    neuron-emitted spikes); plastic synapses update their weight for each.
     """
     ring = ks[K_RING]
+    tics = ks[K_TICS_PER_STEP]
+    n_wr = ks[K_N_WR]
     for r in range(ks[K_N_REG]):
         src = reg.gid[r]
         stamp = reg.stamp[r]
         m = reg.mult[r]
-        for j in range(conns.ptr[src], conns.ptr[src + 1]):
-            t = conns.tgt[j]
-            kind = node_kind[t]
-            li = node_local[t]
-            slot = (stamp + conns.delay[j] - 1) % ring
-            if kind == kinds.IAF_PSC_ALPHA:
+        t_spike = stamp * tics * ms_per_tic
+        for _ in range(m):
+            for j in range(conns.ptr[src], conns.ptr[src + 1]):
+                t = conns.tgt[j]
+                kind = node_kind[t]
+                if kind == kinds.SPIKE_RECORDER:
+                    continue  # recorders saw the spike when it was emitted
                 w = conns.weight[j]
-                channel = BUF_EX if w > 0.0 else BUF_IN
-                for _ in range(m):
-                    iaf.buf[slot, li, channel] += w
-            elif kind == kinds.PARROT_NEURON:
-                if conns.receptor[j] == 0:
-                    parrot.buf[slot, li] += m
+                _to_target(kind, node_local[t], (stamp + conns.delay[j] - 1) % ring, w,
+                           conns.receptor[j], iaf_buf, parrot_buf, vt.buf)
+                n_wr = _wr_row(ev_i, ev_f, n_wr, wr, conns.synapse_id[j], src, t, stamp,
+                               conns.receptor[j], conns.conn_id[j], w)
+            for j in range(stdp.ptr[src], stdp.ptr[src + 1]):
+                t = stdp.tgt[j]
+                d_ms = stdp.delay[j] * tics * ms_per_tic
+                w = stdp_synapse.send(
+                    j, t_spike, d_ms, t, stdp.weight, stdp.Kplus, stdp.t_lastspike,
+                    stdp.tau_plus, stdp.lam, stdp.alpha, stdp.mu_plus, stdp.mu_minus,
+                    stdp.Wmax, hist.t, hist.k, hist.m, hist.count, hist.tau_minus,
+                )
+                _to_target(node_kind[t], node_local[t], (stamp + stdp.delay[j] - 1) % ring, w,
+                           stdp.receptor[j], iaf_buf, parrot_buf, vt.buf)
+                n_wr = _wr_row(ev_i, ev_f, n_wr, wr, stdp.synapse_id[j], src, t, stamp,
+                               stdp.receptor[j], stdp.conn_id[j], w)
+            for j in range(dopa.ptr[src], dopa.ptr[src + 1]):
+                t = dopa.tgt[j]
+                model = dopa.synapse_id[j]
+                v = dopa.vt_of_model[model]
+                d_ms = dopa.delay[j] * tics * ms_per_tic
+                w = stdp_dopamine_synapse.send(
+                    j, t_spike, d_ms, t, dopa.weight, dopa.c, dopa.n, dopa.Kplus,
+                    dopa.t_last_update, dopa.dopa_index, dopa.common[model], vt.dopa_t[v],
+                    vt.dopa_m[v], vt.dopa_count[v], hist.t, hist.k, hist.m, hist.count,
+                    hist.tau_minus,
+                )
+                _to_target(node_kind[t], node_local[t], (stamp + dopa.delay[j] - 1) % ring, w,
+                           dopa.receptor[j], iaf_buf, parrot_buf, vt.buf)
+                n_wr = _wr_row(ev_i, ev_f, n_wr, wr, model, src, t, stamp, dopa.receptor[j],
+                               dopa.conn_id[j], w)
     ks[K_N_REG] = 0
+    ks[K_N_WR] = n_wr
+
+
+@njit(cache=True)
+def trigger_volume_transmitters(ks: np.ndarray, ms_per_tic: float, step: int, dopa: Any,
+                                vt: Any, hist: Any) -> None:
+    """At the end of a full slice: every transmitter whose deliver_interval·min_delay
+    divides the time updates all its synapses and restarts its dopamine list."""
+    md = ks[K_MIN_DELAY]
+    tics = ks[K_TICS_PER_STEP]
+    t_trig = step * tics * ms_per_tic
+    for v in range(vt.gid.shape[0]):
+        if step % (vt.deliver_interval[v] * md) != 0:
+            continue
+        for q in range(vt.syn_ptr[v], vt.syn_ptr[v + 1]):
+            j = vt.syn_rows[q]
+            stdp_dopamine_synapse.trigger(
+                j, t_trig, dopa.delay[j] * tics * ms_per_tic, dopa.tgt[j], dopa.weight,
+                dopa.c, dopa.n, dopa.Kplus, dopa.t_last_update, dopa.dopa_index,
+                dopa.common[dopa.synapse_id[j]], vt.dopa_t[v], vt.dopa_m[v],
+                vt.dopa_count[v], hist.t, hist.m, hist.count,
+            )
+        vt.dopa_t[v, 0] = t_trig
+        vt.dopa_m[v, 0] = 0.0
+        vt.dopa_count[v] = 1
+
+
+@njit(cache=True)
+def _history_needed_from(gid: int, plastic_in: Any, stdp: Any, dopa: Any, tics: int,
+                         ms_per_tic: float) -> float:
+    """Earliest time (ms) any incoming plastic connection of ``gid`` may still read."""
+    needed = np.inf
+    for q in range(plastic_in.ptr[gid], plastic_in.ptr[gid + 1]):
+        j = plastic_in.row[q]
+        if plastic_in.table[q] == 0:
+            t = stdp.t_lastspike[j] - stdp.delay[j] * tics * ms_per_tic
+        else:
+            t = dopa.t_last_update[j] - dopa.delay[j] * tics * ms_per_tic
+        needed = min(needed, t)
+    return needed
+
+
+@njit(cache=True)
+def _emit(ks: np.ndarray, ms_per_tic: float, gid: int, stamp: int, m: int, reg: Any,
+          rec_links: Any, sr: Any, hist: Any, plastic_in: Any, stdp: Any, dopa: Any,
+          ev_i: Any, n_sr: int) -> int:
+    """A neuron spike: into the slice register, to its spike recorders, into its history."""
+    r = ks[K_N_REG]
+    reg.gid[r] = gid
+    reg.stamp[r] = stamp
+    reg.mult[r] = m
+    ks[K_N_REG] = r + 1
+    for q in range(rec_links.ptr[gid], rec_links.ptr[gid + 1]):
+        rec = rec_links.rec[q]
+        if sr.t_min[rec] < stamp <= sr.t_max[rec]:
+            n_sr = record_spikes(ev_i, n_sr, rec, gid, stamp, m)
+            sr.n_events[rec] += m
+    if hist.archiving[gid]:
+        tics = ks[K_TICS_PER_STEP]
+        full = archiving.archive(hist.t, hist.k, hist.m, hist.count, hist.last_spike,
+                                 hist.k_minus, hist.tau_minus, gid, stamp * tics * ms_per_tic, m)
+        if full:
+            archiving.prune(hist.t, hist.k, hist.m, hist.count, gid,
+                            _history_needed_from(gid, plastic_in, stdp, dopa, tics, ms_per_tic))
+            if hist.count[gid] >= hist.t.shape[1]:
+                ks[K_HIST_FULL] = 1
+    return n_sr
 
 
 @njit(cache=True)
@@ -285,13 +451,19 @@ def stimulate(
 
 @njit(cache=True)
 def run(
-    ks: np.ndarray, node_kind: np.ndarray, node_local: np.ndarray,
-    iaf: Any, parrot: Any, pg: Any, sg: Any, dc: Any, sr: Any, mm: Any,
-    conns: Any, rec_links: Any, reg: Any, ev_i: Any, ev_f: Any, n_steps: int,
+    ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray, node_local: np.ndarray,
+    iaf: Any, parrot: Any, pg: Any, sg: Any, dc: Any, sr: Any, mm: Any, vt: Any,
+    conns: Any, stdp: Any, dopa: Any, wr: Any, hist: Any, plastic_in: Any,
+    rec_links: Any, reg: Any, ev_i: Any, ev_f: Any, n_steps: int,
 ) -> None:
-    """Advance the network by ``n_steps`` steps from ``ks[K_STEP]``."""
+    """Advance the network by up to ``n_steps`` steps from ``ks[K_STEP]``.
+
+    Returns early (after a whole step) when a spike history row needs to grow
+    (``ks[K_HIST_FULL]``); the caller grows it and calls again for the remaining steps.
+    """
     md = ks[K_MIN_DELAY]
     ring = ks[K_RING]
+    tics = ks[K_TICS_PER_STEP]
     step = ks[K_STEP]
     end = step + n_steps
     n_iaf = iaf.state.shape[0]
@@ -302,47 +474,40 @@ def run(
     n_sr = ks[K_N_SR]
     n_mm = ks[K_N_MM]
 
-    while step < end:
+    while step < end and not ks[K_HIST_FULL]:
         if step % md == 0:
             if ks[K_PENDING]:
-                deliver_register(ks, node_kind, node_local, reg, conns, iaf, parrot)
+                deliver_register(ks, ms_per_tic, node_kind, node_local, reg, conns, stdp, dopa,
+                                 vt, hist, wr, iaf.buf, parrot.buf, ev_i, ev_f)
                 ks[K_PENDING] = 0
             ks[K_MM_VISIBLE] = step
         chunk_end = min(end, (step // md + 1) * md)
-        n_sr = stimulate(step, chunk_end, ring, node_kind, node_local, iaf.buf, parrot.buf,
-                         pg, sg, dc, sr, conns, ev_i, n_sr)
-        for step in range(step, chunk_end):  # noqa: B020 - the loop continues from step
+        if ks[K_STIM_UNTIL] < chunk_end:
+            n_sr = stimulate(max(step, ks[K_STIM_UNTIL]), chunk_end, ring, node_kind,
+                             node_local, iaf.buf, parrot.buf, pg, sg, dc, sr, conns, ev_i, n_sr)
+            ks[K_STIM_UNTIL] = chunk_end
+        while step < chunk_end:
             slot = step % ring
             stamp = step + 1
             # ---- neurons
             n_spiked = iaf_psc_alpha.update(iaf.state, iaf.propagators, iaf.refractory_left,
                                             iaf.refractory_counts, iaf.buf, slot, spiked)
             for s in range(n_spiked):
-                gid = iaf.gid[spiked[s]]
-                r = ks[K_N_REG]
-                reg.gid[r] = gid
-                reg.stamp[r] = stamp
-                reg.mult[r] = 1
-                ks[K_N_REG] = r + 1
-                for q in range(rec_links.ptr[gid], rec_links.ptr[gid + 1]):
-                    rec = rec_links.rec[q]
-                    if sr.t_min[rec] < stamp <= sr.t_max[rec]:
-                        n_sr = record_spikes(ev_i, n_sr, rec, gid, stamp, 1)
-                        sr.n_events[rec] += 1
+                n_sr = _emit(ks, ms_per_tic, iaf.gid[spiked[s]], stamp, 1, reg, rec_links, sr,
+                             hist, plastic_in, stdp, dopa, ev_i, n_sr)
             n_spiked = parrot_neuron.update(parrot, slot, spiked, spiked_mult)
             for s in range(n_spiked):
-                gid = parrot.gid[spiked[s]]
-                m = spiked_mult[s]
-                r = ks[K_N_REG]
-                reg.gid[r] = gid
-                reg.stamp[r] = stamp
-                reg.mult[r] = m
-                ks[K_N_REG] = r + 1
-                for q in range(rec_links.ptr[gid], rec_links.ptr[gid + 1]):
-                    rec = rec_links.rec[q]
-                    if sr.t_min[rec] < stamp <= sr.t_max[rec]:
-                        n_sr = record_spikes(ev_i, n_sr, rec, gid, stamp, m)
-                        sr.n_events[rec] += m
+                n_sr = _emit(ks, ms_per_tic, parrot.gid[spiked[s]], stamp, spiked_mult[s], reg,
+                             rec_links, sr, hist, plastic_in, stdp, dopa, ev_i, n_sr)
+            # ---- volume transmitters: dopamine arriving in this step
+            for v in range(vt.gid.shape[0]):
+                arrived = vt.buf[slot, v]
+                if arrived > 0:
+                    c = vt.dopa_count[v]
+                    vt.dopa_t[v, c] = stamp * tics * ms_per_tic
+                    vt.dopa_m[v, c] = float(arrived)
+                    vt.dopa_count[v] = c + 1
+                    vt.buf[slot, v] = 0
             # ---- multimeters: state at the end of this step, stamp step+1
             for g in range(mm.interval.shape[0]):
                 if stamp < mm.offset[g] or (stamp - mm.offset[g]) % mm.interval[g] != 0:
@@ -363,9 +528,12 @@ def run(
                     else:
                         continue
                     n_mm = record_sample(ev_i, ev_f, n_mm, g, t, stamp, values)
-        step = chunk_end
-        if step % md == 0:
-            ks[K_PENDING] = 1
+            step += 1
+            if step % md == 0:
+                ks[K_PENDING] = 1
+                trigger_volume_transmitters(ks, ms_per_tic, step, dopa, vt, hist)
+            if ks[K_HIST_FULL]:
+                break
 
     ks[K_STEP] = step
     ks[K_N_SR] = n_sr

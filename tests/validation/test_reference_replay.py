@@ -2,8 +2,9 @@
 
 The scripts in ``tests/data/nest-3.10`` are ordinary PyNEST scripts that produced the JSON files
 beside them with NEST 3.10.0. Running them on spikesim and comparing every number exercises the
-API, the models and the recorders together. Spike times must agree on the grid and voltages
-and currents within 1e-9 (mV, pA).
+API, the models, the plastic synapses and the recorders together. Spike times must agree on the
+grid; voltages, currents, weights, c, n and K+ within 1e-9 absolute (stricter than 1e-9
+relative for every quantity of magnitude ≥ 1).
 """
 
 from __future__ import annotations
@@ -70,6 +71,8 @@ def reference_module(reference_dir: Path, tmp_path: Path, monkeypatch: pytest.Mo
         ("case_a", "iaf_current_input.json"),
         ("case_b", "iaf_spike_input.json"),
         ("case_c", "iaf_resolution.json"),
+        ("case_d", "stdp_synapse.json"),
+        ("case_e", "stdp_dopamine.json"),
     ],
 )
 def test_replay_matches_nest(
@@ -81,3 +84,18 @@ def test_replay_matches_nest(
     diffs: list[str] = []
     compare(ref, ours, filename, diffs)
     assert not diffs, "\n".join(diffs[:20])
+
+
+def test_replay_lane_keeping_loop_matches_nest(
+    reference_module: Any, reference_dir: Path, tmp_path: Path
+) -> None:
+    """The closed loop that writes the reward into ``n`` between runs (spec §6.6)."""
+    reference_module.lane_case(path=str(tmp_path))
+    filename = "stdp_dopamine_lane.json"
+    ref = json.loads((reference_dir / filename).read_text())
+    ours = json.loads((tmp_path / filename).read_text())
+    diffs: list[str] = []
+    compare(ref, ours, filename, diffs)
+    assert not diffs, "\n".join(diffs[:20])
+    for ref_step, our_step in zip(ref["steps"], ours["steps"], strict=True):
+        assert ref_step["out_spike_counts"] == our_step["out_spike_counts"]

@@ -1,0 +1,96 @@
+"""Post-synaptic spike history of archiving nodes (NEST ``ArchivingNode``), for STDP.
+
+Each neuron that is the target of a plastic connection archives its spikes: at a spike at
+t_sp (ms) with multiplicity m, K− ← K−·exp((t_last − t_sp)/τ−) + 1 is applied m times and one
+entry (t_sp, K− after the m increments, m) is stored; it stands for m entries at the same
+time. Rows of the history arrays are node ids; entries of a row are sorted by time.
+
+Queries (``eps`` = 1e-6 ms, NEST's ``stdp_eps``):
+
+* window (t1, t2]: entries with t1 + eps ≤ t_i < t2 + eps;
+* K−(t) used for depression: the latest entry with t_i < t − eps, decayed to t; 0 if none.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+STDP_EPS = 1.0e-6
+
+History = namedtuple(
+    "History",
+    ["archiving", "tau_minus", "last_spike", "k_minus", "count", "t", "k", "m"],
+)
+
+
+def empty_history(n_nodes: int, capacity: int) -> History:
+    """History arrays for node ids 0..n_nodes with ``capacity`` entries per node."""
+    n = n_nodes + 1
+    return History(
+        np.zeros(n, np.bool_), np.full(n, 20.0), np.full(n, -1.0), np.zeros(n),
+        np.zeros(n, np.int64), np.zeros((n, capacity)), np.zeros((n, capacity)),
+        np.zeros((n, capacity), np.int64),
+    )
+
+
+@njit(cache=True)
+def archive(t: np.ndarray, k: np.ndarray, m_arr: np.ndarray, count: np.ndarray,
+            last_spike: np.ndarray, k_minus: np.ndarray, tau_minus: np.ndarray,
+            gid: int, t_sp: float, m: int) -> bool:
+    """Archive a spike of node ``gid``; return True if its history row is now full."""
+    km = k_minus[gid]
+    for _ in range(m):
+        km = km * math.exp((last_spike[gid] - t_sp) / tau_minus[gid]) + 1.0
+        last_spike[gid] = t_sp
+    k_minus[gid] = km
+    c = count[gid]
+    t[gid, c] = t_sp
+    k[gid, c] = km
+    m_arr[gid, c] = m
+    count[gid] = c + 1
+    return c + 1 >= t.shape[1]
+
+
+@njit(cache=True)
+def window_start(t: np.ndarray, count: np.ndarray, gid: int, t1: float) -> int:
+    """Index of the first entry with t_i ≥ t1 + eps."""
+    i = 0
+    c = count[gid]
+    while i < c and t[gid, i] < t1 + STDP_EPS:
+        i += 1
+    return i
+
+
+@njit(cache=True)
+def k_minus_before(t: np.ndarray, k: np.ndarray, count: np.ndarray, tau_minus: np.ndarray,
+                   gid: int, t_query: float) -> float:
+    """K− of node ``gid`` just before ``t_query`` (latest entry with t_i < t_query − eps)."""
+    i = count[gid] - 1
+    while i >= 0:
+        if t[gid, i] < t_query - STDP_EPS:
+            return k[gid, i] * math.exp((t[gid, i] - t_query) / tau_minus[gid])
+        i -= 1
+    return 0.0
+
+
+@njit(cache=True)
+def prune(t: np.ndarray, k: np.ndarray, m: np.ndarray, count: np.ndarray, gid: int,
+          t_needed: float) -> None:
+    """Drop entries no synapse can read any more: all before ``t_needed`` except the latest
+    one (which K−(t) may still need)."""
+    c = count[gid]
+    first_kept = 0
+    while first_kept < c and t[gid, first_kept] < t_needed - STDP_EPS:
+        first_kept += 1
+    first_kept = max(first_kept - 1, 0)
+    if first_kept == 0:
+        return
+    for i in range(first_kept, c):
+        t[gid, i - first_kept] = t[gid, i]
+        k[gid, i - first_kept] = k[gid, i]
+        m[gid, i - first_kept] = m[gid, i]
+    count[gid] = c - first_kept

@@ -1,0 +1,152 @@
+"""Reimplements NEST 3.10 ``stdp_dopamine_synapse``: dopamine-modulated STDP (Izhikevich
+2007, Potjans et al. 2010) with NEST's delivery and trigger schedule.
+
+Eligibility c, dopamine trace n and pre trace K+ decay with τc, τn, τ+; the weight follows
+dw/dt = c(t)·(n(t) − b), clipped to [Wmin, Wmax] at the end of every integrated piece.
+Post spikes arriving at the synapse add A_plus·K+ to c, pre spikes subtract
+A_minus·K−(t − d) from c and add 1 to K+, each dopamine spike of the volume transmitter adds
+1/τn to n. NEST's schedule is reproduced exactly (spec §6.5): pre spikes are processed at the
+start of the slice after their emission (so a trigger at the slice end may already have
+moved the synapse past them: the integration then runs backwards), and every
+deliver_interval·min_delay the volume transmitter triggers all its synapses, even without
+dopamine. Stored values: weight, c and K+ at ``t_last_update``; n at the time of the last
+processed dopamine entry (the trigger time right after a trigger), so ``n`` set between runs
+is the dopamine level at the end of the last run.
+
+Common properties (``SetDefaults``/``CopyModel`` only): volume_transmitter, A_plus, A_minus,
+tau_plus, tau_c, tau_n, b, Wmin, Wmax, weight_recorder.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from spikesim.kernel import archiving
+from spikesim.params import Param, param
+
+KIND = "dopa"
+
+PARAMS: dict[str, Param] = {
+    "weight": param(1.0, "pA", "Synaptic weight"),
+    "delay": param(1.0, "ms", "Synaptic (dendritic) delay", gt=0.0),
+    "receptor_type": param(0, "", "Receptor port of the target", kind="int", ge=0),
+    "c": param(0.0, "", "Eligibility trace"),
+    "n": param(0.0, "", "Dopamine trace"),
+    "Kplus": param(0.0, "", "Pre-synaptic trace", ge=0.0),
+}
+
+COMMON: dict[str, Param] = {
+    "A_plus": param(1.0, "", "Facilitation amplitude"),
+    "A_minus": param(1.5, "", "Depression amplitude"),
+    "tau_plus": param(20.0, "ms", "Time constant of the pre-synaptic trace", gt=0.0),
+    "tau_c": param(1000.0, "ms", "Time constant of the eligibility trace", gt=0.0),
+    "tau_n": param(200.0, "ms", "Time constant of the dopamine trace", gt=0.0),
+    "b": param(0.0, "", "Dopaminergic baseline"),
+    "Wmin": param(0.0, "pA", "Minimal weight"),
+    "Wmax": param(200.0, "pA", "Maximal weight"),
+}
+
+COLUMNS = {"c": np.float64, "n": np.float64, "Kplus": np.float64,
+           "t_last_update": np.float64, "dopa_index": np.int64}
+
+# indices of the per-model common-property matrix (one row per synapse model id)
+A_PLUS, A_MINUS, TAU_PLUS, TAU_C, TAU_N, B, W_MIN, W_MAX = range(8)
+
+
+@njit(cache=True)
+def _weight_step(w: float, c0: float, n0: float, minus_dt: float, cp: np.ndarray) -> float:
+    """Closed-form weight change over an interval of length −minus_dt (may run backwards)."""
+    taus = (cp[TAU_C] + cp[TAU_N]) / (cp[TAU_C] * cp[TAU_N])
+    w = w - c0 * (n0 / taus * math.expm1(taus * minus_dt)
+                  - cp[B] * cp[TAU_C] * math.expm1(minus_dt / cp[TAU_C]))
+    if w < cp[W_MIN]:
+        w = cp[W_MIN]
+    if w > cp[W_MAX]:
+        w = cp[W_MAX]
+    return w
+
+
+@njit(cache=True)
+def _process(j: int, t0: float, t1: float, weight: np.ndarray, c: np.ndarray,
+             n: np.ndarray, idx: np.ndarray, cp: np.ndarray, dopa_t: np.ndarray,
+             dopa_m: np.ndarray, n_dopa: int) -> None:
+    """Bring weight and c of connection ``j`` from t0 to t1 through the dopamine entries."""
+    eps = archiving.STDP_EPS
+    i = idx[j]
+    w = weight[j]
+    if i + 1 < n_dopa and dopa_t[i + 1] <= t1 + eps:
+        n0 = n[j] * math.exp((dopa_t[i] - t0) / cp[TAU_N])
+        w = _weight_step(w, c[j], n0, t0 - dopa_t[i + 1], cp)
+        n[j] = n[j] * math.exp((dopa_t[i] - dopa_t[i + 1]) / cp[TAU_N]) + dopa_m[i + 1] / cp[TAU_N]
+        i += 1
+        while i + 1 < n_dopa and dopa_t[i + 1] <= t1 + eps:
+            cd = c[j] * math.exp((t0 - dopa_t[i]) / cp[TAU_C])
+            w = _weight_step(w, cd, n[j], dopa_t[i] - dopa_t[i + 1], cp)
+            n[j] = (n[j] * math.exp((dopa_t[i] - dopa_t[i + 1]) / cp[TAU_N])
+                    + dopa_m[i + 1] / cp[TAU_N])
+            i += 1
+        cd = c[j] * math.exp((t0 - dopa_t[i]) / cp[TAU_C])
+        w = _weight_step(w, cd, n[j], dopa_t[i] - t1, cp)
+    else:
+        n0 = n[j] * math.exp((dopa_t[i] - t0) / cp[TAU_N])
+        w = _weight_step(w, c[j], n0, t0 - t1, cp)
+    c[j] = c[j] * math.exp((t0 - t1) / cp[TAU_C])
+    weight[j] = w
+    idx[j] = i
+
+
+@njit(cache=True)
+def _facilitate_through(j: int, t_end: float, d_ms: float, post: int, strict: bool,
+                        weight: np.ndarray, c: np.ndarray, n: np.ndarray, kplus: np.ndarray,
+                        t_last: np.ndarray, idx: np.ndarray, cp: np.ndarray,
+                        dopa_t: np.ndarray, dopa_m: np.ndarray, n_dopa: int,
+                        ht: np.ndarray, hm: np.ndarray, hcount: np.ndarray) -> float:
+    """Process every post spike t_p in (t_last − d, t_end − d]; return the time reached."""
+    eps = archiving.STDP_EPS
+    t0 = t_last[j]
+    i = archiving.window_start(ht, hcount, post, t_last[j] - d_ms)
+    while i < hcount[post] and ht[post, i] < t_end - d_ms + eps:
+        t_arrive = ht[post, i] + d_ms
+        _process(j, t0, t_arrive, weight, c, n, idx, cp, dopa_t, dopa_m, n_dopa)
+        t0 = t_arrive
+        if not strict or t_end - ht[post, i] > eps:
+            inc = cp[A_PLUS] * kplus[j] * math.exp((t_last[j] - t0) / cp[TAU_PLUS])
+            for _ in range(hm[post, i]):
+                c[j] += inc
+        i += 1
+    return t0
+
+
+@njit(cache=True)
+def send(j: int, t_spike: float, d_ms: float, post: int, weight: np.ndarray, c: np.ndarray,
+         n: np.ndarray, kplus: np.ndarray, t_last: np.ndarray, idx: np.ndarray,
+         cp: np.ndarray, dopa_t: np.ndarray, dopa_m: np.ndarray, n_dopa: int,
+         ht: np.ndarray, hk: np.ndarray, hm: np.ndarray, hcount: np.ndarray,
+         tau_minus: np.ndarray) -> float:
+    """Deliver one pre spike at ``t_spike`` (ms) through connection ``j``; return the weight."""
+    t0 = _facilitate_through(j, t_spike, d_ms, post, True, weight, c, n, kplus, t_last, idx,
+                             cp, dopa_t, dopa_m, n_dopa, ht, hm, hcount)
+    _process(j, t0, t_spike, weight, c, n, idx, cp, dopa_t, dopa_m, n_dopa)
+    c[j] -= cp[A_MINUS] * archiving.k_minus_before(ht, hk, hcount, tau_minus, post,
+                                                  t_spike - d_ms)
+    kplus[j] = kplus[j] * math.exp((t_last[j] - t_spike) / cp[TAU_PLUS]) + 1.0
+    t_last[j] = t_spike
+    return weight[j]
+
+
+@njit(cache=True)
+def trigger(j: int, t_trig: float, d_ms: float, post: int, weight: np.ndarray, c: np.ndarray,
+            n: np.ndarray, kplus: np.ndarray, t_last: np.ndarray, idx: np.ndarray,
+            cp: np.ndarray, dopa_t: np.ndarray, dopa_m: np.ndarray, n_dopa: int,
+            ht: np.ndarray, hm: np.ndarray, hcount: np.ndarray) -> None:
+    """The volume transmitter's periodic update of connection ``j`` at ``t_trig`` (ms)."""
+    t0 = _facilitate_through(j, t_trig, d_ms, post, False, weight, c, n, kplus, t_last, idx,
+                             cp, dopa_t, dopa_m, n_dopa, ht, hm, hcount)
+    _process(j, t0, t_trig, weight, c, n, idx, cp, dopa_t, dopa_m, n_dopa)
+    n[j] = n[j] * math.exp((dopa_t[idx[j]] - t_trig) / cp[TAU_N])
+    kplus[j] = kplus[j] * math.exp((t_last[j] - t_trig) / cp[TAU_PLUS])
+    t_last[j] = t_trig
+    idx[j] = 0
