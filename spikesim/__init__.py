@@ -21,6 +21,7 @@ from spikesim.api.connections import (  # noqa: E402
     Connect,
     GetConnections,
     SynapseCollection,
+    weight_matrix,
 )
 from spikesim.api.models import CopyModel, GetDefaults, SetDefaults  # noqa: E402
 from spikesim.api.models import node_models as _node_models  # noqa: E402
@@ -40,6 +41,7 @@ from spikesim.api.simulation import (  # noqa: E402
 )
 from spikesim.api.verbosity import VerbosityLevel, get_verbosity, set_verbosity  # noqa: E402
 from spikesim.errors import NESTError, NESTErrors  # noqa: E402
+from spikesim.io.snapshot import load, save  # noqa: E402
 from spikesim.plotting import raster_plot, voltage_trace  # noqa: E402
 
 __version__ = "0.1.0"
@@ -100,9 +102,12 @@ __all__ = [
     "VerbosityLevel",
     "get",
     "get_verbosity",
+    "load",
     "random",
     "raster_plot",
+    "save",
     "set",
     "set_verbosity",
     "voltage_trace",
+    "weight_matrix",
 ]

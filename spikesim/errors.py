@@ -58,7 +58,7 @@ class UnknownReceptorType(IllegalConnection):
     """The target has no receptor with that number."""
 
 
-class NotImplemented(NESTError, NotImplementedError):  # noqa: A001 - NEST's name
+class NotImplemented(NESTError, NotImplementedError):
     """The feature exists in NEST's interface but not for this case."""
 
 

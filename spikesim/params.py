@@ -75,7 +75,9 @@ class Param:
                 raise BadProperty(f"{model}: {name} must not contain nan, got {value!r}.")
             if self.kind == "ints":
                 if not np.all(arr == np.round(arr)):
-                    raise TypeMismatch(f"{model}: {name} must be a list of integers, got {value!r}.")
+                    raise TypeMismatch(
+                        f"{model}: {name} must be a list of integers, got {value!r}."
+                    )
                 arr = arr.astype(np.int64)
             value = arr
         elif self.kind == "strs":

@@ -33,7 +33,7 @@ def raster_from_device(detec: Any, hist: bool = False, hist_binwidth: float = 5.
         raise BadParameter("No events recorded; nothing to plot.")
     plt = _pyplot()
     if hist:
-        fig, (ax, axh) = plt.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+        _, (ax, axh) = plt.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 1]})
         t = np.asarray(ev["times"])
         bins = np.arange(t.min(), t.max() + hist_binwidth, hist_binwidth)
         axh.hist(t, bins=bins)

@@ -19,7 +19,6 @@ from spikesim.api.state import kernel
 from spikesim.errors import (
     BadParameter,
     BadProperty,
-    NotImplemented,
     UnknownParameter,
     did_you_mean,
 )
@@ -169,7 +168,7 @@ def _values_for(name: str, value: Any, shape: tuple[int, ...], n: int,
     arr = np.asarray(value, dtype=np.float64)
     if arr.ndim == 0:
         return np.full(n, float(arr))
-    if arr.shape == shape or arr.size == n and arr.ndim == 1:
+    if arr.shape == shape or (arr.size == n and arr.ndim == 1):
         flat = arr.ravel()
         if keep is not None and flat.size != n:
             flat = flat[keep]
@@ -180,7 +179,7 @@ def _values_for(name: str, value: Any, shape: tuple[int, ...], n: int,
     )
 
 
-def Connect(  # noqa: N802 - PyNEST name
+def Connect(
     pre: NodeCollection, post: NodeCollection, conn_spec: str | dict[str, Any] | None = None,
     syn_spec: str | dict[str, Any] | None = None, return_synapsecollection: bool = False,
 ) -> SynapseCollection | None:
@@ -207,7 +206,7 @@ def Connect(  # noqa: N802 - PyNEST name
     model = kernel.synapse_model(syn.pop("synapse_model", "static_synapse"))
     for key in syn:
         if key in model.common:
-            raise NotImplemented(
+            raise NotImplementedError(
                 f"{model.name}: common property '{key}' cannot be given in syn_spec; set it "
                 "with SetDefaults or CopyModel."
             )
@@ -418,7 +417,7 @@ def _common_column(key: str, synapse_ids: np.ndarray) -> np.ndarray:
     return np.array([by_id[int(s)].common.get(key) for s in synapse_ids], dtype=object)
 
 
-def GetConnections(  # noqa: N802 - PyNEST name
+def GetConnections(
     source: NodeCollection | None = None, target: NodeCollection | None = None,
     synapse_model: str | None = None,
 ) -> SynapseCollection:
@@ -445,3 +444,25 @@ def GetConnections(  # noqa: N802 - PyNEST name
         rows = np.flatnonzero(mask)
         out[impl] = table.conn_id[rows]
     return SynapseCollection(out)
+
+
+def weight_matrix(pre: NodeCollection, post: NodeCollection, synapse_model: str | None = None,
+                  key: str = "weight", fill: float = 0.0) -> np.ndarray:
+    """Matrix (len(pre), len(post)) of ``key`` (default the weight) of the connections from
+    ``pre`` to ``post``; ``fill`` where there is none, the sum over multapses otherwise."""
+    conns = GetConnections(pre, post, synapse_model)
+    out = np.full((len(pre), len(post)), fill, dtype=np.float64)
+    if not len(conns):
+        return out
+    values = np.atleast_1d(np.asarray(conns.get(key), dtype=np.float64))
+    src = np.atleast_1d(conns.get("source"))
+    tgt = np.atleast_1d(conns.get("target"))
+    pre_ids, post_ids = np.asarray(pre), np.asarray(post)
+    row = np.searchsorted(np.sort(pre_ids), src)
+    row = np.argsort(pre_ids)[row]
+    col = np.argsort(post_ids)[np.searchsorted(np.sort(post_ids), tgt)]
+    seen = np.zeros(out.shape, bool)
+    for r, c, v in zip(row, col, values, strict=True):
+        out[r, c] = v if not seen[r, c] else out[r, c] + v
+        seen[r, c] = True
+    return out

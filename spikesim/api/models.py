@@ -1,4 +1,4 @@
-"""``GetDefaults``, ``SetDefaults``, ``CopyModel`` and the model lists (PyNEST ``hl_api_models``)."""
+"""``GetDefaults``, ``SetDefaults``, ``CopyModel`` and the model lists (PyNEST hl_api_models)."""
 
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ def _model_dict(model: NodeModel | SynapseModel) -> dict[str, Any]:
     return d
 
 
-def GetDefaults(model: str, keys: str | list[str] | None = None, output: str = "") -> Any:  # noqa: N802
+def GetDefaults(model: str, keys: str | list[str] | None = None, output: str = "") -> Any:
     """Defaults of a node or synapse model: all (dict), one key (value) or several (dict)."""
     d = _model_dict(kernel.model_of_name(model))
     if keys is None:
@@ -40,7 +40,7 @@ def GetDefaults(model: str, keys: str | list[str] | None = None, output: str = "
     return {k: GetDefaults(model, k) for k in keys}
 
 
-def SetDefaults(model: str, params: dict[str, Any] | str, val: Any = None) -> None:  # noqa: N802
+def SetDefaults(model: str, params: dict[str, Any] | str, val: Any = None) -> None:
     """Change defaults of a model (transactional: invalid input changes nothing)."""
     if isinstance(params, str):
         params = {params: val}
@@ -55,9 +55,7 @@ def _set_node_defaults(entry: NodeModel, params: dict[str, Any]) -> None:
     impl = kernel.kinds[entry.kind]
     converted = impl.convert_updates(params, 1, entry.name)
     trial = type(impl)()
-    for attr in ("grid", "kernel"):
-        if hasattr(impl, attr):
-            setattr(trial, attr, getattr(impl, attr))
+    trial.grid, trial.kernel = impl.grid, impl.kernel
     trial.create(np.array([1]), entry.name, {**copy.deepcopy(entry.defaults), **params})
     for k, v in converted.items():
         entry.defaults[k] = v[0] if isinstance(v, list) else v[0].item()
@@ -84,7 +82,7 @@ def _set_synapse_defaults(entry: SynapseModel, params: dict[str, Any]) -> None:
     entry.defaults, entry.common = new_defaults, new_common
 
 
-def CopyModel(existing: str, new: str, params: dict[str, Any] | None = None) -> None:  # noqa: N802
+def CopyModel(existing: str, new: str, params: dict[str, Any] | None = None) -> None:
     """Make model ``new`` as a copy of ``existing`` with changed defaults."""
     if not isinstance(new, str) or not new:
         raise BadProperty(f"CopyModel: the new name must be a non-empty string, got {new!r}.")

@@ -14,7 +14,7 @@ from spikesim.errors import BadParameter, KernelException, UnknownParameter, did
 _COMMON_KEYS = ("global_id", "model", "element_type", "local", "thread", "vp", "frozen")
 
 
-def Create(  # noqa: N802 - PyNEST name
+def Create(
     model: str, n: int = 1, params: dict[str, Any] | Sequence[dict[str, Any]] | None = None,
     positions: Any = None,
 ) -> NodeCollection:
@@ -179,7 +179,7 @@ class NodeCollection:
         if not len(self):
             raise KernelException("get() on an empty NodeCollection")
         if not keys:
-            kind_arr, local = kernel.locate(self._gids)
+            kind_arr, _ = kernel.locate(self._gids)
             names: list[str] = []
             for kind in np.unique(kind_arr):
                 impl = kernel.kinds[int(kind)]

@@ -36,7 +36,8 @@ class Parameter:
             def draw(rng: np.random.Generator, n: int) -> np.ndarray:
                 a, b = self.evaluate(rng, n), other.evaluate(rng, n)
                 return op(b, a) if reverse else op(a, b)
-            text = f"({other.text} {sym} {self.text})" if reverse else f"({self.text} {sym} {other.text})"
+            a_text, b_text = (other.text, self.text) if reverse else (self.text, other.text)
+            text = f"({a_text} {sym} {b_text})"
         elif isinstance(other, (int, float, np.integer, np.floating)):
             def draw(rng: np.random.Generator, n: int) -> np.ndarray:
                 a = self.evaluate(rng, n)
@@ -81,13 +82,13 @@ def _check(cond: bool, msg: str) -> None:
         raise BadParameter(msg)
 
 
-def uniform(min: float = 0.0, max: float = 1.0) -> Parameter:  # noqa: A002 - PyNEST names
+def uniform(min: float = 0.0, max: float = 1.0) -> Parameter:
     """Uniform on [min, max)."""
     _check(min < max, f"uniform: min ({min}) must be smaller than max ({max}).")
     return Parameter(lambda rng, n: rng.uniform(min, max, n), f"uniform({min}, {max})")
 
 
-def uniform_int(max: int) -> Parameter:  # noqa: A002
+def uniform_int(max: int) -> Parameter:
     """Uniform integers in [0, max)."""
     _check(max >= 1, f"uniform_int: max must be >= 1, got {max}.")
     return Parameter(lambda rng, n: rng.integers(0, max, n).astype(float), f"uniform_int({max})")

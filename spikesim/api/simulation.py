@@ -1,4 +1,4 @@
-"""``Simulate``, ``Prepare``/``Run``/``Cleanup``, ``RunManager``, ``ResetKernel`` and kernel status."""
+"""``Simulate``, ``Prepare``/``Run``/``Cleanup``, ``RunManager``, ``ResetKernel``, kernel status."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ _SETTABLE = ("resolution", "rng_seed", "min_delay", "max_delay", "print_time",
              "use_compressed_spikes", "verbosity")
 
 
-def Simulate(t: float) -> None:  # noqa: N802 - PyNEST name
+def Simulate(t: float) -> None:
     """Simulate ``t`` ms (a multiple of the resolution): Prepare, Run, Cleanup."""
     kernel.steps_of_run(t)
     Prepare()
@@ -29,12 +29,12 @@ def Simulate(t: float) -> None:  # noqa: N802 - PyNEST name
         Cleanup()
 
 
-def Prepare() -> None:  # noqa: N802
+def Prepare() -> None:
     """Build connection indices, buffers and derived constants before ``Run``."""
     kernel.prepare()
 
 
-def Run(t: float) -> None:  # noqa: N802
+def Run(t: float) -> None:
     """Advance the prepared network by ``t`` ms."""
     start = time.perf_counter()
     t0 = kernel.biological_time
@@ -45,13 +45,13 @@ def Run(t: float) -> None:  # noqa: N802
               f"in {wall:.3f} s", file=sys.stderr)
 
 
-def Cleanup() -> None:  # noqa: N802
+def Cleanup() -> None:
     """End the run phase (writes ascii recorder files)."""
     kernel.cleanup()
 
 
 @contextlib.contextmanager
-def RunManager() -> Iterator[None]:  # noqa: N802
+def RunManager() -> Iterator[None]:
     """``with RunManager(): Run(t) ...``: many cheap runs between one Prepare and Cleanup."""
     Prepare()
     try:
@@ -60,12 +60,12 @@ def RunManager() -> Iterator[None]:  # noqa: N802
         Cleanup()
 
 
-def ResetKernel() -> None:  # noqa: N802
+def ResetKernel() -> None:
     """Delete every node, connection and setting; restore all defaults."""
     kernel.reset()
 
 
-def GetKernelStatus(keys: str | list[str] | None = None) -> Any:  # noqa: N802
+def GetKernelStatus(keys: str | list[str] | None = None) -> Any:
     """Kernel properties: all (dict), one key (value) or a list (list of values, as PyNEST)."""
     status = _status()
     if keys is None:
@@ -120,7 +120,7 @@ def _status() -> dict[str, Any]:
     }
 
 
-def SetKernelStatus(params: dict[str, Any]) -> None:  # noqa: N802
+def SetKernelStatus(params: dict[str, Any]) -> None:
     """Set kernel properties (``resolution``, ``rng_seed``, ``min_delay``/``max_delay``, ...)."""
     for key in params:
         if key not in _SETTABLE:
@@ -156,7 +156,7 @@ def SetKernelStatus(params: dict[str, Any]) -> None:  # noqa: N802
         set_verbosity(params["verbosity"])
 
 
-def set(**kwargs: Any) -> None:  # noqa: A001 - PyNEST's nest.set
+def set(**kwargs: Any) -> None:
     """``nest.set(resolution=0.1, ...)``: kernel properties as keyword arguments."""
     SetKernelStatus(kwargs)
 

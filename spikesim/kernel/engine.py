@@ -29,7 +29,7 @@ from spikesim.errors import (
     UnknownReceptorType,
     did_you_mean,
 )
-from spikesim.kernel import kinds, scheduler
+from spikesim.kernel import archiving, kinds, scheduler
 from spikesim.kernel.connections import ConnectionTable
 from spikesim.kernel.rng import connection_keys, construction_rng
 from spikesim.kernel.timeconv import STEPS_INF, TimeGrid
@@ -41,11 +41,10 @@ from spikesim.models.parrot_neuron import ParrotNeuron
 from spikesim.models.poisson_generator import PoissonGenerator
 from spikesim.models.spike_generator import SpikeGenerator
 from spikesim.models.spike_recorder import SpikeRecorder
-from spikesim.params import Param
 from spikesim.models.volume_transmitter import VolumeTransmitter
 from spikesim.models.weight_recorder import WeightRecorder
+from spikesim.params import Param
 from spikesim.synapses import static_synapse, stdp_dopamine_synapse, stdp_synapse
-from spikesim.kernel import archiving
 
 DEFAULT_RNG_SEED = 143202461
 
@@ -61,6 +60,11 @@ KIND_CLASSES: dict[int, type[NodeKind]] = {
     kinds.WEIGHT_RECORDER: WeightRecorder,
 }
 HISTORY_START_CAPACITY = 16
+IMPLEMENTATION_PARAMS: dict[str, dict[str, Param]] = {
+    static_synapse.KIND: static_synapse.PARAMS,
+    stdp_synapse.KIND: stdp_synapse.PARAMS,
+    stdp_dopamine_synapse.KIND: stdp_dopamine_synapse.PARAMS,
+}
 
 
 @dataclass
@@ -110,9 +114,8 @@ class Kernel:
         self.construction_calls = 0
         self.kinds: dict[int, NodeKind] = {k: cls() for k, cls in KIND_CLASSES.items()}
         for impl in self.kinds.values():
-            for attr in ("kernel", "grid"):
-                if hasattr(impl, attr):
-                    setattr(impl, attr, self if attr == "kernel" else self.grid)
+            impl.kernel = self
+            impl.grid = self.grid
         self.node_models = _builtin_node_models()
         self.synapse_models: dict[str, SynapseModel] = {}
         self._register_synapse("static_synapse", static_synapse.KIND, static_synapse.PARAMS,
@@ -249,8 +252,7 @@ class Kernel:
             self.max_delay_steps = math.ceil(mx_ms / new.resolution - 1e-9)
         self.grid = new
         for impl in self.kinds.values():
-            if hasattr(impl, "grid"):
-                impl.grid = new
+            impl.grid = new
         self.structure_dirty = True
 
     def set_delay_extrema(self, min_delay: float | None, max_delay: float | None) -> None:
@@ -378,7 +380,8 @@ class Kernel:
         tgt_kind, _ = self.locate(targets)
         self._check_kinds(syn, src_kind, tgt_kind, receptors)
         if not np.all(np.isfinite(weights)):
-            raise BadProperty(f"{syn.name}: weight must be finite, got {weights[~np.isfinite(weights)][0]}.")
+            bad = weights[~np.isfinite(weights)][0]
+            raise BadProperty(f"{syn.name}: weight must be finite, got {bad}.")
         extra = self._plastic_columns(syn, weights, len(sources), dict(extra or {}))
         delay_steps = self.grid.check_delays(delays_ms)
         self._update_delay_extrema(delay_steps, delays_ms)
@@ -756,7 +759,6 @@ class Kernel:
         vt_ptr, vt_rows = _csr_local(vt_of[dt.cols["synapse_id"][vt_rows]], vt_rows, vtk.n)
         vt = scheduler.VtArrays(vtk.gids, vtk.cols["deliver_interval"], self.buffers["vt"],
                                 dopa_t, dopa_m, dopa_count, vt_ptr, vt_rows)
-        wrk = k[kinds.WEIGHT_RECORDER]
         d = self._derived(kinds.WEIGHT_RECORDER)
         wr = scheduler.WrArrays(wr_of, d["t_min"], d["t_max"], d["sender_ok"], d["target_ok"])
         st = self.tables["static"]
@@ -1004,7 +1006,8 @@ def _csr(src: np.ndarray, payload: np.ndarray, n_nodes: int) -> scheduler.Record
     return scheduler.RecorderLinks(ptr, payload[order].astype(np.int64))
 
 
-def _csr_local(owner: np.ndarray, payload: np.ndarray, n_owner: int) -> tuple[np.ndarray, np.ndarray]:
+def _csr_local(owner: np.ndarray, payload: np.ndarray,
+               n_owner: int) -> tuple[np.ndarray, np.ndarray]:
     order = np.argsort(owner, kind="stable")
     counts = np.bincount(owner, minlength=n_owner)[:n_owner] if len(owner) else np.zeros(
         n_owner, np.int64)

@@ -197,9 +197,8 @@ def _device_event(
             iaf_buf[slot, li, BUF_EX] += value
         else:
             iaf_buf[slot, li, BUF_IN] += value
-    elif tgt_kind == kinds.PARROT_NEURON:
-        if receptor == 0:
-            parrot_buf[slot, li] += mult
+    elif tgt_kind == kinds.PARROT_NEURON and receptor == 0:
+        parrot_buf[slot, li] += mult
 
 
 @njit(cache=True)

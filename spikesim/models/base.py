@@ -42,6 +42,10 @@ class NodeKind:
     #: keys whose change needs no new derived constants (e.g. ``n_events``)
     runtime_keys: ClassVar[frozenset[str]] = frozenset()
 
+    #: the owning kernel and its time grid (set by the kernel)
+    kernel: Any = None
+    grid: Any = None
+
     def __init__(self) -> None:
         self.n = 0
         self.gids = np.zeros(0, dtype=np.int64)

@@ -35,11 +35,6 @@ class Multimeter(NodeKind):
         **RECORDER_PARAMS,
     }
 
-    def __init__(self) -> None:
-        super().__init__()
-        self.kernel: Any = None
-        self.grid: Any = None
-
     def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
         """Recorder rules; interval and offset on the grid; record_from fixed after connect."""
         check_recorder(self, idx, new, model)

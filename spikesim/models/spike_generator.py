@@ -48,7 +48,6 @@ class SpikeGenerator(NodeKind):
         super().__init__()
         self.lists["spike_stamps"] = []
         self.now_step = 0
-        self.grid: Any = None
 
     def create(self, gids: np.ndarray, model: str, values: dict[str, Any]) -> np.ndarray:
         """Create nodes; the per-node stamp arrays start empty."""

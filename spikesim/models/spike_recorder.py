@@ -49,10 +49,6 @@ class SpikeRecorder(NodeKind):
     runtime_keys = frozenset({"n_events"})
     params: ClassVar[dict[str, Param]] = RECORDER_PARAMS
 
-    def __init__(self) -> None:
-        super().__init__()
-        self.kernel: Any = None
-
     def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
         """Recorder rules."""
         check_recorder(self, idx, new, model)

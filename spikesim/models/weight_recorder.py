@@ -35,10 +35,6 @@ class WeightRecorder(NodeKind):
         **RECORDER_PARAMS,
     }
 
-    def __init__(self) -> None:
-        super().__init__()
-        self.kernel: Any = None
-
     def _per_node(self, p: Param, key: str, value: Any, n: int, model: str) -> Any:
         if key in ("senders", "targets") and hasattr(value, "tolist") and not isinstance(
             value, np.ndarray
