@@ -59,7 +59,7 @@ def test_resolution_not_whole_tics() -> None:
                              r"\(tics_per_ms = 1000\.0\)"):
         nest.resolution = 0.00015
     with pytest.raises(nest.NESTErrors.BadProperty,
-                       match="resolution must be a positive number of ms, got -0.1"):
+                       match=r"resolution must be a positive number of ms, got -0\.1"):
         nest.resolution = -0.1
     assert nest.resolution == 0.1
 

@@ -100,7 +100,7 @@ def test_rate_change_between_runs_applies_at_once() -> None:
 
 def test_multiplicity_instead_of_separate_events() -> None:
     """At λ = 2 per step most events carry multiplicity > 1: rows share stamps."""
-    _, par, sr = pg_parrots(20000.0, 1)
+    _, _par, sr = pg_parrots(20000.0, 1)
     nest.Simulate(50.0)
     _, st = stamps(sr)
     _, counts = np.unique(st, return_counts=True)
@@ -166,12 +166,12 @@ def test_runmanager_stepping_identical() -> None:
 def test_adding_a_connection_keeps_existing_streams() -> None:
     """Counter-based streams: a new target does not change the train of an existing one."""
     nest.rng_seed = 3
-    pg, par, sr = pg_parrots(2000.0, 1)
+    _pg, _par, sr = pg_parrots(2000.0, 1)
     nest.Simulate(30.0)
     ref = np.asarray(sr.get("events", "times"))
     nest.ResetKernel()
     nest.rng_seed = 3
-    pg, par, sr = pg_parrots(2000.0, 1)
+    pg, _par, sr = pg_parrots(2000.0, 1)
     extra = nest.Create("parrot_neuron")
     nest.Connect(pg, extra)
     nest.Simulate(30.0)
