@@ -712,20 +712,49 @@ class Kernel:
         return self._derived_cache[kind]
 
     _derived_cache: dict[int, dict[str, np.ndarray]]
+    _arg_parts: dict[Any, Any]
 
     def _build_args(self) -> None:
-        if self.args is None:
+        """Assemble the compiled loop's arguments; after Prepare only the parts of node kinds
+        whose parameters changed are rebuilt (this keeps closed-loop runs cheap)."""
+        full = self.args is None
+        if full:
             self._derived_cache = {}
-        k = self.kinds
-        iaf = k[kinds.IAF_PSC_ALPHA]
+            self._arg_parts = {}
+        dirty = {kind for kind, impl in self.kinds.items() if impl.dirty or full}
+        parts = self._arg_parts
+        for kind, build in ((kinds.IAF_PSC_ALPHA, self._iaf_args),
+                            (kinds.PARROT_NEURON, self._parrot_args),
+                            (kinds.POISSON_GENERATOR, self._poisson_args),
+                            (kinds.SPIKE_GENERATOR, self._spike_generator_args),
+                            (kinds.DC_GENERATOR, self._dc_args),
+                            (kinds.SPIKE_RECORDER, self._spike_recorder_args),
+                            (kinds.MULTIMETER, self._multimeter_args)):
+            if kind in dirty:
+                parts[kind] = build()
+        if dirty & {kinds.VOLUME_TRANSMITTER, kinds.WEIGHT_RECORDER, *kinds.NEURON_KINDS}:
+            parts["synapses"] = self._synapse_args()
+        vt, conns, stdp, dopa, wr, hist = parts["synapses"]
+        self.args = (parts[kinds.IAF_PSC_ALPHA], parts[kinds.PARROT_NEURON],
+                     parts[kinds.POISSON_GENERATOR], parts[kinds.SPIKE_GENERATOR],
+                     parts[kinds.DC_GENERATOR], parts[kinds.SPIKE_RECORDER],
+                     parts[kinds.MULTIMETER], vt, conns, stdp, dopa, wr, hist, self.plastic_in,
+                     self.rec_links, self.register)
+
+    def _iaf_args(self) -> scheduler.IafArrays:
+        iaf = self.kinds[kinds.IAF_PSC_ALPHA]
         d = self._derived(kinds.IAF_PSC_ALPHA)
-        c = iaf.cols
-        iaf_arrays = scheduler.IafArrays(
-            iaf.gids, iaf.packed, d["propagators"], c["refractory_steps_left"],
-            d["refractory_counts"], self.buffers["iaf"],
-        )
-        parrot = scheduler.ParrotArrays(k[kinds.PARROT_NEURON].gids, self.buffers["parrot"])
-        pgk = k[kinds.POISSON_GENERATOR]
+        return scheduler.IafArrays(iaf.gids, iaf.packed, d["propagators"],
+                                   iaf.cols["refractory_steps_left"], d["refractory_counts"],
+                                   self.buffers["iaf"])
+
+    def _parrot_args(self) -> scheduler.ParrotArrays:
+        self._derived(kinds.PARROT_NEURON)
+        return scheduler.ParrotArrays(self.kinds[kinds.PARROT_NEURON].gids,
+                                      self.buffers["parrot"])
+
+    def _poisson_args(self) -> scheduler.PoissonArrays:
+        pgk = self.kinds[kinds.POISSON_GENERATOR]
         d = self._derived(kinds.POISSON_GENERATOR)
         lam = d["lam"]
         streams = self.pg_streams
@@ -735,22 +764,36 @@ class Kernel:
             # a new rate invalidates the drawn gaps of that generator's targets
             streams["next_step"][np.isin(streams["owner"], changed)] = -1
         self.pg_lam_used = lam.copy()
-        pg = scheduler.PoissonArrays(pgk.gids, lam, d["exp_neg_lam"], d["t_min"], d["t_max"],
-                                     streams["owner"], streams["rows"], streams["keys"],
-                                     streams["counters"], streams["next_step"])
-        sgk = k[kinds.SPIKE_GENERATOR]
+        return scheduler.PoissonArrays(pgk.gids, lam, d["exp_neg_lam"], d["t_min"], d["t_max"],
+                                       streams["owner"], streams["rows"], streams["keys"],
+                                       streams["counters"], streams["next_step"])
+
+    def _spike_generator_args(self) -> scheduler.SpikeGenArrays:
+        sgk = self.kinds[kinds.SPIKE_GENERATOR]
         d = self._derived(kinds.SPIKE_GENERATOR)
-        sg = scheduler.SpikeGenArrays(sgk.gids, d["ptr"], d["stamps"], d["factors"], d["mults"],
-                                      sgk.cols["position"], d["t_min"], d["t_max"])
-        dck = k[kinds.DC_GENERATOR]
+        return scheduler.SpikeGenArrays(sgk.gids, d["ptr"], d["stamps"], d["factors"],
+                                        d["mults"], sgk.cols["position"], d["t_min"],
+                                        d["t_max"])
+
+    def _dc_args(self) -> scheduler.DcArrays:
+        dck = self.kinds[kinds.DC_GENERATOR]
         d = self._derived(kinds.DC_GENERATOR)
-        dc = scheduler.DcArrays(dck.gids, dck.cols["amplitude"], d["t_min"], d["t_max"])
-        srk = k[kinds.SPIKE_RECORDER]
+        return scheduler.DcArrays(dck.gids, dck.cols["amplitude"], d["t_min"], d["t_max"])
+
+    def _spike_recorder_args(self) -> scheduler.RecorderArrays:
         d = self._derived(kinds.SPIKE_RECORDER)
-        sr = scheduler.RecorderArrays(d["t_min"], d["t_max"], srk.cols["n_events"])
+        return scheduler.RecorderArrays(d["t_min"], d["t_max"],
+                                        self.kinds[kinds.SPIKE_RECORDER].cols["n_events"])
+
+    def _multimeter_args(self) -> scheduler.MultimeterArrays:
         d = self._derived(kinds.MULTIMETER)
-        mm = scheduler.MultimeterArrays(d["interval"], d["offset"], d["t_min"], d["t_max"],
-                                        self.mm_targets[0], self.mm_targets[1])
+        return scheduler.MultimeterArrays(d["interval"], d["offset"], d["t_min"], d["t_max"],
+                                          self.mm_targets[0], self.mm_targets[1])
+
+    def _synapse_args(self) -> tuple[Any, ...]:
+        """Connection tables, volume transmitters, weight recorders and spike histories."""
+        k = self.kinds
+        self._derived(kinds.VOLUME_TRANSMITTER)
         common, vt_of, wr_of = self._synapse_model_arrays()
         vtk = k[kinds.VOLUME_TRANSMITTER]
         dopa_t, dopa_m, dopa_count = self.dopa_lists
@@ -780,8 +823,7 @@ class Kernel:
         for kind in kinds.NEURON_KINDS:
             impl = k[kind]
             tau_minus[impl.gids] = impl.cols["tau_minus"]
-        self.args = (iaf_arrays, parrot, pg, sg, dc, sr, mm, vt, conns, stdp, dopa, wr, hist,
-                     self.plastic_in, self.rec_links, self.register)
+        return vt, conns, stdp, dopa, wr, hist
 
     def run(self, t_ms: float) -> None:
         """Advance by ``t_ms`` (NEST ``Run``); Prepare must have been called."""

@@ -254,8 +254,9 @@ def deliver_register(
                 w = conns.weight[j]
                 _to_target(kind, node_local[t], (stamp + conns.delay[j] - 1) % ring, w,
                            conns.receptor[j], iaf_buf, parrot_buf, vt.buf)
-                n_wr = _wr_row(ev_i, ev_f, n_wr, wr, conns.synapse_id[j], src, t, stamp,
-                               conns.receptor[j], conns.conn_id[j], w)
+                if wr.of_model[conns.synapse_id[j]] >= 0:
+                    n_wr = _wr_row(ev_i, ev_f, n_wr, wr, conns.synapse_id[j], src, t, stamp,
+                                   conns.receptor[j], conns.conn_id[j], w)
             for j in range(stdp.ptr[src], stdp.ptr[src + 1]):
                 t = stdp.tgt[j]
                 d_ms = stdp.delay[j] * tics * ms_per_tic
@@ -266,8 +267,9 @@ def deliver_register(
                 )
                 _to_target(node_kind[t], node_local[t], (stamp + stdp.delay[j] - 1) % ring, w,
                            stdp.receptor[j], iaf_buf, parrot_buf, vt.buf)
-                n_wr = _wr_row(ev_i, ev_f, n_wr, wr, stdp.synapse_id[j], src, t, stamp,
-                               stdp.receptor[j], stdp.conn_id[j], w)
+                if wr.of_model[stdp.synapse_id[j]] >= 0:
+                    n_wr = _wr_row(ev_i, ev_f, n_wr, wr, stdp.synapse_id[j], src, t, stamp,
+                                   stdp.receptor[j], stdp.conn_id[j], w)
             for j in range(dopa.ptr[src], dopa.ptr[src + 1]):
                 t = dopa.tgt[j]
                 model = dopa.synapse_id[j]
@@ -281,8 +283,9 @@ def deliver_register(
                 )
                 _to_target(node_kind[t], node_local[t], (stamp + dopa.delay[j] - 1) % ring, w,
                            dopa.receptor[j], iaf_buf, parrot_buf, vt.buf)
-                n_wr = _wr_row(ev_i, ev_f, n_wr, wr, model, src, t, stamp, dopa.receptor[j],
-                               dopa.conn_id[j], w)
+                if wr.of_model[model] >= 0:
+                    n_wr = _wr_row(ev_i, ev_f, n_wr, wr, model, src, t, stamp,
+                                   dopa.receptor[j], dopa.conn_id[j], w)
     ks[K_N_REG] = 0
     ks[K_N_WR] = n_wr
 
@@ -327,30 +330,39 @@ def _history_needed_from(gid: int, plastic_in: Any, stdp: Any, dopa: Any, tics: 
 
 
 @njit(cache=True)
-def _emit(ks: np.ndarray, ms_per_tic: float, gid: int, stamp: int, m: int, reg: Any,
-          rec_links: Any, sr: Any, hist: Any, plastic_in: Any, stdp: Any, dopa: Any,
-          ev_i: Any, n_sr: int) -> int:
-    """A neuron spike: into the slice register, to its spike recorders, into its history."""
+def _emit(ks: np.ndarray, gid: int, stamp: int, m: int, reg_gid: np.ndarray,
+          reg_stamp: np.ndarray, reg_mult: np.ndarray, rec_ptr: np.ndarray,
+          rec_of_link: np.ndarray, sr_t_min: np.ndarray, sr_t_max: np.ndarray,
+          sr_n_events: np.ndarray, ev_i: Any, n_sr: int) -> int:
+    """A neuron spike: into the slice register and to its spike recorders.
+
+    Takes plain arrays: every array in a call's arguments costs at each call.
+    """
     r = ks[K_N_REG]
-    reg.gid[r] = gid
-    reg.stamp[r] = stamp
-    reg.mult[r] = m
+    reg_gid[r] = gid
+    reg_stamp[r] = stamp
+    reg_mult[r] = m
     ks[K_N_REG] = r + 1
-    for q in range(rec_links.ptr[gid], rec_links.ptr[gid + 1]):
-        rec = rec_links.rec[q]
-        if sr.t_min[rec] < stamp <= sr.t_max[rec]:
+    for q in range(rec_ptr[gid], rec_ptr[gid + 1]):
+        rec = rec_of_link[q]
+        if sr_t_min[rec] < stamp <= sr_t_max[rec]:
             n_sr = record_spikes(ev_i, n_sr, rec, gid, stamp, m)
-            sr.n_events[rec] += m
-    if hist.archiving[gid]:
-        tics = ks[K_TICS_PER_STEP]
-        full = archiving.archive(hist.t, hist.k, hist.m, hist.count, hist.last_spike,
-                                 hist.k_minus, hist.tau_minus, gid, stamp * tics * ms_per_tic, m)
-        if full:
-            archiving.prune(hist.t, hist.k, hist.m, hist.count, gid,
-                            _history_needed_from(gid, plastic_in, stdp, dopa, tics, ms_per_tic))
-            if hist.count[gid] >= hist.t.shape[1]:
-                ks[K_HIST_FULL] = 1
+            sr_n_events[rec] += m
     return n_sr
+
+
+@njit(cache=True)
+def _archive(ks: np.ndarray, ms_per_tic: float, gid: int, stamp: int, m: int, hist: Any,
+             plastic_in: Any, stdp: Any, dopa: Any) -> None:
+    """Archive a spike of a plastic target; prune its history when the row is full."""
+    tics = ks[K_TICS_PER_STEP]
+    full = archiving.archive(hist.t, hist.k, hist.m, hist.count, hist.last_spike, hist.k_minus,
+                             hist.tau_minus, gid, stamp * tics * ms_per_tic, m)
+    if full:
+        archiving.prune(hist.t, hist.k, hist.m, hist.count, gid,
+                        _history_needed_from(gid, plastic_in, stdp, dopa, tics, ms_per_tic))
+        if hist.count[gid] >= hist.t.shape[1]:
+            ks[K_HIST_FULL] = 1
 
 
 @njit(cache=True)
@@ -492,12 +504,19 @@ def run(
             n_spiked = iaf_psc_alpha.update(iaf.state, iaf.propagators, iaf.refractory_left,
                                             iaf.refractory_counts, iaf.buf, slot, spiked)
             for s in range(n_spiked):
-                n_sr = _emit(ks, ms_per_tic, iaf.gid[spiked[s]], stamp, 1, reg, rec_links, sr,
-                             hist, plastic_in, stdp, dopa, ev_i, n_sr)
+                gid = iaf.gid[spiked[s]]
+                n_sr = _emit(ks, gid, stamp, 1, reg.gid, reg.stamp, reg.mult, rec_links.ptr,
+                             rec_links.rec, sr.t_min, sr.t_max, sr.n_events, ev_i, n_sr)
+                if hist.archiving[gid]:
+                    _archive(ks, ms_per_tic, gid, stamp, 1, hist, plastic_in, stdp, dopa)
             n_spiked = parrot_neuron.update(parrot, slot, spiked, spiked_mult)
             for s in range(n_spiked):
-                n_sr = _emit(ks, ms_per_tic, parrot.gid[spiked[s]], stamp, spiked_mult[s], reg,
-                             rec_links, sr, hist, plastic_in, stdp, dopa, ev_i, n_sr)
+                gid = parrot.gid[spiked[s]]
+                m = spiked_mult[s]
+                n_sr = _emit(ks, gid, stamp, m, reg.gid, reg.stamp, reg.mult, rec_links.ptr,
+                             rec_links.rec, sr.t_min, sr.t_max, sr.n_events, ev_i, n_sr)
+                if hist.archiving[gid]:
+                    _archive(ks, ms_per_tic, gid, stamp, m, hist, plastic_in, stdp, dopa)
             # ---- volume transmitters: dopamine arriving in this step
             for v in range(vt.gid.shape[0]):
                 arrived = vt.buf[slot, v]
