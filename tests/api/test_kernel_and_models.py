@@ -97,7 +97,7 @@ def test_verbosity() -> None:
 
 # --------------------------------------------------------------------------- models
 def test_model_lists() -> None:
-    assert BUILTIN_NODES <= set(nest.node_models)
+    assert set(nest.node_models) >= BUILTIN_NODES
     assert "static_synapse" in nest.synapse_models
     assert set(nest.GetKernelStatus("node_models")) == set(nest.node_models)
 
