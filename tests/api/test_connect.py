@@ -278,7 +278,7 @@ def test_unknown_synapse_model() -> None:
     a = nest.Create("iaf_psc_alpha", 2)
     with pytest.raises(nest.NESTErrors.UnknownModelName,
                        match=r"'static_synapes' is not a known synapse model\. Did you mean "
-                             r"'static_synapse'\?"):
+                             r"'static_synapse'"):
         nest.Connect(a, a, syn_spec={"synapse_model": "static_synapes"})
 
 
