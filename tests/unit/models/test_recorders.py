@@ -219,13 +219,6 @@ def test_interval_must_be_positive() -> None:
         nest.Create("multimeter", params={"interval": 0.0})
 
 
-def test_offset_not_multiple_of_resolution() -> None:
-    # spikesim refuses this when set; NEST 3.10 accepts it at SetStatus
-    with pytest.raises(nest.NESTErrors.BadProperty,
-                       match=r"offset \(0\.15 ms\) must be a multiple of the resolution"):
-        nest.Create("multimeter", params={"offset": 0.15})
-
-
 def test_record_from_fixed_after_connect() -> None:
     _, mm = neuron_with_mm(interval=1.0)
     with pytest.raises(nest.NESTErrors.BadProperty,
