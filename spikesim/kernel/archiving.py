@@ -58,23 +58,31 @@ def archive(t: np.ndarray, k: np.ndarray, m_arr: np.ndarray, count: np.ndarray,
 @njit(cache=True)
 def window_start(t: np.ndarray, count: np.ndarray, gid: int, t1: float) -> int:
     """Index of the first entry with t_i ≥ t1 + eps."""
-    i = 0
-    c = count[gid]
-    while i < c and t[gid, i] < t1 + STDP_EPS:
-        i += 1
-    return i
+    return _first_not_before(t, count, gid, t1 + STDP_EPS)
+
+
+@njit(cache=True)
+def _first_not_before(t: np.ndarray, count: np.ndarray, gid: int, bound: float) -> int:
+    """Index of the first entry with t_i ≥ bound (binary search; entries are sorted)."""
+    lo = 0
+    hi = count[gid]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if t[gid, mid] < bound:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo
 
 
 @njit(cache=True)
 def k_minus_before(t: np.ndarray, k: np.ndarray, count: np.ndarray, tau_minus: np.ndarray,
                    gid: int, t_query: float) -> float:
     """K− of node ``gid`` just before ``t_query`` (latest entry with t_i < t_query − eps)."""
-    i = count[gid] - 1
-    while i >= 0:
-        if t[gid, i] < t_query - STDP_EPS:
-            return k[gid, i] * math.exp((t[gid, i] - t_query) / tau_minus[gid])
-        i -= 1
-    return 0.0
+    i = _first_not_before(t, count, gid, t_query - STDP_EPS) - 1
+    if i < 0:
+        return 0.0
+    return k[gid, i] * math.exp((t[gid, i] - t_query) / tau_minus[gid])
 
 
 @njit(cache=True)

@@ -798,7 +798,10 @@ class Kernel:
         vtk = k[kinds.VOLUME_TRANSMITTER]
         dopa_t, dopa_m, dopa_count = self.dopa_lists
         dt = self.tables["dopa"]
+        # rows of each transmitter, sorted by target so that rows sharing their decay
+        # factors follow each other (see stdp_dopamine_synapse.trigger_all)
         vt_rows = np.flatnonzero(vt_of[dt.cols["synapse_id"]] >= 0)
+        vt_rows = vt_rows[np.argsort(dt.cols["target"][vt_rows], kind="stable")]
         vt_ptr, vt_rows = _csr_local(vt_of[dt.cols["synapse_id"][vt_rows]], vt_rows, vtk.n)
         vt = scheduler.VtArrays(vtk.gids, vtk.cols["deliver_interval"], self.buffers["vt"],
                                 dopa_t, dopa_m, dopa_count, vt_ptr, vt_rows)

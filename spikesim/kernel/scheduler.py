@@ -301,14 +301,12 @@ def trigger_volume_transmitters(ks: np.ndarray, ms_per_tic: float, step: int, do
     for v in range(vt.gid.shape[0]):
         if step % (vt.deliver_interval[v] * md) != 0:
             continue
-        for q in range(vt.syn_ptr[v], vt.syn_ptr[v + 1]):
-            j = vt.syn_rows[q]
-            stdp_dopamine_synapse.trigger(
-                j, t_trig, dopa.delay[j] * tics * ms_per_tic, dopa.tgt[j], dopa.weight,
-                dopa.c, dopa.n, dopa.Kplus, dopa.t_last_update, dopa.dopa_index,
-                dopa.common[dopa.synapse_id[j]], vt.dopa_t[v], vt.dopa_m[v],
-                vt.dopa_count[v], hist.t, hist.m, hist.count,
-            )
+        stdp_dopamine_synapse.trigger_all(
+            vt.syn_rows[vt.syn_ptr[v]:vt.syn_ptr[v + 1]], t_trig, tics, ms_per_tic,
+            dopa.tgt, dopa.delay, dopa.synapse_id, dopa.common, dopa.weight, dopa.c, dopa.n,
+            dopa.Kplus, dopa.t_last_update, dopa.dopa_index, vt.dopa_t[v], vt.dopa_m[v],
+            vt.dopa_count[v], hist.t, hist.m, hist.count,
+        )
         vt.dopa_t[v, 0] = t_trig
         vt.dopa_m[v, 0] = 0.0
         vt.dopa_count[v] = 1

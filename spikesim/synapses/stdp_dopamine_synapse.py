@@ -150,3 +150,93 @@ def trigger(j: int, t_trig: float, d_ms: float, post: int, weight: np.ndarray, c
     kplus[j] = kplus[j] * math.exp((t_last[j] - t_trig) / cp[TAU_PLUS])
     t_last[j] = t_trig
     idx[j] = 0
+
+
+@njit(cache=True)
+def trigger_all(rows: np.ndarray, t_trig: float, tics: int, ms_per_tic: float,
+                tgt: np.ndarray, delay: np.ndarray, synapse_id: np.ndarray,
+                common: np.ndarray, weight: np.ndarray, c: np.ndarray, n: np.ndarray,
+                kplus: np.ndarray, t_last: np.ndarray, idx: np.ndarray, dopa_t: np.ndarray,
+                dopa_m: np.ndarray, n_dopa: int, ht: np.ndarray, hm: np.ndarray,
+                hcount: np.ndarray) -> None:
+    """:func:`trigger` for all connection ``rows`` of one transmitter at ``t_trig`` (ms).
+
+    Connections that have no dopamine entry to process share their decay factors: for
+    consecutive rows with the same target, delay, model and last update time the pieces
+    (post spikes in the window, the decay factors of every piece) are computed once as a
+    "plan" and applied to each row with the very same expressions as :func:`trigger`.
+    ``rows`` should be sorted by target so that such rows follow each other.
+    """
+    eps = archiving.STDP_EPS
+    cap = ht.shape[1] + 1
+    f_n0 = np.empty(cap)
+    e_w = np.empty(cap)
+    e_b = np.empty(cap)
+    f_c = np.empty(cap)
+    f_fac = np.empty(cap)
+    mult = np.empty(cap, np.int64)
+    n_pieces = 0
+    f_n = f_k = taus = 0.0
+    key_post = -1
+    key_delay = -1
+    key_model = -1
+    key_t0 = np.nan
+    key_anchor = np.nan
+    for q in range(rows.shape[0]):
+        j = rows[q]
+        post = tgt[j]
+        d_ms = delay[j] * tics * ms_per_tic
+        t0 = t_last[j]
+        i = idx[j]
+        model = synapse_id[j]
+        cp = common[model]
+        first = archiving.window_start(ht, hcount, post, t0 - d_ms)
+        last = first
+        while last < hcount[post] and ht[post, last] < t_trig - d_ms + eps:
+            last += 1
+        # a dopamine entry would be reached inside one of the pieces: general path
+        if i + 1 < n_dopa and dopa_t[i + 1] <= t_trig + eps:
+            trigger(j, t_trig, d_ms, post, weight, c, n, kplus, t_last, idx, cp, dopa_t,
+                    dopa_m, n_dopa, ht, hm, hcount)
+            continue
+        if not (post == key_post and delay[j] == key_delay and model == key_model
+                and t0 == key_t0 and dopa_t[i] == key_anchor):
+            key_post, key_delay, key_model, key_t0, key_anchor = (post, delay[j], model, t0,
+                                                                   dopa_t[i])
+            taus = (cp[TAU_C] + cp[TAU_N]) / (cp[TAU_C] * cp[TAU_N])
+            start = t0
+            n_pieces = 0
+            for e in range(first, last + 1):
+                end = ht[post, e] + d_ms if e < last else t_trig
+                minus_dt = start - end
+                f_n0[n_pieces] = math.exp((dopa_t[i] - start) / cp[TAU_N])
+                e_w[n_pieces] = math.expm1(taus * minus_dt)
+                e_b[n_pieces] = math.expm1(minus_dt / cp[TAU_C])
+                f_c[n_pieces] = math.exp((start - end) / cp[TAU_C])
+                if e < last:
+                    f_fac[n_pieces] = math.exp((t0 - end) / cp[TAU_PLUS])
+                    mult[n_pieces] = hm[post, e]
+                n_pieces += 1
+                start = end
+            f_n = math.exp((dopa_t[i] - t_trig) / cp[TAU_N])
+            f_k = math.exp((t0 - t_trig) / cp[TAU_PLUS])
+        w = weight[j]
+        cj = c[j]
+        for p in range(n_pieces):
+            n0 = n[j] * f_n0[p]
+            w = w - cj * (n0 / taus * e_w[p] - cp[B] * cp[TAU_C] * e_b[p])
+            if w < cp[W_MIN]:
+                w = cp[W_MIN]
+            if w > cp[W_MAX]:
+                w = cp[W_MAX]
+            cj = cj * f_c[p]
+            if p < n_pieces - 1:
+                inc = cp[A_PLUS] * kplus[j] * f_fac[p]
+                for _ in range(mult[p]):
+                    cj += inc
+        weight[j] = w
+        c[j] = cj
+        n[j] = n[j] * f_n
+        kplus[j] = kplus[j] * f_k
+        t_last[j] = t_trig
+        idx[j] = 0
