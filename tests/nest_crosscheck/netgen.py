@@ -136,6 +136,12 @@ def random_spec(seed: int) -> dict[str, Any]:
         # NEST refuses allow_multapses=False for fixed_total_number (NotImplemented)
         if rule in ("fixed_indegree", "fixed_outdegree"):
             conn["allow_multapses"] = bool(rng.random() < 0.5)
+    if not conn.get("allow_multapses", True):
+        # more partners than there are is an error in spikesim, an endless loop in NEST 3.10
+        most = n - (0 if conn.get("allow_autapses", True) else 1)
+        for key in ("indegree", "outdegree"):
+            if key in conn:
+                conn[key] = min(conn[key], most)
     w_scale = float(rng.uniform(5.0, 150.0))
 
     # Hand-set slice length: min_delay below the smallest delay (delivery still exact).

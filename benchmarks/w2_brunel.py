@@ -1,0 +1,190 @@
+"""W2 Brunel network: build time, simulate time and synaptic events/s, NEST 3.10 vs spikesim.
+
+The network of ``examples/brunel_network.py`` (iaf_psc_alpha, NE = 4 NI, CE = 0.1 NE,
+CI = 0.1 NI, fixed_indegree, delay 1.5 ms, one poisson_generator giving every neuron its own
+train, g = 5, eta = 2, J = 0.1 mV), 1 s at h = 0.1 ms, at N = 2 500 and 12 500. NEST runs
+single-threaded. All neurons are recorded by one spike_recorder (in both simulators).
+
+Delivered synaptic events are counted per simulator on its own graph:
+``sum over neurons (spikes of the neuron x its number of outgoing neuron->neuron
+connections)`` plus the Poisson events (expected number: rate x T x N, one independent train
+per neuron; its relative error is below 1e-3 here). Events to the spike_recorder are not
+counted. ``events/s = events / simulate time``.
+
+W3 (issue 3) is the same network with E->E ``stdp_synapse`` (``w3_brunel_stdp.py``); it uses
+``build(..., ee_synapse=...)`` from here.
+
+    python benchmarks/w2_brunel.py                 # N = 2500 and 12500
+    python benchmarks/w2_brunel.py --small         # N = 2500 only
+    python benchmarks/w2_brunel.py --n 5000 --time 500 --only spikesim
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.special import lambertw
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import print_table, ratio, reset, simulators, timed
+
+DELAY = 1.5
+G = 5.0
+ETA = 2.0
+EPSILON = 0.1
+TAU_SYN = 0.5
+C_M = 250.0
+TAU_M = 20.0
+THETA = 20.0
+J = 0.1
+
+
+def psp_peak_per_pA(tau_m: float, C_m: float, tau_syn: float) -> float:
+    """Peak (mV) of the PSP of an alpha current of 1 pA amplitude (as PyNEST's Brunel)."""
+    a = tau_m / tau_syn
+    b = 1.0 / tau_syn - 1.0 / tau_m
+    t_max = 1.0 / b * (-lambertw(-np.exp(-1.0 / a) / a, k=-1).real - 1.0 / a)
+    return float(np.exp(1.0) / (tau_syn * C_m * b)
+                 * ((np.exp(-t_max / tau_m) - np.exp(-t_max / tau_syn)) / b
+                    - t_max * np.exp(-t_max / tau_syn)))
+
+
+def build(sim: Any, n_total: int, seed: int = 1,
+          ee_synapse: tuple[str, dict[str, Any]] | None = None) -> dict[str, Any]:
+    """The Brunel network on ``sim``.
+
+    ``ee_synapse`` = (synapse model, its CopyModel parameters) replaces the static
+    excitatory synapse on E->E connections (W3 uses ``stdp_synapse``).
+    """
+    reset(sim, 0.1, seed)
+    NI = n_total // 5
+    NE = 4 * NI
+    CE = int(EPSILON * NE)
+    CI = int(EPSILON * NI)
+    J_ex = J / psp_peak_per_pA(TAU_M, C_M, TAU_SYN)
+    J_in = -G * J_ex
+    nu_th = THETA * C_M / (J_ex * CE * np.exp(1.0) * TAU_M * TAU_SYN)
+    p_rate = 1000.0 * ETA * nu_th * CE
+    sim.SetDefaults("iaf_psc_alpha", {
+        "C_m": C_M, "tau_m": TAU_M, "tau_syn_ex": TAU_SYN, "tau_syn_in": TAU_SYN, "t_ref": 2.0,
+        "E_L": 0.0, "V_reset": 0.0, "V_m": 0.0, "V_th": THETA})
+    nodes_ex = sim.Create("iaf_psc_alpha", NE)
+    nodes_in = sim.Create("iaf_psc_alpha", NI)
+    noise = sim.Create("poisson_generator", params={"rate": p_rate})
+    spikes = sim.Create("spike_recorder")
+    sim.CopyModel("static_synapse", "excitatory", {"weight": J_ex, "delay": DELAY})
+    sim.CopyModel("static_synapse", "inhibitory", {"weight": J_in, "delay": DELAY})
+    neurons = nodes_ex + nodes_in
+    sim.Connect(noise, neurons, syn_spec="excitatory")
+    sim.Connect(neurons, spikes)
+    if ee_synapse is None:
+        sim.Connect(nodes_ex, neurons, {"rule": "fixed_indegree", "indegree": CE}, "excitatory")
+    else:
+        model, params = ee_synapse
+        sim.CopyModel(model, "excitatory_plastic", {"weight": J_ex, "delay": DELAY, **params})
+        sim.Connect(nodes_ex, nodes_ex, {"rule": "fixed_indegree", "indegree": CE},
+                    "excitatory_plastic")
+        sim.Connect(nodes_ex, nodes_in, {"rule": "fixed_indegree", "indegree": CE}, "excitatory")
+    sim.Connect(nodes_in, neurons, {"rule": "fixed_indegree", "indegree": CI}, "inhibitory")
+    return {"neurons": neurons, "NE": NE, "NI": NI, "spikes": spikes, "p_rate": p_rate,
+            "J_ex": J_ex}
+
+
+def outdegrees(sim: Any, neurons: Any, chunk: int = 1000) -> np.ndarray:
+    """Number of neuron->neuron connections leaving each neuron (read in chunks of sources)."""
+    first = neurons[0].global_id
+    out = np.zeros(len(neurons), np.int64)
+    for start in range(0, len(neurons), chunk):
+        stop = min(start + chunk, len(neurons))  # NEST refuses slice ends past the end
+        conns = sim.GetConnections(source=neurons[start:stop], target=neurons)
+        if len(conns) == 0:
+            continue
+        src = np.atleast_1d(np.asarray(conns.get("source"), np.int64)) - first
+        out += np.bincount(src, minlength=len(neurons))
+    return out
+
+
+def measure(sim: Any, n_total: int, t_sim: float = 1000.0,
+            ee_synapse: tuple[str, dict[str, Any]] | None = None) -> dict[str, Any]:
+    """Build and simulate once; times, rates and delivered synaptic events."""
+    build_s, net = timed(lambda: build(sim, n_total, ee_synapse=ee_synapse))
+    sim_s, _ = timed(lambda: sim.Simulate(t_sim))
+    ev = net["spikes"].events
+    neurons = net["neurons"]
+    first = neurons[0].global_id
+    per_neuron = np.bincount(np.asarray(ev["senders"], np.int64) - first,
+                             minlength=len(neurons))
+    degrees = outdegrees(sim, neurons)
+    recurrent = int(per_neuron @ degrees)
+    poisson = net["p_rate"] * t_sim / 1000.0 * len(neurons)
+    events = recurrent + poisson
+    NE = net["NE"]
+    return {
+        "build_s": build_s, "sim_s": sim_s, "events": events, "recurrent_events": recurrent,
+        "poisson_events": poisson, "events_per_s": events / sim_s,
+        "rate_ex": per_neuron[:NE].sum() / NE / t_sim * 1000.0,
+        "rate_in": per_neuron[NE:].sum() / net["NI"] / t_sim * 1000.0,
+        "connections": int(degrees.sum()),
+    }
+
+
+def warm_up(sim: Any, ee_synapse: tuple[str, dict[str, Any]] | None = None) -> None:
+    """A tiny Brunel run so that spikesim's first-call JIT (or cache load) is not timed."""
+    build(sim, 100, ee_synapse=ee_synapse)
+    sim.Simulate(10.0)
+
+
+def run(sizes: list[int], t_sim: float = 1000.0, which: str = "both",
+        ee_synapse: tuple[str, dict[str, Any]] | None = None,
+        label: str = "W2") -> list[dict[str, Any]]:
+    """Measure every simulator and size; print a table; return the rows."""
+    sims = simulators(which)
+    for sim in sims.values():
+        warm_up(sim, ee_synapse)
+    rows = []
+    for n in sizes:
+        row: dict[str, Any] = {"n": n}
+        for name, sim in sims.items():
+            r = measure(sim, n, t_sim, ee_synapse)
+            row[name] = r
+            print(f"{label} N={n:6d} {name:8s}: build {r['build_s']:6.2f} s, simulate "
+                  f"{r['sim_s']:7.2f} s, rates E {r['rate_ex']:5.1f} / I {r['rate_in']:5.1f} Hz, "
+                  f"{r['events'] / 1e6:7.1f} M events ({r['poisson_events'] / 1e6:.1f} M Poisson), "
+                  f"{r['events_per_s'] / 1e6:6.1f} M events/s", flush=True)
+        rows.append(row)
+    table = []
+    for row in rows:
+        nest_r, ours = row.get("nest"), row.get("spikesim")
+
+        def f(r: dict[str, Any] | None, key: str, scale: float = 1.0, fmt: str = ".2f") -> str:
+            return format(r[key] / scale, fmt) if r else "-"
+
+        table.append([row["n"], f(nest_r, "build_s"), f(ours, "build_s"), f(nest_r, "sim_s"),
+                      f(ours, "sim_s"), f(nest_r, "events_per_s", 1e6, ".1f"),
+                      f(ours, "events_per_s", 1e6, ".1f"),
+                      ratio(ours and ours["events_per_s"], nest_r and nest_r["events_per_s"])])
+    print_table(f"{label} Brunel network, {t_sim:g} ms at h = 0.1 ms (NEST single-threaded)",
+                ["N", "build NEST s", "build spikesim s", "sim NEST s", "sim spikesim s",
+                 "NEST Mev/s", "spikesim Mev/s", "spikesim/NEST"], table)
+    return rows
+
+
+def main() -> None:
+    """Command line."""
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--small", action="store_true", help="only N = 2500")
+    ap.add_argument("--n", type=int, nargs="*", help="network sizes (default 2500 12500)")
+    ap.add_argument("--time", type=float, default=1000.0, help="simulated time (ms)")
+    ap.add_argument("--only", choices=["both", "nest", "spikesim"], default="both")
+    args = ap.parse_args()
+    sizes = args.n or ([2500] if args.small else [2500, 12500])
+    run(sizes, args.time, args.only)
+
+
+if __name__ == "__main__":
+    main()
