@@ -15,6 +15,7 @@ import numpy as np
 
 from spikesim.api import random as sprandom
 from spikesim.api.nodes import NodeCollection
+from spikesim import errors
 from spikesim.api.state import kernel
 from spikesim.errors import (
     BadParameter,
@@ -206,7 +207,7 @@ def Connect(
     model = kernel.synapse_model(syn.pop("synapse_model", "static_synapse"))
     for key in syn:
         if key in model.common:
-            raise NotImplementedError(
+            raise errors.NotImplemented(
                 f"{model.name}: common property '{key}' cannot be given in syn_spec; set it "
                 "with SetDefaults or CopyModel."
             )
@@ -386,25 +387,18 @@ class SynapseCollection:
         """Target node ids, one per connection."""
         return iter(self._column("target").tolist())
 
-    @property
-    def source(self) -> Any:
-        """Source ids (array)."""
-        return self.get("source")
+    def __getattr__(self, name: str) -> Any:
+        """PyNEST attribute access: ``conns.weight`` is ``conns.get("weight")``."""
+        if name.startswith("_"):
+            raise AttributeError(name)
+        return self.get(name)
 
-    @property
-    def target(self) -> Any:
-        """Target ids (array)."""
-        return self.get("target")
-
-    @property
-    def weight(self) -> Any:
-        """Weights (array)."""
-        return self.get("weight")
-
-    @property
-    def delay(self) -> Any:
-        """Delays in ms (array)."""
-        return self.get("delay")
+    def __setattr__(self, name: str, value: Any) -> None:
+        """PyNEST attribute assignment: ``conns.weight = w`` is ``conns.set(weight=w)``."""
+        if name.startswith("_"):
+            object.__setattr__(self, name, value)
+        else:
+            self.set({name: value})
 
 
 def _common_keys(table: Any) -> tuple[str, ...]:

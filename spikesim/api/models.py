@@ -24,6 +24,8 @@ def _model_dict(model: NodeModel | SynapseModel) -> dict[str, Any]:
             d["recordables"] = list(cls.recordables)
         return d
     d = {**copy.deepcopy(model.defaults), **copy.deepcopy(model.common)}
+    grid = kernel.grid
+    d["delay"] = grid.steps_to_ms(grid.delay_steps(d["delay"]))  # as stored: whole steps
     d.update(synapse_model=model.name, receptor_type=d.get("receptor_type", 0))
     return d
 

@@ -379,6 +379,7 @@ class Kernel:
         src_kind, _ = self.locate(sources)
         tgt_kind, _ = self.locate(targets)
         self._check_kinds(syn, src_kind, tgt_kind, receptors)
+        self._check_multimeter_pairs(np.asarray(sources), np.asarray(targets))
         if not np.all(np.isfinite(weights)):
             bad = weights[~np.isfinite(weights)][0]
             raise BadProperty(f"{syn.name}: weight must be finite, got {bad}.")
@@ -394,6 +395,26 @@ class Kernel:
         ids = table.append(cols)
         self.structure_dirty = True
         return ids
+
+    def _check_multimeter_pairs(self, sources: np.ndarray, targets: np.ndarray) -> None:
+        """A multimeter may be connected to a given node only once."""
+        mm = self.node_kind[sources] == kinds.MULTIMETER
+        if not np.any(mm):
+            return
+        table = self.tables["static"]
+        old = [np.stack([table.cols["source"], table.cols["target"]], axis=1)]
+        old += [np.stack([b["source"], b["target"]], axis=1) for b in table.pending]
+        old_pairs = np.concatenate(old).astype(np.int64)
+        new_pairs = np.stack([sources[mm], targets[mm]], axis=1).astype(np.int64)
+        pairs = np.concatenate([old_pairs[self.node_kind[old_pairs[:, 0]] == kinds.MULTIMETER]
+                                if len(old_pairs) else old_pairs.reshape(0, 2), new_pairs])
+        uniq, counts = np.unique(pairs, axis=0, return_counts=True)
+        if np.any(counts > 1):
+            src, tgt = uniq[np.argmax(counts > 1)]
+            raise IllegalConnection(
+                f"multimeter {src} is already connected to node {tgt}; a multimeter can be "
+                "connected to a given node only once."
+            )
 
     def _plastic_columns(self, syn: SynapseModel, weights: np.ndarray, n: int,
                          extra: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -524,6 +545,11 @@ class Kernel:
                 )
             if not np.all(np.isfinite(arr)):
                 raise BadProperty(f"{name}: {key} must be finite, got {arr[~np.isfinite(arr)][0]}.")
+            if implementation == "stdp" and key in ("weight", "Wmax"):
+                other = "Wmax" if key == "weight" else "weight"
+                current = updates.get(other, table.cols[other][rows])
+                weights, wmax = (arr, current) if key == "weight" else (current, arr)
+                _check_same_sign(name, weights, wmax)
             if key == "delay":
                 steps = self.grid.check_delays(arr)
                 self.check_delay_in_range(steps, arr)
@@ -614,11 +640,6 @@ class Kernel:
         self.rec_links = _csr(src[rec], self.node_local[tgt[rec]], self.n_nodes)
         mm_rows = src_kind == kinds.MULTIMETER
         mm_local = self.node_local[src[mm_rows]]
-        pairs = np.stack([mm_local, tgt[mm_rows]], axis=1) if mm_rows.any() else np.zeros((0, 2))
-        if len(np.unique(pairs, axis=0)) != len(pairs):
-            raise IllegalConnection(
-                "a multimeter can be connected to a given node only once."
-            )
         self.mm_targets = _csr_local(mm_local, tgt[mm_rows].astype(np.int64),
                                      self.kinds[kinds.MULTIMETER].n)
         self._build_poisson_streams(static, src_kind)
@@ -861,6 +882,7 @@ class Kernel:
             getattr(new, name)[:, :cap] = getattr(old, name)
         self.history = new
         self.ks[scheduler.K_HIST_FULL] = 0
+        self.args = None  # every part that refers to the history must see the new arrays
         self._build_args()
 
     def steps_of_run(self, t_ms: float) -> int:

@@ -31,21 +31,21 @@ class Multimeter(NodeKind):
     params: ClassVar[dict[str, Param]] = {
         "record_from": param([], "", "Recordables to sample", kind="strs"),
         "interval": param(1.0, "ms", "Sampling interval", gt=0.0),
-        "offset": param(0.0, "ms", "First sample time (then every interval)", ge=0.0),
+        "offset": param(0.0, "ms", "First sample time, then every interval (rounded up to the "
+                                   "grid)", ge=0.0),
         **RECORDER_PARAMS,
     }
 
     def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
         """Recorder rules; interval and offset on the grid; record_from fixed after connect."""
         check_recorder(self, idx, new, model)
-        for key in ("interval", "offset"):
-            if key in new:
-                for v in np.atleast_1d(new[key]):
-                    if not self.grid.is_on_grid(float(v)):
-                        raise BadProperty(
-                            f"{model}: {key} ({v} ms) must be a multiple of the resolution "
-                            f"({self.grid.resolution} ms)."
-                        )
+        if "interval" in new:
+            for v in np.atleast_1d(new["interval"]):
+                if not self.grid.is_on_grid(float(v)):
+                    raise BadProperty(
+                        f"{model}: interval ({v} ms) must be a multiple of the resolution "
+                        f"({self.grid.resolution} ms)."
+                    )
         if "record_from" in new and self.kernel is not None:
             for i in idx:
                 if i < len(self.gids) and self.kernel.has_outgoing(int(self.gids[i])):
@@ -69,7 +69,8 @@ class Multimeter(NodeKind):
         return {
             "interval": np.array([grid.time_steps(float(v)) for v in self.cols["interval"]],
                                  dtype=np.int64),
-            "offset": np.array([grid.time_steps(float(v)) for v in self.cols["offset"]],
+            # an off-grid offset moves up to the next grid point, as in NEST
+            "offset": np.array([grid.duration_steps(float(v)) for v in self.cols["offset"]],
                                dtype=np.int64),
             "t_min": t_min,
             "t_max": t_max,

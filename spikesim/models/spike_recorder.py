@@ -34,7 +34,7 @@ def check_recorder(kind: NodeKind, idx: np.ndarray, new: dict[str, Any], model: 
     for backend in np.atleast_1d(kind.current(idx, "record_to", new)):
         if backend not in ("memory", "ascii"):
             raise BadProperty(
-                f"{model}: record_to must be 'memory' or 'ascii', got {backend!r}."
+                f"{model}: record_to must be 'memory' or 'ascii', got {str(backend)!r}."
             )
     if "n_events" in new and np.any(np.asarray(new["n_events"]) != 0):
         raise BadProperty(f"{model}: n_events can only be set to 0 (to clear the events).")

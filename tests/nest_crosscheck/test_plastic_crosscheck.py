@@ -27,8 +27,7 @@ RTOL = 1e-9
 ATOL = 1e-12
 # seed 10 hits a spikesim stdp_synapse bug (post history of one of several iaf_psc_alpha
 # targets loses or misreads entries; reported with a reproducer); kept out until fixed
-KNOWN_DISAGREEMENTS = {10}
-SEEDS = [s for s in range(21) if s not in KNOWN_DISAGREEMENTS]
+SEEDS = list(range(21))
 
 nest.verbosity = nest.VerbosityLevel.ERROR
 

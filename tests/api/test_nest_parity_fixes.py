@@ -1,0 +1,59 @@
+"""Behaviour that once differed from NEST 3.10 (found while porting its tests), now matched."""
+
+import numpy as np
+import pytest
+
+import spikesim as nest
+
+
+@pytest.fixture(autouse=True)
+def _reset():
+    nest.ResetKernel()
+
+
+def test_bad_record_to() -> None:
+    with pytest.raises(
+        nest.NESTErrors.BadProperty, match=r"record_to must be 'memory' or 'ascii', got 'screen'"
+    ):
+        nest.Create("spike_recorder", params={"record_to": "screen"})
+
+
+def test_multimeter_connected_twice_refused_at_connect() -> None:
+    """NEST 3.10 raises IllegalConnection in the second Connect call itself."""
+    n = nest.Create("iaf_psc_alpha")
+    mm = nest.Create("multimeter", params={"record_from": ["V_m"]})
+    nest.Connect(mm, n)
+    with pytest.raises(
+        nest.NESTErrors.IllegalConnection,
+        match="a multimeter can be connected to a given node only once",
+    ):
+        nest.Connect(mm, n)
+
+
+def test_delay_after_res_change_coarser_default_delay() -> None:
+    """NEST connect/test_delay_after_res_change.py::test_change_to_low_resolution: at h = 1.0 the
+    default delay 3.5 is stored on the grid and reads back as 4.0 (spikesim: 3.5)."""
+    nest.set(resolution=0.1, min_delay=2.1, max_delay=12.3)
+    nest.resolution = 1.0
+    nest.SetDefaults("static_synapse", {"delay": 3.5})
+    assert nest.min_delay == 2.0 and nest.max_delay == 13.0
+    assert nest.GetDefaults("static_synapse")["delay"] == 4.0
+
+
+def test_synapse_collection_attribute_get_and_set() -> None:
+    """PyNEST: conns.synapse_model / conns.receptor read, conns.weight = x writes."""
+    a = nest.Create("iaf_psc_alpha", 2)
+    nest.Connect(a[0], a[1])
+    c = nest.GetConnections()
+    assert c.synapse_model == "static_synapse" and c.receptor == 0
+    c.weight = 3.0
+    assert nest.GetConnections().weight == 3.0
+
+
+def test_multimeter_offset_off_grid_like_nest() -> None:
+    """NEST 3.10 accepts offset 0.15 at h = 0.1 and samples at 0.2, 1.2 (spikesim refuses it)."""
+    n = nest.Create("iaf_psc_alpha")
+    mm = nest.Create("multimeter", params={"record_from": ["V_m"], "offset": 0.15, "interval": 1.0})
+    nest.Connect(mm, n)
+    nest.Simulate(3.0)
+    np.testing.assert_allclose(mm.get("events", "times"), [0.2, 1.2])
