@@ -13,9 +13,9 @@ from typing import Any
 
 import numpy as np
 
+from spikesim import errors
 from spikesim.api import random as sprandom
 from spikesim.api.nodes import NodeCollection
-from spikesim import errors
 from spikesim.api.state import kernel
 from spikesim.errors import (
     BadParameter,
