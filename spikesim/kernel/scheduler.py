@@ -240,6 +240,7 @@ def deliver_register(
     ring = ks[K_RING]
     tics = ks[K_TICS_PER_STEP]
     n_wr = ks[K_N_WR]
+    any_wr = wr.t_min.shape[0] > 0
     for r in range(ks[K_N_REG]):
         src = reg.gid[r]
         stamp = reg.stamp[r]
@@ -249,12 +250,16 @@ def deliver_register(
             for j in range(conns.ptr[src], conns.ptr[src + 1]):
                 t = conns.tgt[j]
                 kind = node_kind[t]
-                if kind == kinds.SPIKE_RECORDER:
-                    continue  # recorders saw the spike when it was emitted
                 w = conns.weight[j]
-                _to_target(kind, node_local[t], (stamp + conns.delay[j] - 1) % ring, w,
-                           conns.receptor[j], iaf_buf, parrot_buf, vt.buf)
-                if wr.of_model[conns.synapse_id[j]] >= 0:
+                slot = (stamp + conns.delay[j] - 1) % ring
+                if kind == kinds.IAF_PSC_ALPHA:  # the hot case, written out
+                    iaf_buf[slot, node_local[t], BUF_EX if w > 0.0 else BUF_IN] += w
+                elif kind == kinds.SPIKE_RECORDER:
+                    continue  # recorders saw the spike when it was emitted
+                else:
+                    _to_target(kind, node_local[t], slot, w, conns.receptor[j], iaf_buf,
+                               parrot_buf, vt.buf)
+                if any_wr and wr.of_model[conns.synapse_id[j]] >= 0:
                     n_wr = _wr_row(ev_i, ev_f, n_wr, wr, conns.synapse_id[j], src, t, stamp,
                                    conns.receptor[j], conns.conn_id[j], w)
             for j in range(stdp.ptr[src], stdp.ptr[src + 1]):
@@ -406,21 +411,41 @@ def stimulate(
         hi = min(last, pg.t_max[g] + 1)
         j = pg.conn_rows[q]
         src = pg.gid[g]
+        t = conns.tgt[j]
+        tgt_kind = node_kind[t]
+        li = node_local[t]
+        delay = conns.delay[j]
+        weight = conns.weight[j]
+        receptor = conns.receptor[j]
+        channel = BUF_EX if weight > 0.0 else BUF_IN
         if lam <= POISSON_SKIP_MAX_LAMBDA:
             nxt = pg.next_step[q]
             if nxt < lo:  # not drawn yet, or drawn for an inactive stretch
                 nxt = lo + geometric_steps(pg.keys, pg.counters, q, lam) - 1
             while nxt < hi:
                 m = poisson_nonzero(pg.keys, pg.counters, q, lam, pg.exp_neg_lam[g])
-                n_sr = _deliver_device_spike(nxt + 1, j, float(m), m, src, conns, node_kind,
-                                             node_local, ring, iaf_buf, parrot_buf, sr, ev_i,
-                                             n_sr)
+                if tgt_kind == kinds.IAF_PSC_ALPHA:  # hot cases written out (calls cost)
+                    iaf_buf[(nxt + delay) % ring, li, channel] += weight * m
+                elif tgt_kind == kinds.PARROT_NEURON:
+                    if receptor == 0:
+                        parrot_buf[(nxt + delay) % ring, li] += m
+                else:
+                    n_sr = _deliver_device_spike(nxt + 1, j, float(m), m, src, conns,
+                                                 node_kind, node_local, ring, iaf_buf,
+                                                 parrot_buf, sr, ev_i, n_sr)
                 nxt += geometric_steps(pg.keys, pg.counters, q, lam)
             pg.next_step[q] = nxt
         else:
             for step in range(lo, hi):
                 m = poisson(pg.keys, pg.counters, q, lam, pg.exp_neg_lam[g])
-                if m > 0:
+                if m == 0:
+                    continue
+                if tgt_kind == kinds.IAF_PSC_ALPHA:
+                    iaf_buf[(step + delay) % ring, li, channel] += weight * m
+                elif tgt_kind == kinds.PARROT_NEURON:
+                    if receptor == 0:
+                        parrot_buf[(step + delay) % ring, li] += m
+                else:
                     n_sr = _deliver_device_spike(step + 1, j, float(m), m, src, conns,
                                                  node_kind, node_local, ring, iaf_buf,
                                                  parrot_buf, sr, ev_i, n_sr)
