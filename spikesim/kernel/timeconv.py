@@ -45,6 +45,7 @@ class TimeGrid:
         self.ms_per_tic = 1.0 / self.tics_per_ms
         self.tics_per_step = int(tics)
         self.resolution = self.tics_per_step * self.ms_per_tic
+        self.steps_per_ms = self.tics_per_ms / self.tics_per_step
 
     def ms_to_tics(self, ms: float) -> int:
         """Round a time in ms to the nearest tic."""
@@ -63,12 +64,19 @@ class TimeGrid:
         return -((-tics) // self.tics_per_step)
 
     def delay_steps(self, ms: float) -> int:
-        """Convert a synaptic delay to steps, rounding to nearest, halves up (NEST)."""
-        return math.floor(ms / self.resolution + 0.5)
+        """Convert a synaptic delay to steps: ``floor(ms·steps_per_ms + 0.5)``, as NEST's
+        ``Time::delay_ms_to_steps`` (so 0.35 ms at h = 0.1 becomes 4 steps)."""
+        return math.floor(ms * self.steps_per_ms + 0.5)
 
     def delay_steps_array(self, ms: np.ndarray) -> np.ndarray:
         """Vectorised :meth:`delay_steps`."""
-        return np.floor(np.asarray(ms, dtype=np.float64) / self.resolution + 0.5).astype(np.int64)
+        arr = np.asarray(ms, dtype=np.float64)
+        return np.floor(arr * self.steps_per_ms + 0.5).astype(np.int64)
+
+    def min_delay_steps(self, ms: float) -> int:
+        """A ``min_delay`` set by the user in steps: tics truncated, then whole steps down
+        (NEST 3.10 reads back 0.6 for min_delay 0.7 at h = 0.2, 3.2 for 3.3 at h = 0.1)."""
+        return math.floor(ms * self.tics_per_ms) // self.tics_per_step
 
     def check_delays(self, ms: np.ndarray) -> np.ndarray:
         """Convert delays to steps, raising :class:`BadDelay` for any below one step."""

@@ -56,7 +56,7 @@ COLUMNS = {"c": np.float64, "n": np.float64, "Kplus": np.float64,
 A_PLUS, A_MINUS, TAU_PLUS, TAU_C, TAU_N, B, W_MIN, W_MAX = range(8)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _weight_step(w: float, c0: float, n0: float, minus_dt: float, cp: np.ndarray) -> float:
     """Closed-form weight change over an interval of length −minus_dt (may run backwards)."""
     taus = (cp[TAU_C] + cp[TAU_N]) / (cp[TAU_C] * cp[TAU_N])
@@ -69,7 +69,7 @@ def _weight_step(w: float, c0: float, n0: float, minus_dt: float, cp: np.ndarray
     return w
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _process(j: int, t0: float, t1: float, weight: np.ndarray, c: np.ndarray,
              n: np.ndarray, idx: np.ndarray, cp: np.ndarray, dopa_t: np.ndarray,
              dopa_m: np.ndarray, n_dopa: int) -> None:
@@ -98,7 +98,7 @@ def _process(j: int, t0: float, t1: float, weight: np.ndarray, c: np.ndarray,
     idx[j] = i
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _facilitate_through(j: int, t_end: float, d_ms: float, post: int, strict: bool,
                         weight: np.ndarray, c: np.ndarray, n: np.ndarray, kplus: np.ndarray,
                         t_last: np.ndarray, idx: np.ndarray, cp: np.ndarray,
@@ -120,7 +120,7 @@ def _facilitate_through(j: int, t_end: float, d_ms: float, post: int, strict: bo
     return t0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def send(j: int, t_spike: float, d_ms: float, post: int, weight: np.ndarray, c: np.ndarray,
          n: np.ndarray, kplus: np.ndarray, t_last: np.ndarray, idx: np.ndarray,
          cp: np.ndarray, dopa_t: np.ndarray, dopa_m: np.ndarray, n_dopa: int,
@@ -190,10 +190,6 @@ def trigger_all(rows: np.ndarray, t_trig: float, tics: int, ms_per_tic: float,
         i = idx[j]
         model = synapse_id[j]
         cp = common[model]
-        first = archiving.window_start(ht, hcount, post, t0 - d_ms)
-        last = first
-        while last < hcount[post] and ht[post, last] < t_trig - d_ms + eps:
-            last += 1
         # a dopamine entry would be reached inside one of the pieces: general path
         if i + 1 < n_dopa and dopa_t[i + 1] <= t_trig + eps:
             trigger(j, t_trig, d_ms, post, weight, c, n, kplus, t_last, idx, cp, dopa_t,
@@ -203,6 +199,10 @@ def trigger_all(rows: np.ndarray, t_trig: float, tics: int, ms_per_tic: float,
                 and t0 == key_t0 and dopa_t[i] == key_anchor):
             key_post, key_delay, key_model, key_t0, key_anchor = (post, delay[j], model, t0,
                                                                    dopa_t[i])
+            first = archiving.window_start(ht, hcount, post, t0 - d_ms)
+            last = first
+            while last < hcount[post] and ht[post, last] < t_trig - d_ms + eps:
+                last += 1
             taus = (cp[TAU_C] + cp[TAU_N]) / (cp[TAU_C] * cp[TAU_N])
             start = t0
             n_pieces = 0

@@ -44,7 +44,7 @@ COLUMNS = {"Kplus": np.float64, "t_lastspike": np.float64, "tau_plus": np.float6
            "mu_minus": np.float64, "Wmax": np.float64}
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def send(j: int, t_spike: float, d_ms: float, post: int, weight: np.ndarray,
          kplus: np.ndarray, t_last: np.ndarray, tau_plus: np.ndarray, lam: np.ndarray,
          alpha: np.ndarray, mu_plus: np.ndarray, mu_minus: np.ndarray, wmax: np.ndarray,

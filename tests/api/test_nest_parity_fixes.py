@@ -57,3 +57,35 @@ def test_multimeter_offset_off_grid_like_nest() -> None:
     nest.Connect(mm, n)
     nest.Simulate(3.0)
     np.testing.assert_allclose(mm.get("events", "times"), [0.2, 1.2])
+
+
+@pytest.mark.parametrize(
+    ("delay", "expected"), [(0.35, 0.4), (0.15, 0.2), (0.95, 1.0), (1.15, 1.2)]
+)
+def test_delay_rounding_like_nest(delay: float, expected: float) -> None:
+    """NEST rounds delays as floor(d·steps_per_ms + 0.5): 0.35 ms at h = 0.1 is 4 steps."""
+    sg = nest.Create("spike_generator", params={"spike_times": [1.0]})
+    n = nest.Create("iaf_psc_alpha")
+    nest.Connect(sg, n, syn_spec={"weight": 100.0, "delay": delay})
+    assert nest.GetConnections(sg).get("delay") == pytest.approx(expected)
+
+
+@pytest.mark.parametrize(
+    ("h", "min_delay", "expected"),
+    [
+        (0.1, 3.3, 3.2),
+        (0.2, 0.7, 0.6),
+        (0.2, 2.3, 2.2),
+        (0.05, 0.7, 0.65),
+        (0.1, 0.3, 0.3),
+        (0.1, 1.0, 1.0),
+    ],
+)
+def test_explicit_min_delay_read_back_like_nest(
+    h: float, min_delay: float, expected: float
+) -> None:
+    """Values measured with NEST 3.10: a set min_delay is truncated to tics, then to steps."""
+    nest.set(resolution=h)
+    nest.set(min_delay=min_delay, max_delay=100.0)
+    assert nest.min_delay == pytest.approx(expected)
+    assert nest.max_delay == pytest.approx(100.0)
