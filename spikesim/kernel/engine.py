@@ -264,7 +264,7 @@ class Kernel:
         lo = self.min_delay_ms if min_delay is None else float(min_delay)
         hi = self.max_delay_ms if max_delay is None else float(max_delay)
         lo_steps = (self.min_delay_steps or 1) if min_delay is None else \
-            self.grid.min_delay_steps(lo)
+            self.grid.delay_steps(lo)
         hi_steps = (self.max_delay_steps or 1) if max_delay is None else \
             self.grid.delay_steps(hi)
         if lo_steps < 1:

@@ -73,11 +73,6 @@ class TimeGrid:
         arr = np.asarray(ms, dtype=np.float64)
         return np.floor(arr * self.steps_per_ms + 0.5).astype(np.int64)
 
-    def min_delay_steps(self, ms: float) -> int:
-        """A ``min_delay`` set by the user in steps: tics truncated, then whole steps down
-        (NEST 3.10 reads back 0.6 for min_delay 0.7 at h = 0.2, 3.2 for 3.3 at h = 0.1)."""
-        return math.floor(ms * self.tics_per_ms) // self.tics_per_step
-
     def check_delays(self, ms: np.ndarray) -> np.ndarray:
         """Convert delays to steps, raising :class:`BadDelay` for any below one step."""
         arr = np.asarray(ms, dtype=np.float64)

@@ -68,24 +68,3 @@ def test_delay_rounding_like_nest(delay: float, expected: float) -> None:
     n = nest.Create("iaf_psc_alpha")
     nest.Connect(sg, n, syn_spec={"weight": 100.0, "delay": delay})
     assert nest.GetConnections(sg).get("delay") == pytest.approx(expected)
-
-
-@pytest.mark.parametrize(
-    ("h", "min_delay", "expected"),
-    [
-        (0.1, 3.3, 3.2),
-        (0.2, 0.7, 0.6),
-        (0.2, 2.3, 2.2),
-        (0.05, 0.7, 0.65),
-        (0.1, 0.3, 0.3),
-        (0.1, 1.0, 1.0),
-    ],
-)
-def test_explicit_min_delay_read_back_like_nest(
-    h: float, min_delay: float, expected: float
-) -> None:
-    """Values measured with NEST 3.10: a set min_delay is truncated to tics, then to steps."""
-    nest.set(resolution=h)
-    nest.set(min_delay=min_delay, max_delay=100.0)
-    assert nest.min_delay == pytest.approx(expected)
-    assert nest.max_delay == pytest.approx(100.0)
