@@ -55,13 +55,13 @@ def archive(t: np.ndarray, k: np.ndarray, m_arr: np.ndarray, count: np.ndarray,
     return c + 1 >= t.shape[1]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def window_start(t: np.ndarray, count: np.ndarray, gid: int, t1: float) -> int:
     """Index of the first entry with t_i ≥ t1 + eps."""
     return _first_not_before(t, count, gid, t1 + STDP_EPS)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _first_not_before(t: np.ndarray, count: np.ndarray, gid: int, bound: float) -> int:
     """Index of the first entry with t_i ≥ bound (binary search; entries are sorted)."""
     lo = 0
@@ -75,7 +75,7 @@ def _first_not_before(t: np.ndarray, count: np.ndarray, gid: int, bound: float) 
     return lo
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def k_minus_before(t: np.ndarray, k: np.ndarray, count: np.ndarray, tau_minus: np.ndarray,
                    gid: int, t_query: float) -> float:
     """K− of node ``gid`` just before ``t_query`` (latest entry with t_i < t_query − eps)."""

@@ -270,8 +270,12 @@ def deliver_register(
                     stdp.tau_plus, stdp.lam, stdp.alpha, stdp.mu_plus, stdp.mu_minus,
                     stdp.Wmax, hist.t, hist.k, hist.m, hist.count, hist.tau_minus,
                 )
-                _to_target(node_kind[t], node_local[t], (stamp + stdp.delay[j] - 1) % ring, w,
-                           stdp.receptor[j], iaf_buf, parrot_buf, vt.buf)
+                slot = (stamp + stdp.delay[j] - 1) % ring
+                if node_kind[t] == kinds.IAF_PSC_ALPHA:
+                    iaf_buf[slot, node_local[t], BUF_EX if w > 0.0 else BUF_IN] += w
+                else:
+                    _to_target(node_kind[t], node_local[t], slot, w, stdp.receptor[j], iaf_buf,
+                               parrot_buf, vt.buf)
                 if wr.of_model[stdp.synapse_id[j]] >= 0:
                     n_wr = _wr_row(ev_i, ev_f, n_wr, wr, stdp.synapse_id[j], src, t, stamp,
                                    stdp.receptor[j], stdp.conn_id[j], w)
@@ -286,8 +290,12 @@ def deliver_register(
                     vt.dopa_m[v], vt.dopa_count[v], hist.t, hist.k, hist.m, hist.count,
                     hist.tau_minus,
                 )
-                _to_target(node_kind[t], node_local[t], (stamp + dopa.delay[j] - 1) % ring, w,
-                           dopa.receptor[j], iaf_buf, parrot_buf, vt.buf)
+                slot = (stamp + dopa.delay[j] - 1) % ring
+                if node_kind[t] == kinds.IAF_PSC_ALPHA:
+                    iaf_buf[slot, node_local[t], BUF_EX if w > 0.0 else BUF_IN] += w
+                else:
+                    _to_target(node_kind[t], node_local[t], slot, w, dopa.receptor[j], iaf_buf,
+                               parrot_buf, vt.buf)
                 if wr.of_model[model] >= 0:
                     n_wr = _wr_row(ev_i, ev_f, n_wr, wr, model, src, t, stamp,
                                    dopa.receptor[j], dopa.conn_id[j], w)
