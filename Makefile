@@ -4,7 +4,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup main test lint bench
+.PHONY: setup main test bench
 
 setup: $(STAMP)
 
