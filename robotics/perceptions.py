@@ -20,9 +20,13 @@ plus keyword arguments given by the user::
     env = gymnasium.make("spikesim/LaneKeepingSNN-v0", perception="my_perception",
                          perception_kwargs={"cells": (4, 4)})
 
-Names registered here by this module: ``"height_band"`` (spec §4, the default) and
-``"occupancy"`` (the DQN's binarised count grid). Names this registry does not know are looked
-up in ``robotics.perception``'s own registry when that package is installed (e.g.
+Names registered here by this module: ``"height_band"`` (spec §4, the default:
+:class:`robotics.perception.HeightBandPerception`, the perception package's one height band,
+built with the env's sensor height as ``mount_height`` and the rays of a scan as the count
+bound) and ``"occupancy"`` (the DQN's binarised count grid,
+:class:`robotics.height_band.OccupancyGrid`, on the same
+:func:`robotics.perception.count_grid`). Names this registry does not know are looked up in
+``robotics.perception``'s own registry when that package is installed (e.g.
 ``"grid_gradient"``, ``"fcn_grid"``), so it can add perceptions without editing the envs.
 """
 
@@ -186,15 +190,19 @@ def make_perception(
 
 
 def _register_builtin() -> None:
-    from robotics.height_band import HeightBandGrid, OccupancyGrid
+    from robotics.height_band import OccupancyGrid
+    from robotics.perception.base import CROP_X, CROP_Y
+    from robotics.perception.height_band import HeightBandPerception
 
     def height_band(context: PerceptionContext, **kw: Any) -> Perception:
-        return HeightBandGrid(
-            sensor_height=context.sensor_height,
-            crop=context.crop,
-            max_count=context.max_points,
-            **kw,
-        )
+        if tuple(context.crop) != (*CROP_X, *CROP_Y):
+            raise ValueError(
+                f"perception 'height_band' counts over the crop {(*CROP_X, *CROP_Y)}, "
+                f"got crop={context.crop!r}"
+            )
+        kw.setdefault("mount_height", context.sensor_height)
+        kw.setdefault("max_count", context.max_points)
+        return HeightBandPerception(**kw)
 
     def occupancy(context: PerceptionContext, **kw: Any) -> Perception:
         return OccupancyGrid(crop=context.crop, **kw)

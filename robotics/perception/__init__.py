@@ -12,6 +12,7 @@ from robotics.perception.base import (
     Perception,
     PerceptionResult,
     clean_points,
+    count_grid,
     crop,
     pool_sum,
 )
@@ -41,6 +42,7 @@ __all__ = [
     "UnknownPerceptionError",
     "birdseye_image",
     "clean_points",
+    "count_grid",
     "crop",
     "extract_edges",
     "grid_edges",

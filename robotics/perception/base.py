@@ -32,6 +32,7 @@ __all__ = [
     "Perception",
     "PerceptionResult",
     "clean_points",
+    "count_grid",
     "crop",
     "overlap_matrix",
     "pool_sum",
@@ -148,6 +149,51 @@ def crop(
     x, y = points[:, 0], points[:, 1]
     keep = (x >= x_range[0]) & (x < x_range[1]) & (y > y_range[0]) & (y <= y_range[1])
     return points[keep]
+
+
+def count_grid(
+    points: ArrayLike,
+    shape: tuple[int, int],
+    x_range: tuple[float, float] = CROP_X,
+    y_range: tuple[float, float] = CROP_Y,
+) -> NDArray[np.float32]:
+    """Count points per cell of a ``(rows, cols)`` grid over the crop.
+
+    The one count grid of the package: the height band's state and the DQN env's occupancy
+    grid (:class:`robotics.height_band.OccupancyGrid`) are both built on it.
+
+    Parameters
+    ----------
+    points : array_like, shape (N, 2) or (N, 3)
+        Sensor-frame points (m); only x and y are used. Points outside the crop are ignored;
+        the bounds are inclusive (a point at ``x = x_max`` falls in row 0, one at
+        ``y = y_min`` in the last column), as in :func:`robotics.lidar.crop_points`.
+    shape : tuple of int
+        ``(rows, cols)``; rows far → near (row 0 at ``x = x_max``), columns left → right
+        (column 0 at ``y = y_max``).
+    x_range, y_range : tuple of float
+        Crop extents (m).
+
+    Returns
+    -------
+    ndarray of float32, shape ``shape``
+        Number of points per cell.
+    """
+    rows, cols = (int(n) for n in shape)
+    x0, x1 = (float(v) for v in x_range)
+    y0, y1 = (float(v) for v in y_range)
+    pts = np.asarray(points)
+    counts = np.zeros(rows * cols, dtype=np.float32)
+    if len(pts) == 0:
+        return counts.reshape(rows, cols)
+    # float64 cell arithmetic, so a point's cell does not depend on the input dtype
+    x, y = pts[:, 0].astype(np.float64), pts[:, 1].astype(np.float64)
+    inside = (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1)
+    x, y = x[inside], y[inside]
+    r = np.minimum(((x1 - x) / (x1 - x0) * rows).astype(np.int64), rows - 1)
+    c = np.minimum(((y1 - y) / (y1 - y0) * cols).astype(np.int64), cols - 1)
+    np.add.at(counts, r * cols + c, 1.0)
+    return counts.reshape(rows, cols)
 
 
 def overlap_matrix(n_fine: int, n_coarse: int) -> NDArray[np.float32]:

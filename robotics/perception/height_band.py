@@ -3,60 +3,30 @@
 Points whose height lies in a band just above the ground (default ``z ∈ [-0.26, -0.22] m`` in
 the sensor frame of the 0.30 m mount, i.e. 0.04–0.08 m above the ground) are curb hits; the
 state counts them on a coarse grid over the crop (thesis: 4 × 4).
+
+This is the only height-band implementation: the environments' ``"height_band"``
+(:mod:`robotics.perceptions`) builds this class with the env's sensor height.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from robotics.perception.base import (
-    CROP_X,
-    CROP_Y,
     REFERENCE_MOUNT_HEIGHT,
     Perception,
     PerceptionResult,
     check_mount_height,
+    clean_points,
+    count_grid,
+    crop,
     validate_state_shape,
 )
 from robotics.perception.birdseye import BirdsEyeConfig, pixel_index
 from robotics.perception.errors import PerceptionConfigError
 
 __all__ = ["HeightBandPerception", "count_grid"]
-
-
-def count_grid(
-    points: NDArray[np.float32],
-    shape: tuple[int, int],
-    x_range: tuple[float, float] = CROP_X,
-    y_range: tuple[float, float] = CROP_Y,
-) -> NDArray[np.float32]:
-    """Count points per cell of a ``(rows, cols)`` grid over the crop.
-
-    Parameters
-    ----------
-    points : ndarray, shape (N, 3)
-        Sensor-frame points (m), already cropped.
-    shape : tuple of int
-        ``(rows, cols)``; rows far → near, columns left → right.
-    x_range, y_range : tuple of float
-        Crop extents (m).
-
-    Returns
-    -------
-    ndarray of float32, shape ``shape``
-        Number of points per cell.
-    """
-    rows, cols = shape
-    out = np.zeros(rows * cols, dtype=np.float32)
-    if len(points) == 0:
-        return out.reshape(shape)
-    dx = (x_range[1] - x_range[0]) / rows
-    dy = (y_range[1] - y_range[0]) / cols
-    r = np.clip(np.floor((x_range[1] - points[:, 0]) / dx).astype(np.intp), 0, rows - 1)
-    c = np.clip(np.floor((y_range[1] - points[:, 1]) / dy).astype(np.intp), 0, cols - 1)
-    np.add.at(out, r * cols + c, 1.0)
-    return out.reshape(shape)
 
 
 class HeightBandPerception(Perception):
@@ -70,6 +40,9 @@ class HeightBandPerception(Perception):
         Band limits (m, sensor frame of the 0.30 m mount), inclusive.
     mount_height : float, default 0.30
         LiDAR height above the ground (m); the band is shifted with it.
+    max_count : float, optional
+        Upper bound of a cell count, reported as :attr:`state_high` for observation spaces
+        (the envs pass the number of rays of a scan); default ``inf``.
 
     Examples
     --------
@@ -87,6 +60,7 @@ class HeightBandPerception(Perception):
         state_shape: tuple[int, int] = (4, 4),
         z_band: tuple[float, float] = (-0.26, -0.22),
         mount_height: float = REFERENCE_MOUNT_HEIGHT,
+        max_count: float | None = None,
     ) -> None:
         self.state_shape = validate_state_shape(state_shape)
         lo, hi = (float(v) for v in z_band)
@@ -96,6 +70,17 @@ class HeightBandPerception(Perception):
             )
         self.z_band = (lo, hi)
         self.mount_height = check_mount_height(mount_height)
+        if max_count is not None and not float(max_count) > 0:
+            raise PerceptionConfigError(f"max_count must be > 0, got {max_count!r}.")
+        self.max_count = None if max_count is None else float(max_count)
+        # the band in this mount's own sensor frame: the points are compared unshifted
+        shift = self.mount_height - REFERENCE_MOUNT_HEIGHT
+        self._sensor_band = (lo - shift, hi - shift)
+
+    @property
+    def state_high(self) -> float:
+        """Upper bound of a cell count: ``max_count`` when given, else ``inf``."""
+        return float("inf") if self.max_count is None else self.max_count
 
     def process(self, points: ArrayLike) -> PerceptionResult:
         """Count band points per cell.
@@ -105,12 +90,18 @@ class HeightBandPerception(Perception):
         PerceptionResult
             ``images["band_hits"]``: band points per 5 cm pixel (80 × 40), for plotting.
         """
-        pts = self._prepare(points)
-        z = pts[:, 2]
-        band = pts[(z >= self.z_band[0]) & (z <= self.z_band[1])]
+        raw = clean_points(points)
+        z = raw[:, 2]
+        band = raw[(z >= self._sensor_band[0]) & (z <= self._sensor_band[1])]
+        # count_grid crops with inclusive bounds, like the envs' crop (robotics.lidar)
         state = count_grid(band, self.state_shape)
+        pts = crop(raw)
+        if self.mount_height != REFERENCE_MOUNT_HEIGHT and len(pts):
+            pts = pts.copy()
+            pts[:, 2] += np.float32(self.mount_height - REFERENCE_MOUNT_HEIGHT)
         cfg = BirdsEyeConfig()
         hits = np.zeros(cfg.shape, dtype=np.float32)
+        band = crop(band)
         if len(band):
             r, c, inside = pixel_index(band, cfg)
             np.add.at(hits, (r[inside], c[inside]), 1.0)

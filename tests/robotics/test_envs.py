@@ -280,6 +280,24 @@ def test_height_band_counts_curb_hits() -> None:
     assert occ(pts).shape == (32, 16) and occ(pts).sum() == 2
 
 
+def test_env_height_band_is_the_perception_package_one() -> None:
+    from robotics import height_band as env_hb
+    from robotics.perception import HeightBandPerception, count_grid
+    from robotics.perception import height_band as pkg_hb
+
+    assert env_hb.count_grid is count_grid and pkg_hb.count_grid is count_grid
+    hb = make_perception("height_band", PerceptionContext(sensor_height=0.12, max_points=900))
+    assert type(hb) is HeightBandPerception
+    assert hb.state_shape == (4, 4) and hb.z_band == (-0.26, -0.22)
+    assert hb.mount_height == 0.12 and hb.state_high == 900.0
+    # the crop bounds are inclusive, as in robotics.lidar.crop_points
+    edges = np.array([[4.0, 0.0, -0.24], [0.0, -1.0, -0.24]], np.float32)
+    expected = np.zeros((4, 4), np.float32)
+    expected[0, 2] = expected[3, 3] = 1
+    np.testing.assert_array_equal(make_perception("height_band")(edges), expected)
+    np.testing.assert_array_equal(env_hb.HeightBandGrid()(edges), expected)
+
+
 def test_render_rgb_array() -> None:
     env = make("spikesim/LaneKeepingSNN-v0", render_mode="rgb_array", **FAST)
     try:
