@@ -57,6 +57,21 @@ def uniform(keys: np.ndarray, counters: np.ndarray, q: int) -> float:
     return float(z >> uint64(11)) * (1.0 / 9007199254740992.0)
 
 
+@njit(inline="always")
+def _inversion(u: float, lam: float, exp_neg_lam: float) -> int:
+    """Smallest k with u ≤ P(X ≤ k) for X ~ Poisson(lam), by sequential search."""
+    p = exp_neg_lam
+    cdf = p
+    k = 0
+    while u > cdf:
+        k += 1
+        p *= lam / k
+        cdf += p
+        if p == 0.0:
+            break
+    return k
+
+
 @njit
 def poisson(keys: np.ndarray, counters: np.ndarray, q: int, lam: float,
             exp_neg_lam: float) -> int:
@@ -64,17 +79,7 @@ def poisson(keys: np.ndarray, counters: np.ndarray, q: int, lam: float,
     if lam <= 0.0:
         return 0
     if lam < 10.0:
-        u = uniform(keys, counters, q)
-        p = exp_neg_lam
-        cdf = p
-        k = 0
-        while u > cdf:
-            k += 1
-            p *= lam / k
-            cdf += p
-            if p == 0.0:
-                break
-        return k
+        return _inversion(uniform(keys, counters, q), lam, exp_neg_lam)
     # PTRS (Hörmann 1993)
     slam = math.sqrt(lam)
     loglam = math.log(lam)
@@ -113,13 +118,4 @@ def poisson_nonzero(keys: np.ndarray, counters: np.ndarray, q: int, lam: float,
                     exp_neg_lam: float) -> int:
     """Poisson(``lam``) conditioned on being ≥ 1 (inversion on the truncated distribution)."""
     u = exp_neg_lam + uniform(keys, counters, q) * (1.0 - exp_neg_lam)
-    p = exp_neg_lam
-    cdf = p
-    k = 0
-    while u > cdf:
-        k += 1
-        p *= lam / k
-        cdf += p
-        if p == 0.0:
-            break
-    return max(k, 1)
+    return max(_inversion(u, lam, exp_neg_lam), 1)

@@ -16,18 +16,16 @@ import numpy as np
 
 from spikesim.errors import BadProperty
 from spikesim.kernel import kinds
-from spikesim.models.base import NodeKind
-from spikesim.models.spike_recorder import RECORDER_PARAMS, check_recorder
+from spikesim.models.spike_recorder import RECORDER_PARAMS, RecorderKind, check_recorder
 from spikesim.params import Param, param
 
 
-class Multimeter(NodeKind):
+class Multimeter(RecorderKind):
     """Storage of ``multimeter``/``voltmeter`` nodes; samples live in the kernel's buffers."""
 
     nest_name = "multimeter"
     kind = kinds.MULTIMETER
     element_type = "recorder"
-    runtime_keys = frozenset({"n_events"})
     params: ClassVar[dict[str, Param]] = {
         "record_from": param([], "", "Recordables to sample", kind="strs"),
         "interval": param(1.0, "ms", "Sampling interval", gt=0.0),
@@ -54,13 +52,6 @@ class Multimeter(NodeKind):
                         "connected."
                     )
 
-    def _store_values(self, idx: np.ndarray, new: dict[str, Any], creating: bool) -> None:
-        clear = "n_events" in new and not creating
-        new.pop("n_events", None)
-        super()._store_values(idx, new, creating)
-        if clear:
-            self.kernel.clear_events(self.kind, idx)
-
     def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
         """Sampling interval, offset and window in steps."""
         from spikesim.models.device import window_steps
@@ -75,11 +66,3 @@ class Multimeter(NodeKind):
             "t_min": t_min,
             "t_max": t_max,
         }
-
-    def extra_status(self, i: int) -> dict[str, Any]:
-        """``events`` of multimeter ``i``."""
-        return {"events": self.kernel.recorder_events(self.kind, i)}
-
-    def keys(self) -> list[str]:
-        """Parameters plus ``events``."""
-        return [*self.params, "events"]

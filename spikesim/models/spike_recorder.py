@@ -40,14 +40,11 @@ def check_recorder(kind: NodeKind, idx: np.ndarray, new: dict[str, Any], model: 
         raise BadProperty(f"{model}: n_events can only be set to 0 (to clear the events).")
 
 
-class SpikeRecorder(NodeKind):
-    """Storage of ``spike_recorder`` nodes; events live in the kernel's buffers."""
+class RecorderKind(NodeKind):
+    """What spike recorders, multimeters and weight recorders share: their events live in
+    the kernel's buffers, ``n_events = 0`` clears them, ``get()`` reports ``events``."""
 
-    nest_name = "spike_recorder"
-    kind = kinds.SPIKE_RECORDER
-    element_type = "recorder"
     runtime_keys = frozenset({"n_events"})
-    params: ClassVar[dict[str, Param]] = RECORDER_PARAMS
 
     def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
         """Recorder rules."""
@@ -55,17 +52,10 @@ class SpikeRecorder(NodeKind):
 
     def _store_values(self, idx: np.ndarray, new: dict[str, Any], creating: bool) -> None:
         clear = "n_events" in new and not creating
-        n_events = new.pop("n_events", None)
+        new.pop("n_events", None)
         super()._store_values(idx, new, creating)
         if clear:
             self.kernel.clear_events(self.kind, idx)
-        elif n_events is not None:
-            self.cols["n_events"][idx] = 0
-
-    def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
-        """Activity window in steps."""
-        t_min, t_max = window_steps(self, grid)
-        return {"t_min": t_min, "t_max": t_max}
 
     def extra_status(self, i: int) -> dict[str, Any]:
         """``events`` of recorder ``i``."""
@@ -74,3 +64,17 @@ class SpikeRecorder(NodeKind):
     def keys(self) -> list[str]:
         """Parameters plus ``events``."""
         return [*self.params, "events"]
+
+
+class SpikeRecorder(RecorderKind):
+    """Storage of ``spike_recorder`` nodes; events live in the kernel's buffers."""
+
+    nest_name = "spike_recorder"
+    kind = kinds.SPIKE_RECORDER
+    element_type = "recorder"
+    params: ClassVar[dict[str, Param]] = RECORDER_PARAMS
+
+    def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
+        """Activity window in steps."""
+        t_min, t_max = window_steps(self, grid)
+        return {"t_min": t_min, "t_max": t_max}

@@ -16,19 +16,17 @@ from typing import Any, ClassVar
 import numpy as np
 
 from spikesim.kernel import kinds
-from spikesim.models.base import NodeKind
 from spikesim.models.device import window_steps
-from spikesim.models.spike_recorder import RECORDER_PARAMS, check_recorder
+from spikesim.models.spike_recorder import RECORDER_PARAMS, RecorderKind
 from spikesim.params import Param, param
 
 
-class WeightRecorder(NodeKind):
+class WeightRecorder(RecorderKind):
     """Storage of ``weight_recorder`` nodes; rows live in the kernel's event buffers."""
 
     nest_name = "weight_recorder"
     kind = kinds.WEIGHT_RECORDER
     element_type = "recorder"
-    runtime_keys = frozenset({"n_events"})
     params: ClassVar[dict[str, Param]] = {
         "senders": param([], "", "Record only these senders (empty: all)", kind="ints"),
         "targets": param([], "", "Record only these targets (empty: all)", kind="ints"),
@@ -41,17 +39,6 @@ class WeightRecorder(NodeKind):
         ):
             value = value.tolist()  # a NodeCollection
         return super()._per_node(p, key, value, n, model)
-
-    def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
-        """Recorder rules."""
-        check_recorder(self, idx, new, model)
-
-    def _store_values(self, idx: np.ndarray, new: dict[str, Any], creating: bool) -> None:
-        clear = "n_events" in new and not creating
-        new.pop("n_events", None)
-        super()._store_values(idx, new, creating)
-        if clear:
-            self.kernel.clear_events(self.kind, idx)
 
     def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
         """Window in steps and dense sender/target filter masks (node id → allowed)."""
@@ -68,11 +55,3 @@ class WeightRecorder(NodeKind):
             masks[key] = mask
         return {"t_min": t_min, "t_max": t_max, "sender_ok": masks["senders"],
                 "target_ok": masks["targets"]}
-
-    def extra_status(self, i: int) -> dict[str, Any]:
-        """``events`` of recorder ``i``."""
-        return {"events": self.kernel.recorder_events(self.kind, i)}
-
-    def keys(self) -> list[str]:
-        """Parameters plus ``events``."""
-        return [*self.params, "events"]
