@@ -346,6 +346,18 @@ class Kernel:
             )
         return self.node_kind[gids], self.node_local[gids]
 
+    def kinds_of(self, gids: np.ndarray) -> np.ndarray:
+        """Kinds of node ids (checked to exist)."""
+        gids = np.asarray(gids, dtype=np.int64)
+        if gids.size:
+            lo, hi = int(gids.min()), int(gids.max())
+            if lo < 1 or hi > self.n_nodes:
+                raise BadParameter(
+                    f"node id {lo if lo < 1 else hi} does not exist (the network has "
+                    f"{self.n_nodes} nodes)."
+                )
+        return self.node_kind[gids]
+
     def model_name_of(self, gid: int) -> str:
         """Name of the model node ``gid`` was created from."""
         kind, local = self.node_kind[gid], self.node_local[gid]
@@ -378,8 +390,8 @@ class Kernel:
         self.check_not_in_run("Connect")
         if len(sources) == 0:
             return np.zeros(0, np.int64)
-        src_kind, _ = self.locate(sources)
-        tgt_kind, _ = self.locate(targets)
+        src_kind = self.kinds_of(sources)
+        tgt_kind = self.kinds_of(targets)
         self._check_kinds(syn, src_kind, tgt_kind, receptors)
         self._check_multimeter_pairs(np.asarray(sources), np.asarray(targets))
         if not np.all(np.isfinite(weights)):
@@ -391,7 +403,8 @@ class Kernel:
         table = self.tables[syn.implementation]
         cols = {
             "source": sources, "target": targets, "weight": weights, "delay": delay_steps,
-            "receptor": receptors, "synapse_id": np.full(len(sources), syn.synapse_id),
+            "receptor": receptors,
+            "synapse_id": np.full(len(sources), syn.synapse_id, dtype=np.int32),
             **extra,
         }
         ids = table.append(cols)
@@ -438,7 +451,12 @@ class Kernel:
     def _check_kinds(self, syn: SynapseModel, src_kind: np.ndarray, tgt_kind: np.ndarray,
                      receptors: np.ndarray) -> None:
         name = {k: cls.nest_name for k, cls in KIND_CLASSES.items()}
-        for sk, tk in set(zip(src_kind.tolist(), tgt_kind.tolist(), strict=True)):
+        if src_kind.min() == src_kind.max() and tgt_kind.min() == tgt_kind.max():
+            pair_codes = np.array([src_kind[0] * kinds.N_KINDS + tgt_kind[0]])
+        else:
+            pair_codes = np.unique(src_kind * kinds.N_KINDS + tgt_kind)
+        for sk, tk in zip((pair_codes // kinds.N_KINDS).tolist(),
+                          (pair_codes % kinds.N_KINDS).tolist(), strict=True):
             s_name, t_name = name[sk], name[tk]
             if sk in (kinds.SPIKE_RECORDER, kinds.WEIGHT_RECORDER):
                 raise IllegalConnection(
@@ -644,6 +662,9 @@ class Kernel:
         mm_local = self.node_local[src[mm_rows]]
         self.mm_targets = _csr_local(mm_local, tgt[mm_rows].astype(np.int64),
                                      self.kinds[kinds.MULTIMETER].n)
+        self.static_tgt_kind = tgt_kind.astype(np.int32)
+        self.static_tgt_local = self.node_local[tgt].astype(np.int32) if len(tgt) else \
+            np.zeros(0, np.int32)
         self._build_poisson_streams(static, src_kind)
         self._build_plastic_structure(ring, md)
         self.ks[scheduler.K_TICS_PER_STEP] = self.grid.tics_per_step
@@ -833,7 +854,8 @@ class Kernel:
         st = self.tables["static"]
         conns = scheduler.StaticConns(st.ptr, st.cols["target"], st.cols["weight"],
                                       st.cols["delay"], st.cols["receptor"],
-                                      st.cols["synapse_id"], st.conn_id)
+                                      st.cols["synapse_id"], st.conn_id, self.static_tgt_kind,
+                                      self.static_tgt_local)
         pt = self.tables["stdp"]
         c = pt.cols
         stdp = scheduler.StdpConns(pt.ptr, c["target"], c["weight"], c["delay"], c["receptor"],

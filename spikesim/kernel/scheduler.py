@@ -73,7 +73,10 @@ MultimeterArrays = namedtuple(
     "MultimeterArrays", ["interval", "offset", "t_min", "t_max", "tgt_ptr", "tgt_gid"]
 )
 StaticConns = namedtuple(
-    "StaticConns", ["ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "conn_id"]
+    "StaticConns",
+    # tgt_kind/tgt_local: the target's kind and local index per row, read in row order
+    ["ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "conn_id", "tgt_kind",
+     "tgt_local"],
 )
 StdpConns = namedtuple(
     "StdpConns",
@@ -246,22 +249,24 @@ def deliver_register(
         stamp = reg.stamp[r]
         m = reg.mult[r]
         t_spike = stamp * tics * ms_per_tic
+        base = (stamp - 1) % ring  # every delay is shorter than the ring
         for _ in range(m):
             for j in range(conns.ptr[src], conns.ptr[src + 1]):
-                t = conns.tgt[j]
-                kind = node_kind[t]
+                kind = conns.tgt_kind[j]
                 w = conns.weight[j]
-                slot = (stamp + conns.delay[j] - 1) % ring
+                slot = base + conns.delay[j]
+                if slot >= ring:
+                    slot -= ring
                 if kind == kinds.IAF_PSC_ALPHA:  # the hot case, written out
-                    iaf_buf[slot, node_local[t], BUF_EX if w > 0.0 else BUF_IN] += w
+                    iaf_buf[slot, conns.tgt_local[j], BUF_EX if w > 0.0 else BUF_IN] += w
                 elif kind == kinds.SPIKE_RECORDER:
                     continue  # recorders saw the spike when it was emitted
                 else:
-                    _to_target(kind, node_local[t], slot, w, conns.receptor[j], iaf_buf,
+                    _to_target(kind, conns.tgt_local[j], slot, w, conns.receptor[j], iaf_buf,
                                parrot_buf, vt.buf)
                 if any_wr and wr.of_model[conns.synapse_id[j]] >= 0:
-                    n_wr = _wr_row(ev_i, ev_f, n_wr, wr, conns.synapse_id[j], src, t, stamp,
-                                   conns.receptor[j], conns.conn_id[j], w)
+                    n_wr = _wr_row(ev_i, ev_f, n_wr, wr, conns.synapse_id[j], src,
+                                   conns.tgt[j], stamp, conns.receptor[j], conns.conn_id[j], w)
             for j in range(stdp.ptr[src], stdp.ptr[src + 1]):
                 t = stdp.tgt[j]
                 d_ms = stdp.delay[j] * tics * ms_per_tic
