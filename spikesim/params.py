@@ -94,11 +94,3 @@ class Param:
 def param(default: Any, unit: str = "", doc: str = "", **kwargs: Any) -> Param:
     """Shorthand constructor used in the model files."""
     return Param(default, unit, doc, **kwargs)
-
-
-def parameter_table(params: dict[str, Param]) -> str:
-    """Render the parameter table of a model docstring (name, default, unit, description)."""
-    rows = ["| name | default | unit | description |", "|---|---|---|---|"]
-    for name, p in params.items():
-        rows.append(f"| `{name}` | {p.default!r} | {p.unit} | {p.doc} |")
-    return "\n".join(rows)

@@ -117,9 +117,3 @@ class TimeGrid:
             )
         steps = tics // self.tics_per_step
         return np.where(finite, steps, np.where(ms > 0, STEPS_INF, -STEPS_INF)).astype(np.int64)
-
-    def window_steps(self, origin: float, start: float, stop: float) -> tuple[int, int]:
-        """Return ``(t_min, t_max)`` in steps of a device's activity window."""
-        t_min = self.time_steps(origin + start) if math.isfinite(start) else self.time_steps(start)
-        t_max = self.time_steps(origin + stop) if math.isfinite(stop) else self.time_steps(stop)
-        return t_min, t_max
