@@ -89,6 +89,17 @@ class NodeCollection:
         if isinstance(key, slice):
             if key.step is not None and key.step < 1:
                 raise IndexError("NodeCollection slices need a positive step")
+            n = len(self)
+            if key.start is not None and not -n <= key.start < n:
+                raise IndexError(
+                    f"slice start value outside of the NodeCollection (start {key.start}, "
+                    f"size {n})"
+                )
+            if key.stop is not None and not -n <= key.stop <= n:
+                raise IndexError(
+                    f"slice stop value outside of the NodeCollection (stop {key.stop}, "
+                    f"size {n})"
+                )
             return NodeCollection(self._gids[key])
         arr = np.asarray(key)
         if arr.dtype == bool:

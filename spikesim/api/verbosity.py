@@ -15,6 +15,7 @@ class VerbosityLevel(enum.IntEnum):
     DEBUG = 5
     STATUS = 7
     INFO = 10
+    PROGRESS = 15
     DEPRECATED = 18
     WARNING = 20
     ERROR = 30

@@ -68,3 +68,27 @@ def test_delay_rounding_like_nest(delay: float, expected: float) -> None:
     n = nest.Create("iaf_psc_alpha")
     nest.Connect(sg, n, syn_spec={"weight": 100.0, "delay": delay})
     assert nest.GetConnections(sg).get("delay") == pytest.approx(expected)
+
+
+@pytest.mark.parametrize(
+    ("key", "what"),
+    [
+        (slice(0, 7), "stop"),
+        (slice(3, 10), "stop"),
+        (slice(6, 8), "start"),
+        (slice(-7, 3), "start"),
+    ],
+)
+def test_node_collection_slices_outside_raise_like_nest(key: slice, what: str) -> None:
+    """NEST 3.10 refuses slices whose start or stop lies outside the collection."""
+    n = nest.Create("iaf_psc_alpha", 5)
+    with pytest.raises(IndexError, match=f"slice {what} value outside of the NodeCollection"):
+        n[key]
+    assert n[1:5].tolist() == [2, 3, 4, 5]
+    assert n[-2:].tolist() == [4, 5]
+
+
+def test_verbosity_progress_level_exists() -> None:
+    nest.verbosity = nest.VerbosityLevel.PROGRESS
+    assert nest.verbosity == nest.VerbosityLevel.PROGRESS == 15
+    nest.set_verbosity("M_WARNING")

@@ -113,9 +113,17 @@ def test_indexing_slicing_len_iter() -> None:
 @given(start=st.integers(-12, 12) | st.none(), stop=st.integers(-12, 12) | st.none(),
        step=st.integers(1, 4) | st.none())
 def test_slicing_matches_list_slicing(start, stop, step) -> None:
+    """Inside the collection, slicing is list slicing; a start or stop outside it raises
+    IndexError, as in NEST 3.10."""
     ids = list(range(1, 11))
     nc = nest.NodeCollection(ids)
-    assert nc[start:stop:step].tolist() == ids[start:stop:step]
+    outside = (start is not None and not -10 <= start < 10) or (
+        stop is not None and not -10 <= stop <= 10)
+    if outside:
+        with pytest.raises(IndexError, match="outside of the NodeCollection"):
+            nc[start:stop:step]
+    else:
+        assert nc[start:stop:step].tolist() == ids[start:stop:step]
 
 
 @settings(max_examples=30, deadline=None)
