@@ -524,8 +524,9 @@ def run(
     while step < end and not ks[K_HIST_FULL]:
         if step % md == 0:
             if ks[K_PENDING]:
-                deliver_register(ks, ms_per_tic, node_kind, node_local, reg, conns, stdp, dopa,
-                                 vt, hist, wr, iaf.buf, parrot.buf, ev_i, ev_f)
+                if ks[K_N_REG] > 0:  # (a call with this many arrays is not free)
+                    deliver_register(ks, ms_per_tic, node_kind, node_local, reg, conns, stdp,
+                                     dopa, vt, hist, wr, iaf.buf, parrot.buf, ev_i, ev_f)
                 ks[K_PENDING] = 0
             ks[K_MM_VISIBLE] = step
         chunk_end = min(end, (step // md + 1) * md)
@@ -585,7 +586,8 @@ def run(
             step += 1
             if step % md == 0:
                 ks[K_PENDING] = 1
-                trigger_volume_transmitters(ks, ms_per_tic, step, dopa, vt, hist)
+                if vt.gid.shape[0] > 0:
+                    trigger_volume_transmitters(ks, ms_per_tic, step, dopa, vt, hist)
             if ks[K_HIST_FULL]:
                 break
 
