@@ -944,13 +944,15 @@ class Kernel:
 
     # ================================================================ recorder data
     def _event_views(self) -> tuple[list[np.ndarray], list[np.ndarray]]:
-        """numpy views of the event buffers, refreshed only when the kernel grew them
-        (reading an element of a numba typed List from Python is slow)."""
+        """numpy views of the event buffers, refreshed only when the kernel grew them."""
         views = self._ev_views
         if (views is None
                 or len(views[0][scheduler.EV_SR_REC]) != self.ks[scheduler.K_SR_CAPACITY]
                 or len(views[0][scheduler.EV_MM_REC]) != self.ks[scheduler.K_MM_CAPACITY]):
-            views = ([a for a in self.ev_int], [a for a in self.ev_float])
+            views = ([scheduler.event_column(self.ev_int, i)
+                      for i in range(scheduler.N_EV_INT)],
+                     [scheduler.event_column(self.ev_float, i)
+                      for i in range(scheduler.N_EV_FLOAT)])
             self.ks[scheduler.K_SR_CAPACITY] = len(views[0][scheduler.EV_SR_REC])
             self.ks[scheduler.K_MM_CAPACITY] = len(views[0][scheduler.EV_MM_REC])
             self._ev_views = views

@@ -131,6 +131,13 @@ def new_event_buffers() -> tuple[Any, Any]:
 
 
 @njit(cache=True)
+def event_column(holder: Any, i: int) -> np.ndarray:
+    """Column ``i`` of an event holder, for Python (the typed List's own ``__getitem__``
+    compiles on first use in every process)."""
+    return holder[i]
+
+
+@njit(cache=True)
 def _column(holder: Any, i: int, need: int) -> np.ndarray:
     """Column ``i`` of an event holder with room for ``need`` entries (grown if needed)."""
     arr = holder[i]
