@@ -27,10 +27,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.special import lambertw
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
 from _common import print_table, ratio, reset, simulators, timed
+from brunel_network import psp_peak_per_pA
 
 DELAY = 1.5
 G = 5.0
@@ -41,16 +42,6 @@ C_M = 250.0
 TAU_M = 20.0
 THETA = 20.0
 J = 0.1
-
-
-def psp_peak_per_pA(tau_m: float, C_m: float, tau_syn: float) -> float:
-    """Peak (mV) of the PSP of an alpha current of 1 pA amplitude (as PyNEST's Brunel)."""
-    a = tau_m / tau_syn
-    b = 1.0 / tau_syn - 1.0 / tau_m
-    t_max = 1.0 / b * (-lambertw(-np.exp(-1.0 / a) / a, k=-1).real - 1.0 / a)
-    return float(np.exp(1.0) / (tau_syn * C_m * b)
-                 * ((np.exp(-t_max / tau_m) - np.exp(-t_max / tau_syn)) / b
-                    - t_max * np.exp(-t_max / tau_syn)))
 
 
 def build(sim: Any, n_total: int, seed: int = 1,

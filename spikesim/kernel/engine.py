@@ -191,7 +191,6 @@ class Kernel:
                 )
         self.args = None
 
-
     def node_model(self, name: str) -> NodeModel:
         """Return the node model ``name`` or raise ``UnknownModelName`` with a hint."""
         try:
