@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from spikesim.kernel import archiving, kinds
+from spikesim.kernel.jit import nrt_free
 from spikesim.kernel.rng import geometric_steps, poisson, poisson_nonzero
 from spikesim.models import iaf_psc_alpha, parrot_neuron
 from spikesim.models.iaf_psc_alpha import BUF_CUR, BUF_EX, BUF_IN
@@ -118,6 +119,20 @@ EVF_MM_VALS = 0
 EVF_WR_WEIGHT = 1
 N_EV_FLOAT = 2
 MM_VALUES_PER_ROW = 3
+#: the event columns as one tuple, for the loop compiled without reference counting
+EventColumns = namedtuple(
+    "EventColumns",
+    ["sr_rec", "sr_sender", "sr_stamp", "mm_rec", "mm_sender", "mm_stamp", "mm_vals",
+     "wr_rec", "wr_sender", "wr_target", "wr_stamp", "wr_receptor", "wr_port", "wr_weight"],
+)
+#: work arrays of one ``run`` call: spikes of one step (local index, node id, multiplicity),
+#: one slice of poisson events (steps, multiplicities), the dopamine trigger's plan, a
+#: multimeter sample, the parrots that spike recorders listen to
+Scratch = namedtuple(
+    "Scratch",
+    ["spiked", "spiked_gid", "spiked_mult", "ev_steps", "ev_mults", "trig", "trig_mult",
+     "values", "parrot_linked"],
+)
 
 
 def new_event_buffers() -> tuple[Any, Any]:
@@ -164,44 +179,43 @@ def record_spikes(ev_i: Any, n: int, rec: int, sender: int, stamp: int, m: int) 
 
 
 @njit(cache=True)
-def record_weight(ev_i: Any, ev_f: Any, n: int, rec: int, sender: int, target: int,
-                  stamp: int, receptor: int, port: int, weight: float) -> int:
-    """Append one weight-recorder row; return the new row count."""
-    need = n + 1
-    _column(ev_i, EV_WR_REC, need)[n] = rec
-    _column(ev_i, EV_WR_SENDER, need)[n] = sender
-    _column(ev_i, EV_WR_TARGET, need)[n] = target
-    _column(ev_i, EV_WR_STAMP, need)[n] = stamp
-    _column(ev_i, EV_WR_RECEPTOR, need)[n] = receptor
-    _column(ev_i, EV_WR_PORT, need)[n] = port
-    _column(ev_f, EVF_WR_WEIGHT, need)[n] = weight
-    return need
+def reserve_weight_rows(ev_i: Any, ev_f: Any, need: int) -> None:
+    """Make room for ``need`` rows in every weight-recorder column."""
+    for c in (EV_WR_REC, EV_WR_SENDER, EV_WR_TARGET, EV_WR_STAMP, EV_WR_RECEPTOR, EV_WR_PORT):
+        _column(ev_i, c, need)
+    _column(ev_f, EVF_WR_WEIGHT, need)
 
 
 @njit(cache=True)
-def record_sample(ev_i: Any, ev_f: Any, n: int, rec: int, sender: int, stamp: int,
-                  values: np.ndarray) -> int:
-    """Append one multimeter row; return the new row count."""
-    need = n + 1
-    _column(ev_i, EV_MM_REC, need)[n] = rec
-    _column(ev_i, EV_MM_SENDER, need)[n] = sender
-    _column(ev_i, EV_MM_STAMP, need)[n] = stamp
-    vals = _column(ev_f, EVF_MM_VALS, need * MM_VALUES_PER_ROW)
-    for c in range(MM_VALUES_PER_ROW):
-        vals[n * MM_VALUES_PER_ROW + c] = values[c]
-    return need
+def reserve_spike_rows(ev_i: Any, need: int) -> None:
+    """Make room for ``need`` rows in every spike-recorder column."""
+    for c in (EV_SR_REC, EV_SR_SENDER, EV_SR_STAMP):
+        _column(ev_i, c, need)
 
 
 @njit(cache=True)
-def _device_event(
-    tgt_kind: int, li: int, slot: int, value: float, mult: int, receptor: int,
-    iaf_buf: np.ndarray, parrot_buf: np.ndarray,
-) -> None:
-    """Write a stimulator's spike event into a neuron's ring buffer.
+def reserve_sample_rows(ev_i: Any, ev_f: Any, need: int) -> None:
+    """Make room for ``need`` rows in every multimeter column."""
+    for c in (EV_MM_REC, EV_MM_SENDER, EV_MM_STAMP):
+        _column(ev_i, c, need)
+    _column(ev_f, EVF_MM_VALS, need * MM_VALUES_PER_ROW)
 
-    Helpers take plain arrays, not the per-kind tuples: passing a tuple of many arrays into
-    a helper costs reference counting and alias checks at every call.
-    """
+
+@njit(cache=True)
+def event_columns(ev_i: Any, ev_f: Any) -> EventColumns:
+    """The current event columns, for the ``nrt_free`` loop."""
+    return EventColumns(ev_i[EV_SR_REC], ev_i[EV_SR_SENDER], ev_i[EV_SR_STAMP],
+                        ev_i[EV_MM_REC], ev_i[EV_MM_SENDER], ev_i[EV_MM_STAMP],
+                        ev_f[EVF_MM_VALS], ev_i[EV_WR_REC], ev_i[EV_WR_SENDER],
+                        ev_i[EV_WR_TARGET], ev_i[EV_WR_STAMP], ev_i[EV_WR_RECEPTOR],
+                        ev_i[EV_WR_PORT], ev_f[EVF_WR_WEIGHT])
+
+
+@nrt_free
+def _device_event(tgt_kind: int, li: int, slot: int, value: float, mult: int, receptor: int,
+                  iaf_buf: np.ndarray, parrot_buf: np.ndarray) -> None:
+    """Write a stimulator's spike event (weight·factor ``value``, multiplicity ``mult``) into
+    a neuron's ring buffer; other targets ignore it."""
     if tgt_kind == kinds.IAF_PSC_ALPHA:
         if value > 0.0:
             iaf_buf[slot, li, BUF_EX] += value
@@ -211,7 +225,7 @@ def _device_event(
         parrot_buf[slot, li] += mult
 
 
-@njit(cache=True)
+@nrt_free
 def _to_target(kind: int, li: int, slot: int, w: float, receptor: int, iaf_buf: np.ndarray,
                parrot_buf: np.ndarray, vt_buf: np.ndarray) -> None:
     """Write one neuron-emitted event of multiplicity 1 and weight ``w`` into a target."""
@@ -224,203 +238,50 @@ def _to_target(kind: int, li: int, slot: int, w: float, receptor: int, iaf_buf: 
         vt_buf[slot, li] += 1
 
 
-@njit(cache=True)
-def _wr_row(ev_i: Any, ev_f: Any, n_wr: int, wr: Any, synapse_id: int, src: int, tgt: int,
-            stamp: int, receptor: int, port: int, w: float) -> int:
-    """Weight-recorder row for a transmitted spike, if the synapse model has a recorder."""
-    rec = wr.of_model[synapse_id]
-    if rec >= 0 and wr.t_min[rec] < stamp <= wr.t_max[rec] and wr.sender_ok[rec, src] \
-            and wr.target_ok[rec, tgt]:
-        n_wr = record_weight(ev_i, ev_f, n_wr, rec, src, tgt, stamp, receptor, port, w)
-    return n_wr
+@njit(cache=True, _nrt=False, inline="always")
+def draw_poisson(pg: Any, q: int, g: int, lo: int, hi: int, steps: np.ndarray,
+                 mults: np.ndarray) -> int:
+    """Events of poisson connection ``q`` (generator ``g``) in update steps ``lo … hi-1``:
+    writes their steps and multiplicities, returns how many.
 
-
-@njit(cache=True)
-def deliver_register(
-    ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray, node_local: np.ndarray,
-    reg: Any, conns: Any, stdp: Any, dopa: Any, vt: Any, hist: Any, wr: Any,
-    iaf_buf: np.ndarray, parrot_buf: np.ndarray, ev_i: Any, ev_f: Any,
-) -> None:
-    """Deliver the neuron spikes of the last full slice, in time order, through every
-    connection of their sources (static, stdp_synapse, stdp_dopamine_synapse).
-
-    Multiplicity m is unrolled into m events of multiplicity 1 (NEST's kernel does so for
-    neuron-emitted spikes); plastic synapses update their weight for each.
+    Up to ``POISSON_SKIP_MAX_LAMBDA`` events per step the gap to the next non-empty step is
+    drawn (one draw per event; ``next_step[q]`` keeps a gap drawn beyond ``hi``), above it
+    one count per step.
     """
-    ring = ks[K_RING]
-    tics = ks[K_TICS_PER_STEP]
-    n_wr = ks[K_N_WR]
-    any_wr = wr.t_min.shape[0] > 0
-    for r in range(ks[K_N_REG]):
-        src = reg.gid[r]
-        stamp = reg.stamp[r]
-        m = reg.mult[r]
-        t_spike = stamp * tics * ms_per_tic
-        base = (stamp - 1) % ring  # every delay is shorter than the ring
-        for _ in range(m):
-            for j in range(conns.ptr[src], conns.ptr[src + 1]):
-                kind = conns.tgt_kind[j]
-                w = conns.weight[j]
-                slot = base + conns.delay[j]
-                if slot >= ring:
-                    slot -= ring
-                if kind == kinds.IAF_PSC_ALPHA:  # the hot case, written out
-                    iaf_buf[slot, conns.tgt_local[j], BUF_EX if w > 0.0 else BUF_IN] += w
-                elif kind == kinds.SPIKE_RECORDER:
-                    continue  # recorders saw the spike when it was emitted
-                else:
-                    _to_target(kind, conns.tgt_local[j], slot, w, conns.receptor[j], iaf_buf,
-                               parrot_buf, vt.buf)
-                if any_wr and wr.of_model[conns.synapse_id[j]] >= 0:
-                    n_wr = _wr_row(ev_i, ev_f, n_wr, wr, conns.synapse_id[j], src,
-                                   conns.tgt[j], stamp, conns.receptor[j], conns.conn_id[j], w)
-            for j in range(stdp.ptr[src], stdp.ptr[src + 1]):
-                t = stdp.tgt[j]
-                d_ms = stdp.delay[j] * tics * ms_per_tic
-                w = stdp_synapse.send(
-                    j, t_spike, d_ms, t, stdp.weight, stdp.Kplus, stdp.t_lastspike,
-                    stdp.tau_plus, stdp.lam, stdp.alpha, stdp.mu_plus, stdp.mu_minus,
-                    stdp.Wmax, hist.t, hist.k, hist.m, hist.count, hist.tau_minus,
-                )
-                slot = (stamp + stdp.delay[j] - 1) % ring
-                if node_kind[t] == kinds.IAF_PSC_ALPHA:
-                    iaf_buf[slot, node_local[t], BUF_EX if w > 0.0 else BUF_IN] += w
-                else:
-                    _to_target(node_kind[t], node_local[t], slot, w, stdp.receptor[j], iaf_buf,
-                               parrot_buf, vt.buf)
-                if wr.of_model[stdp.synapse_id[j]] >= 0:
-                    n_wr = _wr_row(ev_i, ev_f, n_wr, wr, stdp.synapse_id[j], src, t, stamp,
-                                   stdp.receptor[j], stdp.conn_id[j], w)
-            for j in range(dopa.ptr[src], dopa.ptr[src + 1]):
-                t = dopa.tgt[j]
-                model = dopa.synapse_id[j]
-                v = dopa.vt_of_model[model]
-                d_ms = dopa.delay[j] * tics * ms_per_tic
-                w = stdp_dopamine_synapse.send(
-                    j, t_spike, d_ms, t, dopa.weight, dopa.c, dopa.n, dopa.Kplus,
-                    dopa.t_last_update, dopa.dopa_index, dopa.common[model], vt.dopa_t[v],
-                    vt.dopa_m[v], vt.dopa_count[v], hist.t, hist.k, hist.m, hist.count,
-                    hist.tau_minus,
-                )
-                slot = (stamp + dopa.delay[j] - 1) % ring
-                if node_kind[t] == kinds.IAF_PSC_ALPHA:
-                    iaf_buf[slot, node_local[t], BUF_EX if w > 0.0 else BUF_IN] += w
-                else:
-                    _to_target(node_kind[t], node_local[t], slot, w, dopa.receptor[j], iaf_buf,
-                               parrot_buf, vt.buf)
-                if wr.of_model[model] >= 0:
-                    n_wr = _wr_row(ev_i, ev_f, n_wr, wr, model, src, t, stamp,
-                                   dopa.receptor[j], dopa.conn_id[j], w)
-    ks[K_N_REG] = 0
-    ks[K_N_WR] = n_wr
-
-
-@njit(cache=True)
-def trigger_volume_transmitters(ks: np.ndarray, ms_per_tic: float, step: int, dopa: Any,
-                                vt: Any, hist: Any) -> None:
-    """At the end of a full slice: every transmitter whose deliver_interval·min_delay
-    divides the time updates all its synapses and restarts its dopamine list."""
-    md = ks[K_MIN_DELAY]
-    tics = ks[K_TICS_PER_STEP]
-    t_trig = step * tics * ms_per_tic
-    for v in range(vt.gid.shape[0]):
-        if step % (vt.deliver_interval[v] * md) != 0:
-            continue
-        stdp_dopamine_synapse.trigger_all(
-            vt.syn_rows[vt.syn_ptr[v]:vt.syn_ptr[v + 1]], t_trig, tics, ms_per_tic,
-            dopa.tgt, dopa.delay, dopa.synapse_id, dopa.common, dopa.weight, dopa.c, dopa.n,
-            dopa.Kplus, dopa.t_last_update, dopa.dopa_index, vt.dopa_t[v], vt.dopa_m[v],
-            vt.dopa_count[v], hist.t, hist.m, hist.count,
-        )
-        vt.dopa_t[v, 0] = t_trig
-        vt.dopa_m[v, 0] = 0.0
-        vt.dopa_count[v] = 1
-
-
-@njit(cache=True)
-def _history_needed_from(gid: int, plastic_in: Any, stdp: Any, dopa: Any, tics: int,
-                         ms_per_tic: float) -> float:
-    """Earliest time (ms) any incoming plastic connection of ``gid`` may still read."""
-    needed = np.inf
-    for q in range(plastic_in.ptr[gid], plastic_in.ptr[gid + 1]):
-        j = plastic_in.row[q]
-        if plastic_in.table[q] == 0:
-            t = stdp.t_lastspike[j] - stdp.delay[j] * tics * ms_per_tic
-        else:
-            t = dopa.t_last_update[j] - dopa.delay[j] * tics * ms_per_tic
-        needed = min(needed, t)
-    return needed
-
-
-@njit(cache=True)
-def _emit(ks: np.ndarray, gid: int, stamp: int, m: int, reg_gid: np.ndarray,
-          reg_stamp: np.ndarray, reg_mult: np.ndarray, rec_ptr: np.ndarray,
-          rec_of_link: np.ndarray, sr_t_min: np.ndarray, sr_t_max: np.ndarray,
-          sr_n_events: np.ndarray, ev_i: Any, n_sr: int) -> int:
-    """A neuron spike: into the slice register and to its spike recorders.
-
-    Takes plain arrays: every array in a call's arguments costs at each call.
-    """
-    r = ks[K_N_REG]
-    reg_gid[r] = gid
-    reg_stamp[r] = stamp
-    reg_mult[r] = m
-    ks[K_N_REG] = r + 1
-    for q in range(rec_ptr[gid], rec_ptr[gid + 1]):
-        rec = rec_of_link[q]
-        if sr_t_min[rec] < stamp <= sr_t_max[rec]:
-            n_sr = record_spikes(ev_i, n_sr, rec, gid, stamp, m)
-            sr_n_events[rec] += m
-    return n_sr
-
-
-@njit(cache=True)
-def _archive(ks: np.ndarray, ms_per_tic: float, gid: int, stamp: int, m: int, hist: Any,
-             plastic_in: Any, stdp: Any, dopa: Any) -> None:
-    """Archive a spike of a plastic target; prune its history when the row is full."""
-    tics = ks[K_TICS_PER_STEP]
-    full = archiving.archive(hist.t, hist.k, hist.m, hist.count, hist.last_spike, hist.k_minus,
-                             hist.tau_minus, gid, stamp * tics * ms_per_tic, m)
-    if full:
-        archiving.prune(hist.t, hist.k, hist.m, hist.count, gid,
-                        _history_needed_from(gid, plastic_in, stdp, dopa, tics, ms_per_tic))
-        if hist.count[gid] >= hist.t.shape[1]:
-            ks[K_HIST_FULL] = 1
-
-
-@njit(cache=True)
-def _deliver_device_spike(
-    stamp: int, j: int, k: float, mult: int, src: int, conns: Any, node_kind: np.ndarray,
-    node_local: np.ndarray, ring: int, iaf_buf: np.ndarray, parrot_buf: np.ndarray, sr: Any,
-    ev_i: Any, n_sr: int,
-) -> int:
-    """Hand a stimulator's spike (stamp, multiplicity ``mult``, weight factor ``k``) through
-    connection row ``j``; return the new spike-recorder row count."""
-    t = conns.tgt[j]
-    kind = node_kind[t]
-    li = node_local[t]
-    if kind == kinds.SPIKE_RECORDER:
-        if sr.t_min[li] < stamp <= sr.t_max[li]:
-            n_sr = record_spikes(ev_i, n_sr, li, src, stamp, mult)
-            sr.n_events[li] += mult
+    lam = pg.lam[g]
+    n = 0
+    if lam <= POISSON_SKIP_MAX_LAMBDA:
+        nxt = pg.next_step[q]
+        if nxt < lo:  # not drawn yet, or drawn for an inactive stretch
+            nxt = lo + geometric_steps(pg.keys, pg.counters, q, lam) - 1
+        while nxt < hi:
+            steps[n] = nxt
+            mults[n] = poisson_nonzero(pg.keys, pg.counters, q, lam, pg.exp_neg_lam[g])
+            n += 1
+            nxt += geometric_steps(pg.keys, pg.counters, q, lam)
+        pg.next_step[q] = nxt
     else:
-        _device_event(kind, li, (stamp + conns.delay[j] - 1) % ring, conns.weight[j] * k,
-                      mult, conns.receptor[j], iaf_buf, parrot_buf)
-    return n_sr
+        for step in range(lo, hi):
+            m = poisson(pg.keys, pg.counters, q, lam, pg.exp_neg_lam[g])
+            if m > 0:
+                steps[n] = step
+                mults[n] = m
+                n += 1
+    return n
 
 
-@njit(cache=True)
-def stimulate(
-    first: int, last: int, ring: int, node_kind: np.ndarray, node_local: np.ndarray,
-    iaf_buf: np.ndarray, parrot_buf: np.ndarray, pg: Any, sg: Any, dc: Any, sr: Any,
-    conns: Any, ev_i: Any, n_sr: int,
-) -> int:
-    """Events of all stimulators for update steps ``first … last-1`` (within one slice).
+@njit(cache=True, _nrt=False, inline="always")
+def stimulate_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
+                      node_local: np.ndarray, iaf_buf: np.ndarray, parrot_buf: np.ndarray,
+                      pg: Any, sg: Any, dc: Any, conns: Any, scratch: Any) -> None:
+    """Events of all stimulators to neurons for update steps ``first … last-1`` (within one
+    slice); events to spike recorders are :func:`stimulate_recorders`' job.
 
     Devices hand their events to the targets at once; since every delay is at least one
     slice long, writing a whole slice's device events at its start fills only ring slots
-    that no target has read yet. Returns the new spike-recorder row count.
+    that no target has read yet.
     """
+    ev_steps, ev_mults = scratch.ev_steps, scratch.ev_mults
     # poisson_generator: an independent train per connection, one stream per connection
     for q in range(pg.conn_rows.shape[0]):
         g = pg.conn_owner[q]
@@ -428,47 +289,28 @@ def stimulate(
         if lam <= 0.0:
             continue
         lo = max(first, pg.t_min[g] + 1)  # active update steps: t_min < k <= t_max
-        hi = min(last, pg.t_max[g] + 1)
+        nxt = pg.next_step[q]
+        if lam <= POISSON_SKIP_MAX_LAMBDA and nxt >= lo and nxt >= last:
+            continue  # the next event lies beyond this slice (what draw_poisson would find)
         j = pg.conn_rows[q]
-        src = pg.gid[g]
         t = conns.tgt[j]
-        tgt_kind = node_kind[t]
+        kind = node_kind[t]
+        if kind == kinds.SPIKE_RECORDER:
+            continue
+        hi = min(last, pg.t_max[g] + 1)
+        n = draw_poisson(pg, q, g, lo, hi, ev_steps, ev_mults)
         li = node_local[t]
         delay = conns.delay[j]
         weight = conns.weight[j]
-        receptor = conns.receptor[j]
-        channel = BUF_EX if weight > 0.0 else BUF_IN
-        if lam <= POISSON_SKIP_MAX_LAMBDA:
-            nxt = pg.next_step[q]
-            if nxt < lo:  # not drawn yet, or drawn for an inactive stretch
-                nxt = lo + geometric_steps(pg.keys, pg.counters, q, lam) - 1
-            while nxt < hi:
-                m = poisson_nonzero(pg.keys, pg.counters, q, lam, pg.exp_neg_lam[g])
-                if tgt_kind == kinds.IAF_PSC_ALPHA:  # hot cases written out (calls cost)
-                    iaf_buf[(nxt + delay) % ring, li, channel] += weight * m
-                elif tgt_kind == kinds.PARROT_NEURON:
-                    if receptor == 0:
-                        parrot_buf[(nxt + delay) % ring, li] += m
-                else:
-                    n_sr = _deliver_device_spike(nxt + 1, j, float(m), m, src, conns,
-                                                 node_kind, node_local, ring, iaf_buf,
-                                                 parrot_buf, sr, ev_i, n_sr)
-                nxt += geometric_steps(pg.keys, pg.counters, q, lam)
-            pg.next_step[q] = nxt
+        if kind == kinds.IAF_PSC_ALPHA:  # the hot case, written out
+            channel = BUF_EX if weight > 0.0 else BUF_IN
+            for e in range(n):
+                iaf_buf[(ev_steps[e] + delay) % ring, li, channel] += weight * ev_mults[e]
         else:
-            for step in range(lo, hi):
-                m = poisson(pg.keys, pg.counters, q, lam, pg.exp_neg_lam[g])
-                if m == 0:
-                    continue
-                if tgt_kind == kinds.IAF_PSC_ALPHA:
-                    iaf_buf[(step + delay) % ring, li, channel] += weight * m
-                elif tgt_kind == kinds.PARROT_NEURON:
-                    if receptor == 0:
-                        parrot_buf[(step + delay) % ring, li] += m
-                else:
-                    n_sr = _deliver_device_spike(step + 1, j, float(m), m, src, conns,
-                                                 node_kind, node_local, ring, iaf_buf,
-                                                 parrot_buf, sr, ev_i, n_sr)
+            for e in range(n):
+                m = ev_mults[e]
+                _device_event(kind, li, (ev_steps[e] + delay) % ring, weight * m, m,
+                              conns.receptor[j], iaf_buf, parrot_buf)
     # spike_generator: spikes with stamps first+1 … last, earlier ones are dropped
     for g in range(sg.gid.shape[0]):
         base = sg.ptr[g]
@@ -482,9 +324,11 @@ def stimulate(
             m = sg.mults[p]
             if m > 0 and sg.t_min[g] < stamp <= sg.t_max[g]:
                 for j in range(conns.ptr[src], conns.ptr[src + 1]):
-                    n_sr = _deliver_device_spike(stamp, j, sg.factors[p] * m, m, src, conns,
-                                                 node_kind, node_local, ring, iaf_buf,
-                                                 parrot_buf, sr, ev_i, n_sr)
+                    t = conns.tgt[j]
+                    _device_event(node_kind[t], node_local[t],
+                                  (stamp + conns.delay[j] - 1) % ring,
+                                  conns.weight[j] * (sg.factors[p] * m), m, conns.receptor[j],
+                                  iaf_buf, parrot_buf)
             p += 1
         sg.position[g] = p - base
     # dc_generator: update step k is active when t_min < k+2 <= t_max
@@ -498,67 +342,303 @@ def stimulate(
                 continue
             li = node_local[t]
             current = conns.weight[j] * dc.amplitude[g]
+            delay = conns.delay[j]
             for step in range(lo, hi):
-                iaf_buf[(step + conns.delay[j]) % ring, li, BUF_CUR] += current
+                iaf_buf[(step + delay) % ring, li, BUF_CUR] += current
+
+
+@njit(cache=True)
+def stimulate_recorders(first: int, last: int, node_kind: np.ndarray, node_local: np.ndarray,
+                        pg: Any, sg: Any, sr: Any, conns: Any, ev_i: Any, n_sr: int,
+                        scratch: Any) -> int:
+    """Events of stimulators connected straight to spike recorders, for update steps
+    ``first … last-1``; runs before :func:`stimulate_neurons` of the same steps (which
+    moves the spike generators on). Returns the new spike-recorder row count."""
+    for q in range(pg.conn_rows.shape[0]):
+        g = pg.conn_owner[q]
+        j = pg.conn_rows[q]
+        t = conns.tgt[j]
+        if pg.lam[g] <= 0.0 or node_kind[t] != kinds.SPIKE_RECORDER:
+            continue
+        lo = max(first, pg.t_min[g] + 1)
+        hi = min(last, pg.t_max[g] + 1)
+        n = draw_poisson(pg, q, g, lo, hi, scratch.ev_steps, scratch.ev_mults)
+        li = node_local[t]
+        for e in range(n):
+            stamp = scratch.ev_steps[e] + 1
+            m = scratch.ev_mults[e]
+            if sr.t_min[li] < stamp <= sr.t_max[li]:
+                n_sr = record_spikes(ev_i, n_sr, li, pg.gid[g], stamp, m)
+                sr.n_events[li] += m
+    for g in range(sg.gid.shape[0]):
+        p = sg.ptr[g] + sg.position[g]
+        src = sg.gid[g]
+        while p < sg.ptr[g + 1] and sg.stamps[p] <= last:
+            stamp = sg.stamps[p]
+            m = sg.mults[p]
+            if stamp > first and m > 0 and sg.t_min[g] < stamp <= sg.t_max[g]:
+                for j in range(conns.ptr[src], conns.ptr[src + 1]):
+                    t = conns.tgt[j]
+                    li = node_local[t]
+                    if node_kind[t] != kinds.SPIKE_RECORDER:
+                        continue
+                    if sr.t_min[li] < stamp <= sr.t_max[li]:
+                        n_sr = record_spikes(ev_i, n_sr, li, src, stamp, m)
+                        sr.n_events[li] += m
+            p += 1
     return n_sr
 
 
 @njit(cache=True)
-def run(
+def devices_feed_recorders(node_kind: np.ndarray, pg: Any, sg: Any, conns: Any) -> bool:
+    """Whether any poisson or spike generator is connected to a spike recorder."""
+    for q in range(pg.conn_rows.shape[0]):
+        if node_kind[conns.tgt[pg.conn_rows[q]]] == kinds.SPIKE_RECORDER:
+            return True
+    for g in range(sg.gid.shape[0]):
+        src = sg.gid[g]
+        for j in range(conns.ptr[src], conns.ptr[src + 1]):
+            if node_kind[conns.tgt[j]] == kinds.SPIKE_RECORDER:
+                return True
+    return False
+
+
+@nrt_free
+def _weight_row(cols: Any, n_wr: int, wr: Any, model: int, src: int, tgt: int, stamp: int,
+                receptor: int, port: int, w: float) -> int:
+    """Weight-recorder row for a transmitted spike, if the synapse model has a recorder
+    whose window and filters accept it; returns the new row count."""
+    rec = wr.of_model[model]
+    if rec >= 0 and wr.t_min[rec] < stamp <= wr.t_max[rec] and wr.sender_ok[rec, src] \
+            and wr.target_ok[rec, tgt]:
+        cols.wr_rec[n_wr] = rec
+        cols.wr_sender[n_wr] = src
+        cols.wr_target[n_wr] = tgt
+        cols.wr_stamp[n_wr] = stamp
+        cols.wr_receptor[n_wr] = receptor
+        cols.wr_port[n_wr] = port
+        cols.wr_weight[n_wr] = w
+        n_wr += 1
+    return n_wr
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def deliver_register(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
+                     node_local: np.ndarray, reg: Any, conns: Any, stdp: Any, dopa: Any,
+                     vt: Any, hist: Any, wr: Any, iaf_buf: np.ndarray, parrot_buf: np.ndarray,
+                     cols: Any) -> None:
+    """Deliver the neuron spikes of the last full slice, in time order, through every
+    connection of their sources (static, stdp_synapse, stdp_dopamine_synapse).
+
+    Multiplicity m is unrolled into m events of multiplicity 1 (NEST's kernel does so for
+    neuron-emitted spikes); plastic synapses update their weight for each. Weight-recorder
+    rows go to ``cols`` (the caller made room for :func:`weight_rows_bound` of them).
+    """
+    ring = ks[K_RING]
+    tics = ks[K_TICS_PER_STEP]
+    n_wr = ks[K_N_WR]
+    any_wr = wr.t_min.shape[0] > 0
+    for r in range(ks[K_N_REG]):
+        src = reg.gid[r]
+        stamp = reg.stamp[r]
+        t_spike = stamp * tics * ms_per_tic
+        base = (stamp - 1) % ring  # every delay is shorter than the ring
+        for _ in range(reg.mult[r]):
+            for j in range(conns.ptr[src], conns.ptr[src + 1]):
+                kind = conns.tgt_kind[j]
+                w = conns.weight[j]
+                slot = base + conns.delay[j]
+                if slot >= ring:
+                    slot -= ring
+                if kind == kinds.IAF_PSC_ALPHA:  # the hot case, written out
+                    iaf_buf[slot, conns.tgt_local[j], BUF_EX if w > 0.0 else BUF_IN] += w
+                elif kind == kinds.SPIKE_RECORDER:
+                    continue  # recorders saw the spike when it was emitted
+                else:
+                    _to_target(kind, conns.tgt_local[j], slot, w, conns.receptor[j], iaf_buf,
+                               parrot_buf, vt.buf)
+                if any_wr:
+                    n_wr = _weight_row(cols, n_wr, wr, conns.synapse_id[j], src, conns.tgt[j],
+                                       stamp, conns.receptor[j], conns.conn_id[j], w)
+            for j in range(stdp.ptr[src], stdp.ptr[src + 1]):
+                t = stdp.tgt[j]
+                w = stdp_synapse.send(
+                    j, t_spike, stdp.delay[j] * tics * ms_per_tic, t, stdp.weight, stdp.Kplus,
+                    stdp.t_lastspike, stdp.tau_plus, stdp.lam, stdp.alpha, stdp.mu_plus,
+                    stdp.mu_minus, stdp.Wmax, hist.t, hist.k, hist.m, hist.count,
+                    hist.tau_minus,
+                )
+                slot = base + stdp.delay[j]
+                if slot >= ring:
+                    slot -= ring
+                _to_target(node_kind[t], node_local[t], slot, w, stdp.receptor[j], iaf_buf,
+                           parrot_buf, vt.buf)
+                if any_wr:
+                    n_wr = _weight_row(cols, n_wr, wr, stdp.synapse_id[j], src, t, stamp,
+                                       stdp.receptor[j], stdp.conn_id[j], w)
+            for j in range(dopa.ptr[src], dopa.ptr[src + 1]):
+                t = dopa.tgt[j]
+                model = dopa.synapse_id[j]
+                v = dopa.vt_of_model[model]
+                w = stdp_dopamine_synapse.send(
+                    j, t_spike, dopa.delay[j] * tics * ms_per_tic, t, dopa.weight, dopa.c,
+                    dopa.n, dopa.Kplus, dopa.t_last_update, dopa.dopa_index, dopa.common, model,
+                    vt.dopa_t, vt.dopa_m, v, vt.dopa_count[v], hist.t, hist.k, hist.m,
+                    hist.count, hist.tau_minus,
+                )
+                slot = base + dopa.delay[j]
+                if slot >= ring:
+                    slot -= ring
+                _to_target(node_kind[t], node_local[t], slot, w, dopa.receptor[j], iaf_buf,
+                           parrot_buf, vt.buf)
+                if any_wr:
+                    n_wr = _weight_row(cols, n_wr, wr, model, src, t, stamp, dopa.receptor[j],
+                                       dopa.conn_id[j], w)
+    ks[K_N_REG] = 0
+    ks[K_N_WR] = n_wr
+
+
+@nrt_free
+def weight_rows_bound(ks: np.ndarray, reg: Any, conns: Any, stdp: Any, dopa: Any) -> int:
+    """Most weight-recorder rows that delivering the slice register can write."""
+    bound = 0
+    for r in range(ks[K_N_REG]):
+        src = reg.gid[r]
+        out = (conns.ptr[src + 1] - conns.ptr[src]) + (stdp.ptr[src + 1] - stdp.ptr[src]) \
+            + (dopa.ptr[src + 1] - dopa.ptr[src])
+        bound += reg.mult[r] * out
+    return bound
+
+
+@njit(cache=True, _nrt=False, inline="always")
+def trigger_volume_transmitters(ks: np.ndarray, ms_per_tic: float, step: int, dopa: Any,
+                                vt: Any, hist: Any, scratch: Any) -> None:
+    """At the end of a full slice: every transmitter whose deliver_interval·min_delay
+    divides the time updates all its synapses and restarts its dopamine list."""
+    md = ks[K_MIN_DELAY]
+    tics = ks[K_TICS_PER_STEP]
+    t_trig = step * tics * ms_per_tic
+    for v in range(vt.gid.shape[0]):
+        if step % (vt.deliver_interval[v] * md) != 0:
+            continue
+        stdp_dopamine_synapse.trigger_all(
+            vt.syn_rows[vt.syn_ptr[v]:vt.syn_ptr[v + 1]], t_trig, tics, ms_per_tic, dopa.tgt,
+            dopa.delay, dopa.synapse_id, dopa.common, dopa.weight, dopa.c, dopa.n, dopa.Kplus,
+            dopa.t_last_update, dopa.dopa_index, vt.dopa_t, vt.dopa_m, v, vt.dopa_count[v],
+            hist.t, hist.m, hist.count, scratch.trig, scratch.trig_mult,
+        )
+        vt.dopa_t[v, 0] = t_trig
+        vt.dopa_m[v, 0] = 0.0
+        vt.dopa_count[v] = 1
+
+
+@nrt_free
+def _archive(ks: np.ndarray, ms_per_tic: float, gid: int, stamp: int, m: int, hist: Any,
+             plastic_in: Any, stdp: Any, dopa: Any) -> None:
+    """Archive a spike of a plastic target; when its history row is full, drop what no
+    incoming plastic connection can read any more."""
+    tics = ks[K_TICS_PER_STEP]
+    full = archiving.archive(hist.t, hist.k, hist.m, hist.count, hist.last_spike, hist.k_minus,
+                             hist.tau_minus, gid, stamp * tics * ms_per_tic, m)
+    if full:
+        needed = np.inf  # earliest time any incoming plastic connection may still read
+        for q in range(plastic_in.ptr[gid], plastic_in.ptr[gid + 1]):
+            j = plastic_in.row[q]
+            if plastic_in.table[q] == 0:
+                t = stdp.t_lastspike[j] - stdp.delay[j] * tics * ms_per_tic
+            else:
+                t = dopa.t_last_update[j] - dopa.delay[j] * tics * ms_per_tic
+            needed = min(needed, t)
+        archiving.prune(hist.t, hist.k, hist.m, hist.count, gid, needed)
+        if hist.count[gid] >= hist.t.shape[1]:
+            ks[K_HIST_FULL] = 1
+
+
+@nrt_free
+def _recorder_rows_needed(ks: np.ndarray, slot: int, iaf_rows: int, parrot: Any,
+                          rec_links: Any, scratch: Any) -> int:
+    """Most spike-recorder rows the neurons can write in the step reading ring ``slot``."""
+    need = iaf_rows
+    for q in range(scratch.parrot_linked.shape[0]):
+        i = scratch.parrot_linked[q]
+        gid = parrot.gid[i]
+        need += parrot.buf[slot, i] * (rec_links.ptr[gid + 1] - rec_links.ptr[gid])
+    return need
+
+
+@nrt_free
+def _advance(
     ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray, node_local: np.ndarray,
     iaf: Any, parrot: Any, pg: Any, sg: Any, dc: Any, sr: Any, mm: Any, vt: Any,
     conns: Any, stdp: Any, dopa: Any, wr: Any, hist: Any, plastic_in: Any,
-    rec_links: Any, reg: Any, ev_i: Any, ev_f: Any, n_steps: int,
-) -> None:
-    """Advance the network by up to ``n_steps`` steps from ``ks[K_STEP]``.
+    rec_links: Any, reg: Any, cols: Any, scratch: Any, end: int, one_slice: bool,
+    iaf_rows: int,
+) -> bool:
+    """The step loop from ``ks[K_STEP]`` to ``end`` (or to the end of the current slice if
+    ``one_slice``), without reference counting.
 
-    Returns early (after a whole step) when a spike history row needs to grow
-    (``ks[K_HIST_FULL]``); the caller grows it and calls again for the remaining steps.
+    Stops before a step when the spike-recorder columns might overflow (returns True: the
+    caller grows them and calls again) and after a step when a spike history row is full
+    (``ks[K_HIST_FULL]``).
     """
     md = ks[K_MIN_DELAY]
     ring = ks[K_RING]
     tics = ks[K_TICS_PER_STEP]
     step = ks[K_STEP]
-    end = step + n_steps
-    n_iaf = iaf.state.shape[0]
-    n_parrot = parrot.buf.shape[1]
-    spiked = np.empty(max(n_iaf, n_parrot, 1), dtype=np.int64)
-    spiked_mult = np.empty(max(n_parrot, 1), dtype=np.int64)
-    values = np.zeros(MM_VALUES_PER_ROW)
+    if one_slice:
+        end = min(end, (step // md + 1) * md)
     n_sr = ks[K_N_SR]
     n_mm = ks[K_N_MM]
-
-    while step < end and not ks[K_HIST_FULL]:
+    sr_capacity = cols.sr_rec.shape[0]
+    spiked, spiked_gid, spiked_mult = scratch.spiked, scratch.spiked_gid, scratch.spiked_mult
+    values = scratch.values
+    full = False
+    while step < end and not ks[K_HIST_FULL] and not full:
         if step % md == 0:
             if ks[K_PENDING]:
-                if ks[K_N_REG] > 0:  # (a call with this many arrays is not free)
+                if ks[K_N_REG] > 0:
                     deliver_register(ks, ms_per_tic, node_kind, node_local, reg, conns, stdp,
-                                     dopa, vt, hist, wr, iaf.buf, parrot.buf, ev_i, ev_f)
+                                     dopa, vt, hist, wr, iaf.buf, parrot.buf, cols)
                 ks[K_PENDING] = 0
             ks[K_MM_VISIBLE] = step
         chunk_end = min(end, (step // md + 1) * md)
         if ks[K_STIM_UNTIL] < chunk_end:
-            n_sr = stimulate(max(step, ks[K_STIM_UNTIL]), chunk_end, ring, node_kind,
-                             node_local, iaf.buf, parrot.buf, pg, sg, dc, sr, conns, ev_i, n_sr)
+            stimulate_neurons(max(step, ks[K_STIM_UNTIL]), chunk_end, ring, node_kind,
+                              node_local, iaf.buf, parrot.buf, pg, sg, dc, conns, scratch)
             ks[K_STIM_UNTIL] = chunk_end
+        slot = step % ring
         while step < chunk_end:
-            slot = step % ring
+            if n_sr + _recorder_rows_needed(ks, slot, iaf_rows, parrot, rec_links,
+                                            scratch) > sr_capacity:
+                full = True
+                break
             stamp = step + 1
-            # ---- neurons
+            # ---- neurons: iaf_psc_alpha first, then parrots
             n_spiked = iaf_psc_alpha.update(iaf.state, iaf.propagators, iaf.refractory_left,
                                             iaf.refractory_counts, iaf.buf, slot, spiked)
             for s in range(n_spiked):
-                gid = iaf.gid[spiked[s]]
-                n_sr = _emit(ks, gid, stamp, 1, reg.gid, reg.stamp, reg.mult, rec_links.ptr,
-                             rec_links.rec, sr.t_min, sr.t_max, sr.n_events, ev_i, n_sr)
-                if hist.archiving[gid]:
-                    _archive(ks, ms_per_tic, gid, stamp, 1, hist, plastic_in, stdp, dopa)
-            n_spiked = parrot_neuron.update(parrot, slot, spiked, spiked_mult)
+                spiked_gid[s] = iaf.gid[spiked[s]]
+                spiked_mult[s] = 1
+            n_spiked = parrot_neuron.update(parrot.buf, parrot.gid, slot, spiked_gid,
+                                            spiked_mult, n_spiked)
+            # ---- their spikes: slice register, spike recorders, histories of plastic targets
             for s in range(n_spiked):
-                gid = parrot.gid[spiked[s]]
+                gid = spiked_gid[s]
                 m = spiked_mult[s]
-                n_sr = _emit(ks, gid, stamp, m, reg.gid, reg.stamp, reg.mult, rec_links.ptr,
-                             rec_links.rec, sr.t_min, sr.t_max, sr.n_events, ev_i, n_sr)
+                r = ks[K_N_REG]
+                reg.gid[r] = gid
+                reg.stamp[r] = stamp
+                reg.mult[r] = m
+                ks[K_N_REG] = r + 1
+                for q in range(rec_links.ptr[gid], rec_links.ptr[gid + 1]):
+                    rec = rec_links.rec[q]
+                    if sr.t_min[rec] < stamp <= sr.t_max[rec]:
+                        for _ in range(m):
+                            cols.sr_rec[n_sr] = rec
+                            cols.sr_sender[n_sr] = gid
+                            cols.sr_stamp[n_sr] = stamp
+                            n_sr += 1
+                        sr.n_events[rec] += m
                 if hist.archiving[gid]:
                     _archive(ks, ms_per_tic, gid, stamp, m, hist, plastic_in, stdp, dopa)
             # ---- volume transmitters: dopamine arriving in this step
@@ -570,7 +650,8 @@ def run(
                     vt.dopa_m[v, c] = float(arrived)
                     vt.dopa_count[v] = c + 1
                     vt.buf[slot, v] = 0
-            # ---- multimeters: state at the end of this step, stamp step+1
+            # ---- multimeters: state at the end of this step, stamp step+1 (the caller made
+            # room for every sample of the run)
             for g in range(mm.interval.shape[0]):
                 if stamp < mm.offset[g] or (stamp - mm.offset[g]) % mm.interval[g] != 0:
                     continue
@@ -589,17 +670,91 @@ def run(
                         values[2] = 0.0
                     else:
                         continue
-                    n_mm = record_sample(ev_i, ev_f, n_mm, g, t, stamp, values)
+                    cols.mm_rec[n_mm] = g
+                    cols.mm_sender[n_mm] = t
+                    cols.mm_stamp[n_mm] = stamp
+                    for c in range(MM_VALUES_PER_ROW):
+                        cols.mm_vals[n_mm * MM_VALUES_PER_ROW + c] = values[c]
+                    n_mm += 1
             step += 1
+            slot += 1
+            if slot == ring:
+                slot = 0
             if step % md == 0:
                 ks[K_PENDING] = 1
                 if vt.gid.shape[0] > 0:
-                    trigger_volume_transmitters(ks, ms_per_tic, step, dopa, vt, hist)
+                    trigger_volume_transmitters(ks, ms_per_tic, step, dopa, vt, hist, scratch)
             if ks[K_HIST_FULL]:
                 break
-
     ks[K_STEP] = step
     ks[K_N_SR] = n_sr
     ks[K_N_MM] = n_mm
+    return full
+
+
+@njit(cache=True)
+def _sample_rows_bound(mm: Any, n_steps: int) -> int:
+    """Most multimeter rows ``n_steps`` steps can write."""
+    bound = 0
+    for g in range(mm.interval.shape[0]):
+        bound += (mm.tgt_ptr[g + 1] - mm.tgt_ptr[g]) * (n_steps // mm.interval[g] + 1)
+    return bound
+
+
+@njit(cache=True)
+def run(
+    ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray, node_local: np.ndarray,
+    iaf: Any, parrot: Any, pg: Any, sg: Any, dc: Any, sr: Any, mm: Any, vt: Any,
+    conns: Any, stdp: Any, dopa: Any, wr: Any, hist: Any, plastic_in: Any,
+    rec_links: Any, reg: Any, ev_i: Any, ev_f: Any, n_steps: int,
+) -> None:
+    """Advance the network by up to ``n_steps`` steps from ``ks[K_STEP]``.
+
+    Makes room in the event buffers and hands the step loop to :func:`_advance` (compiled
+    without reference counting). Work that grows buffers per slice (weight-recorder rows,
+    stimulators feeding spike recorders) is done here between slices. Returns early (after
+    a whole step) when a spike history row needs to grow (``ks[K_HIST_FULL]``); the caller
+    grows it and calls again for the remaining steps.
+    """
+    md = ks[K_MIN_DELAY]
+    end = ks[K_STEP] + n_steps
+    n_iaf = iaf.state.shape[0]
+    n_parrot = parrot.buf.shape[1]
+    iaf_rows = 0  # spike-recorder rows the iaf neurons can write per step
+    for i in range(n_iaf):
+        iaf_rows += rec_links.ptr[iaf.gid[i] + 1] - rec_links.ptr[iaf.gid[i]]
+    n_linked = 0
+    parrot_linked = np.empty(n_parrot, np.int64)
+    for i in range(n_parrot):
+        if rec_links.ptr[parrot.gid[i] + 1] > rec_links.ptr[parrot.gid[i]]:
+            parrot_linked[n_linked] = i
+            n_linked += 1
+    spikes_max = max(n_iaf + n_parrot, 1)
+    scratch = Scratch(np.empty(max(n_iaf, 1), np.int64), np.empty(spikes_max, np.int64),
+                      np.empty(spikes_max, np.int64), np.empty(md, np.int64),
+                      np.empty(md, np.int64), np.empty((5, hist.t.shape[1] + 1)),
+                      np.empty(hist.t.shape[1] + 1, np.int64), np.zeros(MM_VALUES_PER_ROW),
+                      parrot_linked[:n_linked])
+    reserve_sample_rows(ev_i, ev_f, ks[K_N_MM] + _sample_rows_bound(mm, n_steps))
+    any_wr = wr.t_min.shape[0] > 0
+    to_recorders = devices_feed_recorders(node_kind, pg, sg, conns)
+    one_slice = any_wr or to_recorders
+    while ks[K_STEP] < end and not ks[K_HIST_FULL]:
+        step = ks[K_STEP]
+        if one_slice:
+            chunk_end = min(end, (step // md + 1) * md)
+            if any_wr and step % md == 0 and ks[K_PENDING]:
+                reserve_weight_rows(ev_i, ev_f, ks[K_N_WR] + weight_rows_bound(
+                    ks, reg, conns, stdp, dopa))
+            if to_recorders and ks[K_STIM_UNTIL] < chunk_end:
+                ks[K_N_SR] = stimulate_recorders(max(step, ks[K_STIM_UNTIL]), chunk_end,
+                                                 node_kind, node_local, pg, sg, sr, conns,
+                                                 ev_i, ks[K_N_SR], scratch)
+        cols = event_columns(ev_i, ev_f)
+        full = _advance(ks, ms_per_tic, node_kind, node_local, iaf, parrot, pg, sg, dc, sr,
+                        mm, vt, conns, stdp, dopa, wr, hist, plastic_in, rec_links, reg, cols,
+                        scratch, end, one_slice, iaf_rows)
+        if full:
+            reserve_spike_rows(ev_i, 2 * cols.sr_rec.shape[0])
     ks[K_SR_CAPACITY] = ev_i[EV_SR_REC].shape[0]
     ks[K_MM_CAPACITY] = ev_i[EV_MM_REC].shape[0]

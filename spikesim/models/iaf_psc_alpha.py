@@ -19,10 +19,10 @@ import math
 from typing import Any, ClassVar
 
 import numpy as np
-from numba import njit
 
 from spikesim.errors import BadProperty
 from spikesim.kernel import kinds
+from spikesim.kernel.jit import nrt_free
 from spikesim.models.base import NodeKind
 from spikesim.params import Param, param
 
@@ -180,7 +180,7 @@ P30, EXPM1_TAU_M, EPSC_EX, EPSC_IN = range(10, 14)
 BUF_EX, BUF_IN, BUF_CUR = range(3)
 
 
-@njit(cache=True)
+@nrt_free
 def update(
     s: np.ndarray, p: np.ndarray, refractory_left: np.ndarray, refractory_counts: np.ndarray,
     buf: np.ndarray, slot: int, spiked: np.ndarray,
@@ -226,7 +226,7 @@ def update(
     return n_spiked
 
 
-@njit(cache=True)
+@nrt_free
 def sample(s: np.ndarray, i: int, out: np.ndarray) -> None:
     """Write V_m, I_syn_ex, I_syn_in of neuron ``i`` into ``out[0:3]``."""
     out[0] = s[i, Y3] + s[i, E_L]

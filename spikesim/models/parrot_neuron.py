@@ -12,9 +12,9 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 import numpy as np
-from numba import njit
 
 from spikesim.kernel import kinds
+from spikesim.kernel.jit import nrt_free
 from spikesim.models.base import NodeKind
 from spikesim.params import Param, param
 
@@ -34,15 +34,17 @@ class ParrotNeuron(NodeKind):
         return {}
 
 
-@njit(cache=True, inline="always")
-def update(a: Any, slot: int, spiked: np.ndarray, multiplicity: np.ndarray) -> int:
-    """Emit the spikes that arrive in ring-buffer ``slot``; return how many parrots fired."""
-    n_spiked = 0
-    for i in range(a.buf.shape[1]):
-        m = a.buf[slot, i]
+@nrt_free
+def update(buf: np.ndarray, gid: np.ndarray, slot: int, out_gid: np.ndarray,
+           out_mult: np.ndarray, n_out: int) -> int:
+    """Emit the spikes that arrive in slot ``slot`` of the ring buffer ``buf`` (ring, n):
+    append node id and multiplicity of every parrot that fires to ``out_gid``/``out_mult``
+    from index ``n_out`` on; return the new count."""
+    for i in range(buf.shape[1]):
+        m = buf[slot, i]
         if m > 0:
-            spiked[n_spiked] = i
-            multiplicity[n_spiked] = m
-            n_spiked += 1
-            a.buf[slot, i] = 0
-    return n_spiked
+            out_gid[n_out] = gid[i]
+            out_mult[n_out] = m
+            n_out += 1
+            buf[slot, i] = 0
+    return n_out

@@ -1,0 +1,16 @@
+"""The decorator of the engine's hot kernels.
+
+Numba counts references to every array held in a variable: each array argument or tuple
+field a compiled function touches costs an atomic increment and decrement per call (about
+14 000 of them per 50 ms control step of the W1 closed loop before this decorator existed).
+Kernels that only index arrays they are given (no allocation, no typed lists) are compiled
+without reference counting; they may call each other freely. Code that allocates or grows
+event buffers stays in ordinary ``@njit`` functions.
+"""
+
+from __future__ import annotations
+
+from numba import njit
+
+#: ``@nrt_free`` compiles a kernel without reference counting (cached on disk)
+nrt_free = njit(cache=True, _nrt=False)
