@@ -10,6 +10,7 @@ import numpy as np
 from spikesim.api import random as sprandom
 from spikesim.api.state import kernel
 from spikesim.errors import BadParameter, KernelException, UnknownParameter, did_you_mean
+from spikesim.kernel.engine import NodeGroup
 
 _COMMON_KEYS = ("global_id", "model", "element_type", "local", "thread", "vp", "frozen")
 
@@ -46,11 +47,12 @@ def Create(
 class NodeCollection:
     """An ordered set of node ids with PyNEST's indexing, ``get`` and ``set``."""
 
-    __slots__ = ("_gids",)
+    __slots__ = ("_gids", "_layout")
 
     def __init__(self, gids: Sequence[int] | np.ndarray | None = None) -> None:
         arr = np.asarray([] if gids is None else gids, dtype=np.int64).ravel()
         object.__setattr__(self, "_gids", arr)
+        object.__setattr__(self, "_layout", None)
 
     def __copy__(self) -> NodeCollection:
         return self
@@ -146,31 +148,25 @@ class NodeCollection:
     def _scalar_or_tuple(self, values: list[Any]) -> Any:
         return values[0] if len(values) == 1 else tuple(values)
 
+    def _groups(self) -> list[NodeGroup]:
+        """The nodes split by kind (``kernel.node_groups``), cached until the kernel's node
+        ids change meaning (reset, load)."""
+        layout = self._layout
+        token = kernel.layout_token
+        if layout is None or layout[0] is not token:
+            layout = (token, kernel.node_groups(self._gids))
+            object.__setattr__(self, "_layout", layout)
+        return layout[1]
+
     def _values(self, key: str) -> list[Any]:
         """Per-node values of ``key``."""
-        kind_arr, local = kernel.locate(self._gids)
+        groups = self._groups()
+        if len(groups) == 1:
+            return _kind_values(groups[0], key)
         out: list[Any] = [None] * len(self)
-        for kind in np.unique(kind_arr):
-            sel = np.flatnonzero(kind_arr == kind)
-            impl = kernel.kinds[int(kind)]
-            idx = local[sel]
-            if key in impl.params:
-                vals = impl.read(idx, key)
-                if key == "n_events":
-                    vals = [kernel.n_events(int(kind), int(i)) for i in idx]
-            elif key in _COMMON_KEYS:
-                vals = [self._common(impl, int(i), key) for i in idx]
-            elif key == "events" and hasattr(impl, "kernel"):
-                vals = [kernel.recorder_events(int(kind), int(i)) for i in idx]
-            elif key == "recordables":
-                vals = [list(impl.recordables)] * len(idx)
-            else:
-                choices = [*impl.keys(), *_COMMON_KEYS, "recordables"]
-                raise UnknownParameter(
-                    f"{impl.nest_name} has no property '{key}'.{did_you_mean(key, choices)}"
-                )
-            for j, v in zip(sel, vals, strict=True):
-                out[j] = _plain(v)
+        for group in groups:
+            for j, v in zip(group.sel.tolist(), _kind_values(group, key), strict=True):
+                out[j] = v
         return out
 
     @staticmethod
@@ -190,10 +186,9 @@ class NodeCollection:
         if not len(self):
             raise KernelException("get() on an empty NodeCollection")
         if not keys:
-            kind_arr, _ = kernel.locate(self._gids)
             names: list[str] = []
-            for kind in np.unique(kind_arr):
-                impl = kernel.kinds[int(kind)]
+            for group in self._groups():
+                impl = kernel.kinds[group.kind]
                 names += [k for k in [*impl.keys(), *_COMMON_KEYS, "recordables"]
                           if k not in names and (k != "recordables" or impl.recordables)]
             return {k: self._scalar_or_tuple(self._values(k)) for k in sorted(names)}
@@ -228,7 +223,7 @@ class NodeCollection:
             updates = {**(params or {}), **kwargs}
         updates = {k: sprandom.evaluate(v, kernel.construction_generator, len(self))
                    for k, v in updates.items()}
-        kernel.set_nodes(self._gids, updates)
+        kernel.set_nodes(self._gids, updates, self._groups())
 
     def __getattr__(self, name: str) -> Any:
         if name.startswith("_"):
@@ -239,6 +234,30 @@ class NodeCollection:
         if name.startswith("_"):
             raise AttributeError(f"cannot set private attribute {name}")
         self.set({name: value})
+
+
+def _kind_values(group: NodeGroup, key: str) -> list[Any]:
+    """Values of ``key`` of the nodes of one group, as plain Python objects."""
+    impl = kernel.kinds[group.kind]
+    idx = group.idx
+    if key in impl.params:
+        if key == "n_events":
+            return kernel.n_events(group.kind, idx)
+        vals = impl.read(idx, key)
+        if isinstance(vals, np.ndarray) and vals.ndim == 1 and vals.dtype != object:
+            return vals.tolist()  # the same as _plain on every element
+    elif key in _COMMON_KEYS:
+        vals = [NodeCollection._common(impl, int(i), key) for i in idx]
+    elif key == "events" and hasattr(impl, "kernel"):
+        vals = [kernel.recorder_events(group.kind, int(i)) for i in idx]
+    elif key == "recordables":
+        vals = [list(impl.recordables)] * len(idx)
+    else:
+        choices = [*impl.keys(), *_COMMON_KEYS, "recordables"]
+        raise UnknownParameter(
+            f"{impl.nest_name} has no property '{key}'.{did_you_mean(key, choices)}"
+        )
+    return [_plain(v) for v in vals]
 
 
 def _plain(v: Any) -> Any:

@@ -11,7 +11,7 @@ import copy
 import math
 import os
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -33,6 +33,7 @@ from spikesim.kernel import archiving, kinds, scheduler
 from spikesim.kernel.connections import ConnectionTable
 from spikesim.kernel.rng import connection_keys, construction_rng
 from spikesim.kernel.timeconv import STEPS_INF, TimeGrid
+from spikesim.models import iaf_psc_alpha
 from spikesim.models.base import NodeKind
 from spikesim.models.dc_generator import DcGenerator
 from spikesim.models.iaf_psc_alpha import IafPscAlpha
@@ -88,6 +89,14 @@ class SynapseModel:
     common: dict[str, Any] = field(default_factory=dict)
     synapse_id: int = 0
     builtin: bool = True
+
+
+class NodeGroup(NamedTuple):
+    """The nodes of one kind within a list of node ids."""
+
+    kind: int
+    sel: np.ndarray  #: their positions in the list
+    idx: np.ndarray  #: their local indices within the kind
 
 
 def _builtin_node_models() -> dict[str, NodeModel]:
@@ -159,6 +168,9 @@ class Kernel:
         self.data_path = ""
         self.data_prefix = ""
         self.local_spike_counter = 0
+        # a new token whenever node ids may name other nodes (reset, load): callers that
+        # cache ``node_groups`` results compare it
+        self._layout_token = object()
 
     def _register_synapse(self, name: str, implementation: str, params: dict[str, Param],
                           common: dict[str, Any] | None = None, builtin: bool = True) -> None:
@@ -345,6 +357,29 @@ class Kernel:
             )
         return self.node_kind[gids], self.node_local[gids]
 
+    @property
+    def layout_token(self) -> object:
+        """Unchanged as long as every existing node id keeps its kind and local index."""
+        return self._layout_token
+
+    def node_groups(self, gids: np.ndarray) -> list[NodeGroup]:
+        """Split node ids by kind, in ascending kind order; the index arrays are read-only.
+
+        Raises ``BadParameter`` for an id that does not exist.
+        """
+        kind_arr, local = self.locate(gids)
+        if len(kind_arr) and kind_arr.min() == kind_arr.max():
+            groups = [NodeGroup(int(kind_arr[0]), np.arange(len(kind_arr)), local)]
+        else:
+            groups = []
+            for kind in np.unique(kind_arr).tolist():
+                sel = np.flatnonzero(kind_arr == kind)
+                groups.append(NodeGroup(kind, sel, local[sel]))
+        for g in groups:
+            g.sel.setflags(write=False)
+            g.idx.setflags(write=False)
+        return groups
+
     def kinds_of(self, gids: np.ndarray) -> np.ndarray:
         """Kinds of node ids (checked to exist)."""
         gids = np.asarray(gids, dtype=np.int64)
@@ -362,15 +397,18 @@ class Kernel:
         kind, local = self.node_kind[gid], self.node_local[gid]
         return self.kinds[int(kind)].model_names[int(local)]
 
-    def set_nodes(self, gids: np.ndarray, updates: dict[str, Any]) -> None:
-        """Transactional set of node parameters: every kind's values are checked first."""
-        kind_arr, local = self.locate(gids)
+    def set_nodes(self, gids: np.ndarray, updates: dict[str, Any],
+                  groups: list[NodeGroup] | None = None) -> None:
+        """Transactional set of node parameters: every kind's values are checked first.
+
+        ``groups`` is ``node_groups(gids)`` where the caller has it already.
+        """
+        if groups is None:
+            groups = self.node_groups(gids)
         n = len(gids)
         plans = []
-        for kind in np.unique(kind_arr):
-            sel = np.flatnonzero(kind_arr == kind)
-            impl = self.kinds[int(kind)]
-            idx = local[sel]
+        for kind, sel, idx in groups:
+            impl = self.kinds[kind]
             model = impl.model_names[int(idx[0])]
             sub = {k: _select(v, sel, n) for k, v in updates.items()}
             plans.append((impl, idx, sub, model))
@@ -802,10 +840,11 @@ class Kernel:
         lam = d["lam"]
         streams = self.pg_streams
         n_old = min(len(self.pg_lam_used), len(lam))
-        changed = np.flatnonzero(self.pg_lam_used[:n_old] != lam[:n_old])
-        if len(changed):
+        changed = np.zeros(len(lam), bool)
+        np.not_equal(self.pg_lam_used[:n_old], lam[:n_old], out=changed[:n_old])
+        if changed.any():
             # a new rate invalidates the drawn gaps of that generator's targets
-            streams["next_step"][np.isin(streams["owner"], changed)] = -1
+            streams["next_step"][changed[streams["owner"]]] = -1
         self.pg_lam_used = lam.copy()
         return scheduler.PoissonArrays(pgk.gids, lam, d["exp_neg_lam"], d["t_min"], d["t_max"],
                                        streams["owner"], streams["rows"], streams["keys"],
@@ -930,16 +969,21 @@ class Kernel:
 
     def _check_finite(self) -> None:
         iaf = self.kinds[kinds.IAF_PSC_ALPHA]
-        if iaf.n:
-            c = iaf.cols
-            bad = ~(np.isfinite(c["y3"]) & np.isfinite(c["i_ex"]) & np.isfinite(c["i_in"]))
-            if np.any(bad):
-                ids = iaf.gids[bad][:10].tolist()
-                raise NumericalInstability(
-                    f"iaf_psc_alpha: non-finite state after the run at t = "
-                    f"{self.biological_time} ms in node(s) {ids}; check the parameters and "
-                    "input of these neurons."
-                )
+        if not iaf.n:
+            return
+        # one check of the packed columns y3, i_ex, di_ex, i_in first; only if it fails are
+        # the three state columns checked one by one
+        if np.isfinite(iaf.packed[:, iaf_psc_alpha.Y3:iaf_psc_alpha.I_IN + 1]).all():
+            return
+        c = iaf.cols
+        bad = ~(np.isfinite(c["y3"]) & np.isfinite(c["i_ex"]) & np.isfinite(c["i_in"]))
+        if np.any(bad):
+            ids = iaf.gids[bad][:10].tolist()
+            raise NumericalInstability(
+                f"iaf_psc_alpha: non-finite state after the run at t = "
+                f"{self.biological_time} ms in node(s) {ids}; check the parameters and "
+                "input of these neurons."
+            )
 
     # ================================================================ recorder data
     def _event_views(self) -> tuple[list[np.ndarray], list[np.ndarray]]:
@@ -1009,14 +1053,16 @@ class Kernel:
             out[name] = col
         return out
 
-    def n_events(self, kind: int, i: int) -> int:
-        """Number of events recorder ``i`` holds."""
+    def n_events(self, kind: int, idx: np.ndarray) -> list[int]:
+        """Number of events each recorder of ``idx`` (local indices of ``kind``) holds."""
         if kind == kinds.SPIKE_RECORDER:
-            return int(self.kinds[kind].cols["n_events"][i])
+            return self.kinds[kind].cols["n_events"][idx].tolist()
         if kind == kinds.WEIGHT_RECORDER:
-            return int(np.count_nonzero(self._weight_rows()[0][0] == i))
+            recs = self._weight_rows()[0][0]
+            return [int(np.count_nonzero(recs == i)) for i in idx]
         recs, _, stamps, _ = self._sample_rows()
-        return int(np.count_nonzero((recs == i) & (stamps <= self.ks[scheduler.K_MM_VISIBLE])))
+        visible = stamps <= self.ks[scheduler.K_MM_VISIBLE]
+        return [int(np.count_nonzero((recs == i) & visible)) for i in idx]
 
     def _times(self, stamps: np.ndarray, in_steps: bool) -> np.ndarray:
         if in_steps:
@@ -1025,17 +1071,22 @@ class Kernel:
 
     def clear_events(self, kind: int, idx: np.ndarray) -> None:
         """Drop the recorded events of recorders ``idx`` (``n_events = 0``)."""
+        cleared = np.zeros(self.kinds[kind].n, bool)
+        cleared[idx] = True
         if kind == kinds.SPIKE_RECORDER:
-            recs, senders, stamps = self._spike_rows()
-            keep = ~np.isin(recs, idx)
-            m = int(keep.sum())
-            for col in (recs, senders, stamps):
-                col[:m] = col[keep]
-            self.ks[scheduler.K_N_SR] = m
+            if cleared.all():  # every row goes
+                self.ks[scheduler.K_N_SR] = 0
+            else:
+                recs, senders, stamps = self._spike_rows()
+                keep = ~cleared[recs]
+                m = int(keep.sum())
+                for col in (recs, senders, stamps):
+                    col[:m] = col[keep]
+                self.ks[scheduler.K_N_SR] = m
             self.kinds[kind].cols["n_events"][idx] = 0
         elif kind == kinds.WEIGHT_RECORDER:
             cols, weights = self._weight_rows()
-            keep = ~np.isin(cols[0], idx)
+            keep = ~cleared[cols[0]]
             m = int(keep.sum())
             for col in (*cols, weights):
                 col[:m] = col[keep]
@@ -1043,7 +1094,7 @@ class Kernel:
         else:
             recs, senders, stamps, vals = self._sample_rows()
             visible = stamps <= self.ks[scheduler.K_MM_VISIBLE]
-            keep = ~(np.isin(recs, idx) & visible)
+            keep = ~(cleared[recs] & visible)
             m = int(keep.sum())
             for col in (recs, senders, stamps):
                 col[:m] = col[keep]

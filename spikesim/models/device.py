@@ -18,7 +18,13 @@ WINDOW_PARAMS: dict[str, Param] = {
 
 
 def check_window(kind: Any, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
-    """Raise unless ``start <= stop`` and both lie on the time grid (checked in prepare)."""
+    """Raise unless ``start <= stop`` and both lie on the time grid (checked in prepare).
+
+    Stored windows always passed this check, so a set of neither ``start`` nor ``stop``
+    needs none.
+    """
+    if "start" not in new and "stop" not in new:
+        return
     start = np.broadcast_to(kind.current(idx, "start", new), idx.shape)
     stop = np.broadcast_to(kind.current(idx, "stop", new), idx.shape)
     bad = ~(start <= stop)

@@ -29,9 +29,10 @@ RECORDER_PARAMS: dict[str, Param] = {
 
 
 def check_recorder(kind: NodeKind, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
-    """Rules shared by recorders: window, backend name, n_events only settable to 0."""
+    """Rules shared by recorders: window, backend name, n_events only settable to 0 (stored
+    values always passed them, so only keys being set are checked)."""
     check_window(kind, idx, new, model)
-    for backend in np.atleast_1d(kind.current(idx, "record_to", new)):
+    for backend in new.get("record_to", ()):
         if backend not in ("memory", "ascii"):
             raise BadProperty(
                 f"{model}: record_to must be 'memory' or 'ascii', got {str(backend)!r}."
