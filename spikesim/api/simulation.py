@@ -36,13 +36,15 @@ def Prepare() -> None:
 
 def Run(t: float) -> None:
     """Advance the prepared network by ``t`` ms."""
+    if not kernel.print_time:
+        kernel.run(t)
+        return
     start = time.perf_counter()
     t0 = kernel.biological_time
     kernel.run(t)
-    if kernel.print_time:
-        wall = time.perf_counter() - start
-        print(f"[spikesim] simulated {t0:.1f} → {kernel.biological_time:.1f} ms "
-              f"in {wall:.3f} s", file=sys.stderr)
+    wall = time.perf_counter() - start
+    print(f"[spikesim] simulated {t0:.1f} → {kernel.biological_time:.1f} ms "
+          f"in {wall:.3f} s", file=sys.stderr)
 
 
 def Cleanup() -> None:

@@ -600,7 +600,7 @@ class Kernel:
                     f"{name} connections have no settable property '{key}'.{hint} "
                     f"Settable: {', '.join(settable)}."
                 )
-            if not np.all(np.isfinite(arr)):
+            if not np.isfinite(arr).all():
                 raise BadProperty(f"{name}: {key} must be finite, got {arr[~np.isfinite(arr)][0]}.")
             if implementation == "stdp" and key in ("weight", "Wmax"):
                 other = "Wmax" if key == "weight" else "weight"
@@ -786,11 +786,16 @@ class Kernel:
         }
 
     def _derived(self, kind: int) -> dict[str, np.ndarray]:
+        """Derived constants of a kind: made anew if dirty, refreshed in place if stale."""
         impl = self.kinds[kind]
-        if impl.dirty or kind not in self._derived_cache:
-            self._derived_cache[kind] = impl.derive(self.grid.resolution, self.grid)
+        cache = self._derived_cache
+        if impl.dirty or kind not in cache:
+            cache[kind] = impl.derive(self.grid.resolution, self.grid)
             impl.dirty = False
-        return self._derived_cache[kind]
+        elif impl.stale:
+            impl.refresh(self.grid.resolution, cache[kind])
+        impl.stale = False
+        return cache[kind]
 
     _derived_cache: dict[int, dict[str, np.ndarray]]
     _arg_parts: dict[Any, Any]
@@ -802,7 +807,7 @@ class Kernel:
         if full:
             self._derived_cache = {}
             self._arg_parts = {}
-        dirty = {kind for kind, impl in self.kinds.items() if impl.dirty or full}
+        dirty = {kind for kind, impl in self.kinds.items() if impl.dirty or impl.stale or full}
         parts = self._arg_parts
         for kind, build in ((kinds.IAF_PSC_ALPHA, self._iaf_args),
                             (kinds.PARROT_NEURON, self._parrot_args),
@@ -837,18 +842,22 @@ class Kernel:
     def _poisson_args(self) -> scheduler.PoissonArrays:
         pgk = self.kinds[kinds.POISSON_GENERATOR]
         d = self._derived(kinds.POISSON_GENERATOR)
-        lam = d["lam"]
+        self._new_rates_restart_streams(d["lam"])
         streams = self.pg_streams
+        return scheduler.PoissonArrays(pgk.gids, d["lam"], d["exp_neg_lam"], d["t_min"],
+                                       d["t_max"], streams["owner"], streams["rows"],
+                                       streams["keys"], streams["counters"],
+                                       streams["next_step"])
+
+    def _new_rates_restart_streams(self, lam: np.ndarray) -> None:
+        """A new rate invalidates the drawn gaps of that generator's targets."""
         n_old = min(len(self.pg_lam_used), len(lam))
         changed = np.zeros(len(lam), bool)
         np.not_equal(self.pg_lam_used[:n_old], lam[:n_old], out=changed[:n_old])
         if changed.any():
-            # a new rate invalidates the drawn gaps of that generator's targets
+            streams = self.pg_streams
             streams["next_step"][changed[streams["owner"]]] = -1
         self.pg_lam_used = lam.copy()
-        return scheduler.PoissonArrays(pgk.gids, lam, d["exp_neg_lam"], d["t_min"], d["t_max"],
-                                       streams["owner"], streams["rows"], streams["keys"],
-                                       streams["counters"], streams["next_step"])
 
     def _spike_generator_args(self) -> scheduler.SpikeGenArrays:
         sgk = self.kinds[kinds.SPIKE_GENERATOR]
@@ -921,6 +930,9 @@ class Kernel:
         # parameters may have changed since prepare (e.g. rates in a closed loop)
         if self.args is None or any(impl.dirty for impl in self.kinds.values()):
             self._build_args()
+        elif self.kinds[kinds.POISSON_GENERATOR].stale:
+            # only rates changed: λ is updated in the arrays the arguments already hold
+            self._new_rates_restart_streams(self._derived(kinds.POISSON_GENERATOR)["lam"])
         self.simulated = True
         end = int(self.ks[scheduler.K_STEP]) + n_steps
         while True:

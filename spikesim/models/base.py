@@ -41,10 +41,16 @@ class NodeKind:
     packed_columns: ClassVar[tuple[str, ...]] = ()
     #: keys whose change needs no new derived constants (e.g. ``n_events``)
     runtime_keys: ClassVar[frozenset[str]] = frozenset()
+    #: keys whose change needs only an update of the derived constants in place
+    #: (:meth:`refresh`; ``Kernel.run`` does it for poisson_generator); a change of any other
+    #: key makes the kind ``dirty``
+    refresh_keys: ClassVar[frozenset[str]] = frozenset()
 
     #: the owning kernel and its time grid (set by the kernel)
     kernel: Any = None
     grid: Any = None
+    #: only ``refresh_keys`` changed since the derived constants were made or refreshed
+    stale: bool = False
 
     def __init__(self) -> None:
         self.n = 0
@@ -63,6 +69,7 @@ class NodeKind:
             self.cols[name] = np.zeros(0, dtype=dtype)
         self.packed = np.zeros((0, len(self.packed_columns)))
         self._repack()
+        #: the derived constants must be made anew (:meth:`derive`)
         self.dirty = True
 
     def _repack(self) -> None:
@@ -128,14 +135,15 @@ class NodeKind:
             arr = np.asarray(value)
             if arr.dtype.kind in "fiub" and p.kind == "float":
                 arr = arr.astype(np.float64)
-                if np.isnan(arr).any():
-                    raise BadProperty(f"{model}: {key} must be a number, got nan.")
-                if p.gt is not None and not np.all(arr > p.gt):
-                    bad = arr[~(arr > p.gt)][0]
-                    p.convert(model, key, float(bad))
-                if p.ge is not None and not np.all(arr >= p.ge):
-                    bad = arr[~(arr >= p.ge)][0]
-                    p.convert(model, key, float(bad))
+                if not _numbers_in_bounds(arr, p):
+                    if np.isnan(arr).any():
+                        raise BadProperty(f"{model}: {key} must be a number, got nan.")
+                    if p.gt is not None and not np.all(arr > p.gt):
+                        bad = arr[~(arr > p.gt)][0]
+                        p.convert(model, key, float(bad))
+                    if p.ge is not None and not np.all(arr >= p.ge):
+                        bad = arr[~(arr >= p.ge)][0]
+                        p.convert(model, key, float(bad))
                 return arr
             return np.array([p.convert(model, key, v) for v in value], dtype=_DTYPES[p.kind])
         return np.full(n, p.convert(model, key, value), dtype=_DTYPES[p.kind])
@@ -194,8 +202,16 @@ class NodeKind:
     def commit(self, idx: np.ndarray, new: dict[str, Any], creating: bool = False) -> None:
         """Store values returned by :meth:`validate`."""
         self._store_values(idx, new, creating)
-        if creating or set(new) - self.runtime_keys:
+        changed = set(new) - self.runtime_keys
+        if creating or changed - self.refresh_keys:
             self.dirty = True
+        elif changed:
+            self.stale = True
+
+    def refresh(self, h: float, derived: dict[str, np.ndarray]) -> None:
+        """Update ``derived`` (made by ``derive``) in place after a change of only
+        ``refresh_keys``; kinds with such keys override it."""
+        raise NotImplementedError(f"{self.nest_name} has no refresh_keys")
 
     def _store_values(self, idx: np.ndarray, new: dict[str, Any], creating: bool) -> None:
         for key, value in new.items():
@@ -226,3 +242,13 @@ class NodeKind:
     def extra_status(self, i: int) -> dict[str, Any]:
         """Read-only entries of ``get()`` besides the parameters (per model)."""
         return {}
+
+
+def _numbers_in_bounds(arr: np.ndarray, p: Param) -> bool:
+    """True if no value is nan and all satisfy the bounds of ``p`` (one pass per bound)."""
+    if p.gt is None and p.ge is None:
+        return not np.isnan(arr).any()
+    ok = arr > p.gt if p.gt is not None else arr >= p.ge
+    if p.gt is not None and p.ge is not None:
+        ok &= arr >= p.ge
+    return bool(ok.all())  # a comparison with nan is False

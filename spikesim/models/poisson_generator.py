@@ -30,12 +30,26 @@ class PoissonGenerator(NodeKind):
         **WINDOW_PARAMS,
     }
 
+    refresh_keys = frozenset({"rate"})
+
     def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
         """Window rule (start ≤ stop)."""
         check_window(self, idx, new, model)
 
     def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
         """λ per step, exp(−λ) and the activity window in steps."""
-        lam = self.cols["rate"] * h * 1e-3
+        lam, exp_neg_lam = np.empty(self.n), np.empty(self.n)
+        self._lambda(h, lam, exp_neg_lam)
         t_min, t_max = window_steps(self, grid)
-        return {"lam": lam, "exp_neg_lam": np.exp(-lam), "t_min": t_min, "t_max": t_max}
+        return {"lam": lam, "exp_neg_lam": exp_neg_lam, "t_min": t_min, "t_max": t_max}
+
+    def refresh(self, h: float, derived: dict[str, np.ndarray]) -> None:
+        """New rates: λ and exp(−λ) are recomputed in the arrays the kernel already has."""
+        self._lambda(h, derived["lam"], derived["exp_neg_lam"])
+
+    def _lambda(self, h: float, lam: np.ndarray, exp_neg_lam: np.ndarray) -> None:
+        """Write λ = rate·h·1e-3 and exp(−λ) into ``lam`` and ``exp_neg_lam``."""
+        np.multiply(self.cols["rate"], h, out=lam)
+        np.multiply(lam, 1e-3, out=lam)
+        np.negative(lam, out=exp_neg_lam)
+        np.exp(exp_neg_lam, out=exp_neg_lam)

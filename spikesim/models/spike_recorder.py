@@ -37,7 +37,7 @@ def check_recorder(kind: NodeKind, idx: np.ndarray, new: dict[str, Any], model: 
             raise BadProperty(
                 f"{model}: record_to must be 'memory' or 'ascii', got {str(backend)!r}."
             )
-    if "n_events" in new and np.any(np.asarray(new["n_events"]) != 0):
+    if "n_events" in new and np.asarray(new["n_events"]).any():
         raise BadProperty(f"{model}: n_events can only be set to 0 (to clear the events).")
 
 

@@ -1,9 +1,9 @@
 """The cheap paths a closed-loop control step takes give what the general paths give.
 
 A control step (set rates, Simulate, read ``n_events``, clear them) goes through cached node
-groups, vectorised reads, checks of only the keys being set and a clear of every spike
-recorder at once. Each test here compares such a path with the general one or with the
-stored values it relies on.
+groups, vectorised reads and bound checks, checks of only the keys being set, λ updated in
+place when only rates changed and a clear of every spike recorder at once. Each test here
+compares such a path with the general one or with the stored values it relies on.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import pytest
 import spikesim as nest
 from spikesim.api.nodes import _plain
 from spikesim.api.state import kernel
+from spikesim.kernel import kinds
 
 BadParameter = nest.NESTErrors.BadParameter
 BadProperty = nest.NESTErrors.BadProperty
@@ -119,6 +120,70 @@ def test_recorder_set_checks_only_given_keys() -> None:
         sr.set(n_events=[0, 1], label="a")
     assert sr.get("label") == ("", "")
     sr.set(n_events=0)
+
+
+@pytest.mark.parametrize(("model", "key", "bad"), [
+    ("poisson_generator", "rate", -1.0), ("iaf_psc_alpha", "C_m", 0.0),
+    ("iaf_psc_alpha", "t_ref", -0.5), ("multimeter", "interval", -2.0),
+])
+def test_out_of_bounds_value_in_a_list_fails_as_the_scalar(model: str, key: str,
+                                                           bad: float) -> None:
+    nodes = nest.Create(model, 3)
+    before = nodes.get(key)
+    with pytest.raises(BadProperty) as scalar:
+        nodes[1].set({key: bad})
+    with pytest.raises(BadProperty) as listed:
+        nodes.set({key: [1.0, bad, 2.0]})
+    assert str(listed.value) == str(scalar.value)
+    assert nodes.get(key) == before
+
+
+@pytest.mark.parametrize(("model", "key"), [("poisson_generator", "rate"),
+                                            ("iaf_psc_alpha", "C_m"), ("iaf_psc_alpha", "I_e")])
+def test_nan_in_a_list_is_refused(model: str, key: str) -> None:
+    nodes = nest.Create(model, 2)
+    with pytest.raises(BadProperty, match=f"{model}: {key} must be a number, got nan"):
+        nodes.set({key: [-1.0, float("nan")]})
+
+
+# --------------------------------------------------------------------------- rates in place
+def _closed_loop(also: str) -> list[np.ndarray]:
+    """Spikes of a closed loop that sets new rates every step, and with ``also`` one more
+    set that makes a kind dirty (so the general path runs)."""
+    nest.ResetKernel()
+    pgs = nest.Create("poisson_generator", 4)
+    par = nest.Create("parrot_neuron", 4)
+    n = nest.Create("iaf_psc_alpha", params={"I_e": 300.0})
+    sr = nest.Create("spike_recorder")
+    nest.Connect(pgs, par, "one_to_one")
+    nest.Connect(par, n, syn_spec={"weight": 50.0})
+    nest.Connect(par + n, sr)
+    rng = np.random.default_rng(5)
+    for k in range(12):
+        pgs.set(rate=rng.uniform(0.0, 3000.0, 4).tolist() if k % 3 else [0.0, 50.0] * 2)
+        if also == "generators":
+            pgs.set(start=0.0)
+        elif also == "neuron":
+            n.set(I_e=300.0)
+        args = kernel.args
+        nest.Simulate(10.0)
+        if k:  # after the first run, a change of only rates keeps the arguments
+            assert (kernel.args is args) == (also == "")
+        pg = kernel.kinds[kinds.POISSON_GENERATOR]
+        fresh = pg.derive(kernel.grid.resolution, kernel.grid)
+        for name in ("lam", "exp_neg_lam"):
+            np.testing.assert_array_equal(getattr(kernel.args[2], name), fresh[name])
+        assert not pg.stale and not pg.dirty
+    ev = sr.get("events")
+    return [ev["senders"], ev["times"]]
+
+
+def test_rates_updated_in_place_equal_the_general_path() -> None:
+    in_place = _closed_loop("")
+    assert len(in_place[0]) > 100
+    for also in ("generators", "neuron"):
+        for a, b in zip(in_place, _closed_loop(also), strict=True):
+            np.testing.assert_array_equal(a, b)
 
 
 # --------------------------------------------------------------------------- clearing
