@@ -17,7 +17,7 @@ import pytest
 import spikesim as nest
 from spikesim.api.nodes import _plain
 from spikesim.api.state import kernel
-from spikesim.kernel import kinds
+from spikesim.kernel import kinds, scheduler
 
 BadParameter = nest.NESTErrors.BadParameter
 BadProperty = nest.NESTErrors.BadProperty
@@ -171,8 +171,9 @@ def _closed_loop(also: str) -> list[np.ndarray]:
             assert (kernel.args is args) == (also == "")
         pg = kernel.kinds[kinds.POISSON_GENERATOR]
         fresh = pg.derive(kernel.grid.resolution, kernel.grid)
+        given = next(a for a in kernel.args if isinstance(a, scheduler.PoissonArrays))
         for name in ("lam", "exp_neg_lam"):
-            np.testing.assert_array_equal(getattr(kernel.args[2], name), fresh[name])
+            np.testing.assert_array_equal(getattr(given, name), fresh[name])
         assert not pg.stale and not pg.dirty
     ev = sr.get("events")
     return [ev["senders"], ev["times"]]
