@@ -999,11 +999,13 @@ class Kernel:
 
     # ================================================================ recorder data
     def _event_views(self) -> tuple[list[np.ndarray], list[np.ndarray]]:
-        """numpy views of the event buffers, refreshed only when the kernel grew them."""
+        """numpy views of the event buffers, refreshed only when the kernel grew them (the
+        weight-recorder columns grow only when their rows outnumber the old capacity)."""
         views = self._ev_views
         if (views is None
                 or len(views[0][scheduler.EV_SR_REC]) != self.ks[scheduler.K_SR_CAPACITY]
-                or len(views[0][scheduler.EV_MM_REC]) != self.ks[scheduler.K_MM_CAPACITY]):
+                or len(views[0][scheduler.EV_MM_REC]) != self.ks[scheduler.K_MM_CAPACITY]
+                or self.ks[scheduler.K_N_WR] > len(views[0][scheduler.EV_WR_REC])):
             views = ([scheduler.event_column(self.ev_int, i)
                       for i in range(scheduler.N_EV_INT)],
                      [scheduler.event_column(self.ev_float, i)
