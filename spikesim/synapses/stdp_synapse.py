@@ -45,6 +45,17 @@ COLUMNS = {"Kplus": np.float64, "t_lastspike": np.float64, "tau_plus": np.float6
 
 
 @njit(cache=True, inline="always")
+def _power(x: float, mu: float) -> float:
+    """``x ** mu``; the common exponents 1 (additive STDP) and 0 skip ``pow`` (whose result
+    for them is exact: x and 1)."""
+    if mu == 1.0:
+        return x
+    if mu == 0.0:
+        return 1.0
+    return math.pow(x, mu)
+
+
+@njit(cache=True, inline="always")
 def send(j: int, t_spike: float, d_ms: float, post: int, weight: np.ndarray,
          kplus: np.ndarray, t_last: np.ndarray, tau_plus: np.ndarray, lam: np.ndarray,
          alpha: np.ndarray, mu_plus: np.ndarray, mu_minus: np.ndarray, wmax: np.ndarray,
@@ -57,11 +68,11 @@ def send(j: int, t_spike: float, d_ms: float, post: int, weight: np.ndarray,
     while i < hcount[post] and ht[post, i] < t_spike - d_ms + archiving.STDP_EPS:
         k_pre = kplus[j] * math.exp((t_last[j] - (ht[post, i] + d_ms)) / tau_plus[j])
         for _ in range(hm[post, i]):
-            norm = w / wm + lam[j] * math.pow(1.0 - w / wm, mu_plus[j]) * k_pre
+            norm = w / wm + lam[j] * _power(1.0 - w / wm, mu_plus[j]) * k_pre
             w = norm * wm if norm < 1.0 else wm
         i += 1
     k_post = archiving.k_minus_before(ht, hk, hcount, tau_minus, post, t_spike - d_ms)
-    norm = w / wm - alpha[j] * lam[j] * math.pow(w / wm, mu_minus[j]) * k_post
+    norm = w / wm - alpha[j] * lam[j] * _power(w / wm, mu_minus[j]) * k_post
     w = norm * wm if norm > 0.0 else 0.0
     weight[j] = w
     kplus[j] = kplus[j] * math.exp((t_last[j] - t_spike) / tau_plus[j]) + 1.0
