@@ -13,6 +13,7 @@ import os
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
+import numba
 import numpy as np
 
 from spikesim.errors import (
@@ -158,6 +159,7 @@ class Kernel:
         self.ring_len = 0
         self.ev_int, self.ev_float = scheduler.new_event_buffers()
         self._ev_views: tuple[list[np.ndarray], list[np.ndarray]] | None = None
+        self._run_entry: tuple[Any, Any] | None = None
         self.register: Any = None
         self.pg_streams: dict[str, np.ndarray] | None = None
         self.pg_lam_used = np.zeros(0)
@@ -936,7 +938,7 @@ class Kernel:
         self.simulated = True
         end = int(self.ks[scheduler.K_STEP]) + n_steps
         while True:
-            scheduler.run(
+            self._compiled_run()(
                 self.ks, self.grid.ms_per_tic, self.node_kind, self.node_local, *self.args,
                 self.ev_int, self.ev_float, end - int(self.ks[scheduler.K_STEP]),
             )
@@ -944,6 +946,25 @@ class Kernel:
                 break
             self._grow_history()
         self._check_finite()
+
+    def _compiled_run(self) -> Any:
+        """``scheduler.run`` compiled for the current argument types.
+
+        Calling the compiled entry point skips Numba's per-call type dispatch (about 25 us
+        for the ~110 arrays of the arguments, more than a whole closed-loop step of the
+        network). The entry is looked up again whenever the arguments are rebuilt, so it
+        always matches their types; if no exact overload is found the dispatcher is used.
+        """
+        cached = self._run_entry
+        if cached is not None and cached[0] is self.args:
+            return cached[1]
+        args = (self.ks, self.grid.ms_per_tic, self.node_kind, self.node_local, *self.args,
+                self.ev_int, self.ev_float, 0)
+        scheduler.run(*args)  # compiles (or loads) this signature; advances no step
+        compiled = scheduler.run.overloads.get(tuple(numba.typeof(a) for a in args))
+        entry = compiled.entry_point if compiled is not None else scheduler.run
+        self._run_entry = (self.args, entry)
+        return entry
 
     def _grow_history(self) -> None:
         """Double the per-node capacity of the spike histories and rebuild the arguments."""

@@ -13,8 +13,9 @@ Invariants (NEST 3.10, spec §1):
 * a run may stop inside a slice; the next run continues the same slice, so splitting a
   simulation into many runs is bit-identical to one run.
 
-All per-kind arrays arrive as named tuples of numpy arrays; event buffers grow inside the
-loop and are returned.
+All per-kind arrays arrive as named tuples of numpy arrays. The step loop (:func:`_advance`)
+is compiled without reference counting (see :mod:`spikesim.kernel.jit`); :func:`run` around
+it makes room in the event buffers.
 """
 
 from __future__ import annotations
@@ -98,10 +99,11 @@ WrArrays = namedtuple("WrArrays", ["of_model", "t_min", "t_max", "sender_ok", "t
 PlasticIn = namedtuple("PlasticIn", ["ptr", "table", "row"])
 RecorderLinks = namedtuple("RecorderLinks", ["ptr", "rec"])
 Register = namedtuple("Register", ["gid", "stamp", "mult"])
-# Event buffers live in two numba typed Lists (int64 columns and float64 columns), so a
-# buffer can grow inside the compiled loop without loop-carried array variables (which cost
-# reference counting in every step). Rows: spike recorder (rec, sender, stamp); multimeter
-# (rec, sender, stamp) with 3 values per row in EVF_MM_VALS.
+# Event buffers live in two numba typed Lists (int64 columns and float64 columns) that
+# ``run`` grows between pieces of the step loop; the loop writes into the columns as they
+# are (EventColumns). Rows: spike recorder (rec, sender, stamp); multimeter (rec, sender,
+# stamp) with 3 values per row in EVF_MM_VALS; weight recorder (rec, sender, target, stamp,
+# receptor, port) with the weight in EVF_WR_WEIGHT.
 EV_SR_REC = 0
 EV_SR_SENDER = 1
 EV_SR_STAMP = 2
