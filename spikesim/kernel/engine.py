@@ -952,8 +952,9 @@ class Kernel:
 
         Calling the compiled entry point skips Numba's per-call type dispatch (about 25 us
         for the ~110 arrays of the arguments, more than a whole closed-loop step of the
-        network). The entry is looked up again whenever the arguments are rebuilt, so it
-        always matches their types; if no exact overload is found the dispatcher is used.
+        network). The entry is looked up again (one ordinary dispatched call) whenever the
+        arguments are rebuilt, so it always matches their types; if no exact overload is
+        found the dispatcher is used.
         """
         cached = self._run_entry
         if cached is not None and cached[0] is self.args:
@@ -961,7 +962,11 @@ class Kernel:
         args = (self.ks, self.grid.ms_per_tic, self.node_kind, self.node_local, *self.args,
                 self.ev_int, self.ev_float, 0)
         scheduler.run(*args)  # compiles (or loads) this signature; advances no step
-        compiled = scheduler.run.overloads.get(tuple(numba.typeof(a) for a in args))
+        overloads = scheduler.run.overloads
+        if len(overloads) == 1:  # the one just used: no need to type the ~110 arrays
+            compiled = next(iter(overloads.values()))
+        else:
+            compiled = overloads.get(tuple(numba.typeof(a) for a in args))
         entry = compiled.entry_point if compiled is not None else scheduler.run
         self._run_entry = (self.args, entry)
         return entry
