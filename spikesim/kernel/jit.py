@@ -14,3 +14,6 @@ from numba import njit
 
 #: ``@nrt_free`` compiles a kernel without reference counting (cached on disk)
 nrt_free = njit(cache=True, _nrt=False)
+#: ``@nrt_free_inline``: the same, inlined into its callers (no argument copying per call);
+#: for kernels called once per slice with many arrays
+nrt_free_inline = njit(cache=True, _nrt=False, inline="always")

@@ -27,7 +27,7 @@ import numpy as np
 from numba import njit
 
 from spikesim.kernel import archiving, kinds
-from spikesim.kernel.jit import nrt_free
+from spikesim.kernel.jit import nrt_free, nrt_free_inline
 from spikesim.kernel.rng import geometric_steps, poisson, poisson_nonzero
 from spikesim.models import iaf_psc_alpha, parrot_neuron
 from spikesim.models.iaf_psc_alpha import BUF_CUR, BUF_EX, BUF_IN
@@ -240,7 +240,7 @@ def _to_target(kind: int, li: int, slot: int, w: float, receptor: int, iaf_buf: 
         vt_buf[slot, li] += 1
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@nrt_free_inline
 def draw_poisson(pg: Any, q: int, g: int, lo: int, hi: int, steps: np.ndarray,
                  mults: np.ndarray) -> int:
     """Events of poisson connection ``q`` (generator ``g``) in update steps ``lo … hi-1``:
@@ -272,7 +272,7 @@ def draw_poisson(pg: Any, q: int, g: int, lo: int, hi: int, steps: np.ndarray,
     return n
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@nrt_free_inline
 def stimulate_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
                       node_local: np.ndarray, iaf_buf: np.ndarray, parrot_buf: np.ndarray,
                       pg: Any, sg: Any, dc: Any, conns: Any, scratch: Any) -> None:
@@ -424,7 +424,7 @@ def _weight_row(cols: Any, n_wr: int, wr: Any, model: int, src: int, tgt: int, s
     return n_wr
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@nrt_free_inline
 def deliver_register(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
                      node_local: np.ndarray, reg: Any, conns: Any, stdp: Any, dopa: Any,
                      vt: Any, hist: Any, wr: Any, iaf_buf: np.ndarray, parrot_buf: np.ndarray,
@@ -512,7 +512,7 @@ def weight_rows_bound(ks: np.ndarray, reg: Any, conns: Any, stdp: Any, dopa: Any
     return bound
 
 
-@njit(cache=True, _nrt=False, inline="always")
+@nrt_free_inline
 def trigger_volume_transmitters(ks: np.ndarray, ms_per_tic: float, step: int, dopa: Any,
                                 vt: Any, hist: Any, scratch: Any) -> None:
     """At the end of a full slice: every transmitter whose deliver_interval·min_delay
