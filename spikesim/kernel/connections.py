@@ -11,6 +11,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 #: column name -> dtype of the columns every table has
 BASE_COLUMNS: dict[str, Any] = {
@@ -60,20 +61,27 @@ class ConnectionTable:
         if self.sorted_for == n_nodes and not self.pending:
             return
         if self.pending:
+            parts = [self.cols, *self.pending]
             first = len(self.conn_id)
-            ids = np.arange(first, first + self.n_pending, dtype=np.int64)
-            for k in self.dtypes:
-                self.cols[k] = np.concatenate([self.cols[k], *[b[k] for b in self.pending]])
-            self.conn_id = np.concatenate([self.conn_id, ids])
+            ids = [self.conn_id, np.arange(first, first + self.n_pending, dtype=np.int64)]
+            keys = np.concatenate([part["source"] for part in parts])
+            if len(keys) > 1 and np.any(keys[1:] < keys[:-1]):
+                # the merged rows go straight to their sorted places, part by part
+                ranks = stable_ranks(keys, n_nodes + 1)
+                bounds = np.cumsum([0, *(len(part["source"]) for part in parts)])
+                self.cols = {k: _scatter([part[k] for part in parts], ranks, bounds)
+                             for k in self.dtypes}
+                self.row_of = np.empty(len(keys), np.int64)
+                _scatter_into(ranks, np.concatenate(ids), self.row_of)
+                self.conn_id = _scatter(ids, ranks, bounds[[0, 1, -1]])
+            else:
+                self.cols = {k: np.concatenate([part[k] for part in parts])
+                             for k in self.dtypes}
+                self.conn_id = np.concatenate(ids)
+                self.row_of = np.empty(len(keys), np.int64)
+                self.row_of[self.conn_id] = np.arange(len(keys))
             self.pending = []
             self.n_pending = 0
-            order = np.argsort(self.cols["source"], kind="stable")
-            if not np.array_equal(order, np.arange(len(order))):
-                for k in self.dtypes:
-                    self.cols[k] = np.ascontiguousarray(self.cols[k][order])
-                self.conn_id = self.conn_id[order]
-            self.row_of = np.empty(len(self.conn_id), np.int64)
-            self.row_of[self.conn_id] = np.arange(len(self.conn_id))
         counts = np.bincount(self.cols["source"], minlength=n_nodes + 1)[: n_nodes + 1]
         self.ptr = np.zeros(n_nodes + 2, np.int64)
         np.cumsum(counts, out=self.ptr[1:])
@@ -82,3 +90,38 @@ class ConnectionTable:
     def rows(self, ids: np.ndarray) -> np.ndarray:
         """Rows of connection ids (the table must be finalized)."""
         return self.row_of[ids]
+
+
+
+@njit(cache=True)
+def stable_ranks(keys: np.ndarray, n_keys: int) -> np.ndarray:
+    """Position of every row in the stable sort of ``keys`` (integers in 0..n_keys-1), by
+    counting sort in O(n): ``ranks[np.argsort(keys, kind="stable")] == arange(n)``."""
+    start = np.zeros(n_keys + 1, np.int64)
+    for i in range(keys.shape[0]):
+        start[keys[i] + 1] += 1
+    for k in range(n_keys):
+        start[k + 1] += start[k]
+    ranks = np.empty(keys.shape[0], np.int64)
+    for i in range(keys.shape[0]):
+        k = keys[i]
+        ranks[i] = start[k]
+        start[k] += 1
+    return ranks
+
+
+@njit(cache=True)
+def _scatter_into(values: np.ndarray, positions: np.ndarray, out: np.ndarray) -> None:
+    """``out[positions[i]] = values[i]`` for every i."""
+    for i in range(values.shape[0]):
+        out[positions[i]] = values[i]
+
+
+def _scatter(parts: list[np.ndarray], ranks: np.ndarray, bounds: np.ndarray) -> np.ndarray:
+    """The rows of ``parts`` (rows ``bounds[i]:bounds[i+1]`` of the merge) moved to their
+    ``ranks``: reads in row order and writes to one moving front per key, far kinder to the
+    caches than gathering by a sort order."""
+    out = np.empty(bounds[-1], parts[0].dtype)
+    for i, part in enumerate(parts):
+        _scatter_into(part, ranks[bounds[i]:bounds[i + 1]], out)
+    return out

@@ -32,7 +32,7 @@ from spikesim.errors import (
 )
 from spikesim.kernel import archiving, kinds, scheduler
 from spikesim.kernel.connections import ConnectionTable
-from spikesim.kernel.rng import connection_keys, construction_rng
+from spikesim.kernel.rng import INVERSION_TABLE_LEN, connection_keys, construction_rng
 from spikesim.kernel.timeconv import STEPS_INF, TimeGrid
 from spikesim.models import iaf_psc_alpha
 from spikesim.models.base import NodeKind
@@ -163,6 +163,7 @@ class Kernel:
         self.register: Any = None
         self.pg_streams: dict[str, np.ndarray] | None = None
         self.pg_lam_used = np.zeros(0)
+        self._pg_cdf: tuple[np.ndarray, np.ndarray] | None = None
         self.args: tuple[Any, ...] | None = None
         self.structure_dirty = True
         self.print_time = False
@@ -670,13 +671,13 @@ class Kernel:
         n_iaf = self.kinds[kinds.IAF_PSC_ALPHA].n
         n_parrot = self.kinds[kinds.PARROT_NEURON].n
         n_vt = self.kinds[kinds.VOLUME_TRANSMITTER].n
-        for name, shape, dtype in (("iaf", (ring, n_iaf, 3), np.float64),
+        for name, shape, dtype in (("iaf", (ring, 3, n_iaf), np.float64),
                                    ("parrot", (ring, n_parrot), np.int64),
                                    ("vt", (ring, n_vt), np.int64)):
             old = self.buffers.get(name)
             new = np.zeros(shape, dtype)
             if old is not None:
-                new[:, : old.shape[1]] = old
+                new[..., : old.shape[-1]] = old  # nodes are the last axis
             self.buffers[name] = new
         n_neurons = n_iaf + n_parrot
         reg_cap = max(1, n_neurons * md)
@@ -695,7 +696,8 @@ class Kernel:
         tgt = static.cols["target"]
         tgt_kind = self.node_kind[tgt] if len(tgt) else np.zeros(0, np.int64)
         src_kind = self.node_kind[src] if len(src) else np.zeros(0, np.int64)
-        rec = (tgt_kind == kinds.SPIKE_RECORDER) & np.isin(src_kind, kinds.NEURON_KINDS)
+        rec = np.flatnonzero(tgt_kind == kinds.SPIKE_RECORDER)
+        rec = rec[np.isin(src_kind[rec], kinds.NEURON_KINDS)]
         self.rec_links = _csr(src[rec], self.node_local[tgt[rec]], self.n_nodes)
         mm_rows = src_kind == kinds.MULTIMETER
         mm_local = self.node_local[src[mm_rows]]
@@ -849,7 +851,17 @@ class Kernel:
         return scheduler.PoissonArrays(pgk.gids, d["lam"], d["exp_neg_lam"], d["t_min"],
                                        d["t_max"], streams["owner"], streams["rows"],
                                        streams["keys"], streams["counters"],
-                                       streams["next_step"])
+                                       streams["next_step"], *self._inversion_tables(pgk.n))
+
+    def _inversion_tables(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """CDF tables of the per-step Poisson counts and the λ each was made for (the
+        compiled loop fills them); kept while the number of generators is the same, since a
+        row is valid for whatever generator has the λ it was made for."""
+        tables = self._pg_cdf
+        if tables is None or tables[1].shape[0] != n:
+            tables = (np.empty((n, INVERSION_TABLE_LEN)), np.full(n, np.nan))
+            self._pg_cdf = tables
+        return tables
 
     def _new_rates_restart_streams(self, lam: np.ndarray) -> None:
         """A new rate invalidates the drawn gaps of that generator's targets."""

@@ -48,13 +48,19 @@ def _mix64(z):
     return z ^ (z >> uint64(31))
 
 
+@njit(inline="always")
+def uniform_at(key: np.uint64, c: np.uint64) -> float:
+    """Double on [0, 1) number ``c`` (counting from 1) of the stream with ``key``."""
+    z = _mix64(key + c * uint64(0x9E3779B97F4A7C15))
+    return float(z >> uint64(11)) * (1.0 / 9007199254740992.0)
+
+
 @njit
 def uniform(keys: np.ndarray, counters: np.ndarray, q: int) -> float:
     """Next double on [0, 1) of stream ``q`` (advances ``counters[q]``)."""
-    c = counters[q]
-    counters[q] = c + uint64(1)
-    z = _mix64(keys[q] + (c + uint64(1)) * uint64(0x9E3779B97F4A7C15))
-    return float(z >> uint64(11)) * (1.0 / 9007199254740992.0)
+    c = counters[q] + uint64(1)
+    counters[q] = c
+    return uniform_at(keys[q], c)
 
 
 @njit(inline="always")
@@ -72,13 +78,53 @@ def _inversion(u: float, lam: float, exp_neg_lam: float) -> int:
     return k
 
 
+#: entries of a Poisson CDF table (:func:`inversion_table`); P(X ≥ 32) < 1e-8 for λ < 10,
+#: the means that :func:`poisson` draws by inversion
+INVERSION_TABLE_LEN = 32
+#: below this mean Poisson counts are drawn by inversion, from it on by PTRS
+INVERSION_MAX_LAMBDA = 10.0
+
+
+@njit
+def inversion_table(lam: float, exp_neg_lam: float, cdf: np.ndarray) -> None:
+    """Fill ``cdf[k]`` with P(X ≤ k) for X ~ Poisson(``lam``), computed exactly as the
+    sequential search of :func:`_inversion` computes it (so a search in the table returns the
+    same k for the same u); entries past the first vanishing term are +inf, where the
+    sequential search stops."""
+    p = exp_neg_lam
+    total = p
+    cdf[0] = total
+    for k in range(1, cdf.shape[0]):
+        p *= lam / k
+        if p == 0.0:
+            for r in range(k, cdf.shape[0]):
+                cdf[r] = np.inf
+            return
+        total += p
+        cdf[k] = total
+
+
+@njit(inline="always")
+def inversion_in_table(u: float, cdf: np.ndarray, row: int, lam: float,
+                       exp_neg_lam: float) -> int:
+    """:func:`_inversion` by search in row ``row`` of a table made by :func:`inversion_table`
+    (comparisons only); past the table's end the sequential search is run from the start."""
+    k = 0
+    n = cdf.shape[1]
+    while u > cdf[row, k]:
+        k += 1
+        if k == n:
+            return _inversion(u, lam, exp_neg_lam)
+    return k
+
+
 @njit
 def poisson(keys: np.ndarray, counters: np.ndarray, q: int, lam: float,
             exp_neg_lam: float) -> int:
     """Poisson(``lam``) variate from stream ``q``; ``exp_neg_lam`` must be ``exp(-lam)``."""
     if lam <= 0.0:
         return 0
-    if lam < 10.0:
+    if lam < INVERSION_MAX_LAMBDA:
         return _inversion(uniform(keys, counters, q), lam, exp_neg_lam)
     # PTRS (Hörmann 1993)
     slam = math.sqrt(lam)

@@ -24,11 +24,19 @@ from collections import namedtuple
 from typing import Any
 
 import numpy as np
-from numba import njit
+from numba import njit, uint64
 
 from spikesim.kernel import archiving, kinds
 from spikesim.kernel.jit import nrt_free, nrt_free_inline
-from spikesim.kernel.rng import geometric_steps, poisson, poisson_nonzero
+from spikesim.kernel.rng import (
+    INVERSION_MAX_LAMBDA,
+    geometric_steps,
+    inversion_in_table,
+    inversion_table,
+    poisson,
+    poisson_nonzero,
+    uniform_at,
+)
 from spikesim.models import iaf_psc_alpha, parrot_neuron
 from spikesim.models.iaf_psc_alpha import BUF_CUR, BUF_EX, BUF_IN
 from spikesim.synapses import stdp_dopamine_synapse, stdp_synapse
@@ -61,6 +69,8 @@ PoissonArrays = namedtuple(
         # per generator→target connection: owner (local generator index), table row,
         # stream key and draw counter, next non-empty step
         "conn_owner", "conn_rows", "keys", "counters", "next_step",
+        # per generator: CDF table of its per-step count and the λ it was made for
+        "cdf", "cdf_lam",
     ],
 )
 #: up to this mean per step a generator draws the gap to each target's next non-empty step
@@ -220,9 +230,9 @@ def _device_event(tgt_kind: int, li: int, slot: int, value: float, mult: int, re
     a neuron's ring buffer; other targets ignore it."""
     if tgt_kind == kinds.IAF_PSC_ALPHA:
         if value > 0.0:
-            iaf_buf[slot, li, BUF_EX] += value
+            iaf_buf[slot, BUF_EX, li] += value
         else:
-            iaf_buf[slot, li, BUF_IN] += value
+            iaf_buf[slot, BUF_IN, li] += value
     elif tgt_kind == kinds.PARROT_NEURON and receptor == 0:
         parrot_buf[slot, li] += mult
 
@@ -232,7 +242,7 @@ def _to_target(kind: int, li: int, slot: int, w: float, receptor: int, iaf_buf: 
                parrot_buf: np.ndarray, vt_buf: np.ndarray) -> None:
     """Write one neuron-emitted event of multiplicity 1 and weight ``w`` into a target."""
     if kind == kinds.IAF_PSC_ALPHA:
-        iaf_buf[slot, li, BUF_EX if w > 0.0 else BUF_IN] += w
+        iaf_buf[slot, BUF_EX if w > 0.0 else BUF_IN, li] += w
     elif kind == kinds.PARROT_NEURON:
         if receptor == 0:
             parrot_buf[slot, li] += 1
@@ -248,7 +258,8 @@ def draw_poisson(pg: Any, q: int, g: int, lo: int, hi: int, steps: np.ndarray,
 
     Up to ``POISSON_SKIP_MAX_LAMBDA`` events per step the gap to the next non-empty step is
     drawn (one draw per event; ``next_step[q]`` keeps a gap drawn beyond ``hi``), above it
-    one count per step.
+    one count per step (searched in the generator's CDF table below
+    ``INVERSION_MAX_LAMBDA``: the counts of the sequential search, without its divisions).
     """
     lam = pg.lam[g]
     n = 0
@@ -262,6 +273,17 @@ def draw_poisson(pg: Any, q: int, g: int, lo: int, hi: int, steps: np.ndarray,
             n += 1
             nxt += geometric_steps(pg.keys, pg.counters, q, lam)
         pg.next_step[q] = nxt
+    elif lam < INVERSION_MAX_LAMBDA:
+        key = pg.keys[q]
+        c = pg.counters[q]
+        for step in range(lo, hi):
+            c += uint64(1)
+            m = inversion_in_table(uniform_at(key, c), pg.cdf, g, lam, pg.exp_neg_lam[g])
+            if m > 0:
+                steps[n] = step
+                mults[n] = m
+                n += 1
+        pg.counters[q] = c
     else:
         for step in range(lo, hi):
             m = poisson(pg.keys, pg.counters, q, lam, pg.exp_neg_lam[g])
@@ -270,6 +292,17 @@ def draw_poisson(pg: Any, q: int, g: int, lo: int, hi: int, steps: np.ndarray,
                 mults[n] = m
                 n += 1
     return n
+
+
+@njit(cache=True)
+def refresh_inversion_tables(pg: Any) -> None:
+    """Make the CDF table of every generator drawing one count per step by inversion whose
+    λ changed since its table was made."""
+    for g in range(pg.lam.shape[0]):
+        lam = pg.lam[g]
+        if POISSON_SKIP_MAX_LAMBDA < lam < INVERSION_MAX_LAMBDA and pg.cdf_lam[g] != lam:
+            inversion_table(lam, pg.exp_neg_lam[g], pg.cdf[g])
+            pg.cdf_lam[g] = lam
 
 
 @nrt_free_inline
@@ -307,7 +340,7 @@ def stimulate_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
         if kind == kinds.IAF_PSC_ALPHA:  # the hot case, written out
             channel = BUF_EX if weight > 0.0 else BUF_IN
             for e in range(n):
-                iaf_buf[(ev_steps[e] + delay) % ring, li, channel] += weight * ev_mults[e]
+                iaf_buf[(ev_steps[e] + delay) % ring, channel, li] += weight * ev_mults[e]
         else:
             for e in range(n):
                 m = ev_mults[e]
@@ -346,7 +379,7 @@ def stimulate_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
             current = conns.weight[j] * dc.amplitude[g]
             delay = conns.delay[j]
             for step in range(lo, hi):
-                iaf_buf[(step + delay) % ring, li, BUF_CUR] += current
+                iaf_buf[(step + delay) % ring, BUF_CUR, li] += current
 
 
 @njit(cache=True)
@@ -453,7 +486,7 @@ def deliver_register(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
                 if slot >= ring:
                     slot -= ring
                 if kind == kinds.IAF_PSC_ALPHA:  # the hot case, written out
-                    iaf_buf[slot, conns.tgt_local[j], BUF_EX if w > 0.0 else BUF_IN] += w
+                    iaf_buf[slot, BUF_EX if w > 0.0 else BUF_IN, conns.tgt_local[j]] += w
                 elif kind == kinds.SPIKE_RECORDER:
                     continue  # recorders saw the spike when it was emitted
                 else:
@@ -738,6 +771,7 @@ def run(
                       np.empty(hist.t.shape[1] + 1, np.int64), np.zeros(MM_VALUES_PER_ROW),
                       parrot_linked[:n_linked])
     reserve_sample_rows(ev_i, ev_f, ks[K_N_MM] + _sample_rows_bound(mm, n_steps))
+    refresh_inversion_tables(pg)
     any_wr = wr.t_min.shape[0] > 0
     to_recorders = devices_feed_recorders(node_kind, pg, sg, conns)
     one_slice = any_wr or to_recorders

@@ -176,7 +176,7 @@ Y3, I_EX, DI_EX, I_IN, DI_IN, Y0, V_TH, V_RESET, V_MIN, I_E, E_L = range(11)
 P11_EX, P21_EX, P22_EX, P31_EX, P32_EX = range(5)
 P11_IN, P21_IN, P22_IN, P31_IN, P32_IN = range(5, 10)
 P30, EXPM1_TAU_M, EPSC_EX, EPSC_IN = range(10, 14)
-# ... and of the input ring buffer (ring, n, 3)
+# ... and of the input ring buffer (ring, 3, n): one row per channel
 BUF_EX, BUF_IN, BUF_CUR = range(3)
 
 
@@ -188,7 +188,7 @@ def update(
     """Advance every ``iaf_psc_alpha`` by one step reading ring-buffer ``slot``.
 
     ``s`` is the packed state (n, 11), ``p`` the propagators (n, 14), ``buf`` the input ring
-    buffer (ring, n, 3). Writes the local indices of the neurons that spiked into
+    buffer (ring, 3, n). Writes the local indices of the neurons that spiked into
     ``spiked`` and returns their number. Order of operations as NEST (spec §2.5).
     """
     n_spiked = 0
@@ -210,19 +210,19 @@ def update(
             refractory_left[i] -= 1
         s[i, I_EX] = p[i, P21_EX] * s[i, DI_EX] + p[i, P22_EX] * s[i, I_EX]
         s[i, DI_EX] = p[i, P11_EX] * s[i, DI_EX]
-        s[i, DI_EX] += p[i, EPSC_EX] * buf[slot, i, BUF_EX]
+        s[i, DI_EX] += p[i, EPSC_EX] * buf[slot, BUF_EX, i]
         s[i, I_IN] = p[i, P21_IN] * s[i, DI_IN] + p[i, P22_IN] * s[i, I_IN]
         s[i, DI_IN] = p[i, P11_IN] * s[i, DI_IN]
-        s[i, DI_IN] += p[i, EPSC_IN] * buf[slot, i, BUF_IN]
+        s[i, DI_IN] += p[i, EPSC_IN] * buf[slot, BUF_IN, i]
         if s[i, Y3] >= s[i, V_TH]:
             refractory_left[i] = refractory_counts[i]
             s[i, Y3] = s[i, V_RESET]
             spiked[n_spiked] = i
             n_spiked += 1
-        s[i, Y0] = buf[slot, i, BUF_CUR]
-        buf[slot, i, BUF_EX] = 0.0
-        buf[slot, i, BUF_IN] = 0.0
-        buf[slot, i, BUF_CUR] = 0.0
+        s[i, Y0] = buf[slot, BUF_CUR, i]
+        buf[slot, BUF_EX, i] = 0.0
+        buf[slot, BUF_IN, i] = 0.0
+        buf[slot, BUF_CUR, i] = 0.0
     return n_spiked
 
 
