@@ -23,6 +23,7 @@ from spikesim.errors import (
     UnknownParameter,
     did_you_mean,
 )
+from spikesim.kernel.connections import as_dtype, values_to_check
 
 CONNECTION_RULES = (
     "all_to_all", "fixed_indegree", "fixed_outdegree", "fixed_total_number", "one_to_one",
@@ -168,7 +169,7 @@ def _values_for(name: str, value: Any, shape: tuple[int, ...], n: int,
     value = sprandom.evaluate(value, kernel.construction_generator, n)
     arr = np.asarray(value, dtype=np.float64)
     if arr.ndim == 0:
-        return np.full(n, float(arr))
+        return np.broadcast_to(arr, (n,))  # one value: checked once, stored at append
     if arr.shape == shape or (arr.size == n and arr.ndim == 1):
         flat = arr.ravel()
         if keep is not None and flat.size != n:
@@ -229,19 +230,22 @@ def Connect(
         given = syn.get(key, model.defaults[key])
         if p.kind == "int":
             arr = _values_for(key, given, shape, n, keep)
-            if not np.all(arr == np.round(arr)):
-                raise BadProperty(f"{model.name}: {key} must be an integer, got {given!r}.")
-            values[key] = arr.astype(np.int64)
+            probe = values_to_check(arr)
+            fractional = probe != np.round(probe)
+            if np.any(fractional):
+                raise BadProperty(f"{model.name}: {key} must be an integer, got "
+                                  f"{probe[fractional][0]}.")
+            values[key] = as_dtype(arr, np.int64)
         else:
             values[key] = _values_for(key, given, shape, n, keep)
-        if n and p.ge is not None and values[key].min() < p.ge:
+        if n and p.ge is not None and values_to_check(values[key]).min() < p.ge:
             raise BadProperty(f"{model.name}: {key} must be >= {p.ge:g}, got "
-                              f"{values[key].min()}.")
+                              f"{values_to_check(values[key]).min()}.")
     extra = {k: v for k, v in values.items() if k not in ("weight", "delay", "receptor_type")}
     ids = kernel.add_connections(model, src, tgt, values["weight"], values["delay"],
                                  values["receptor_type"], extra)
     if return_synapsecollection:
-        return SynapseCollection({model.implementation: ids})
+        return SynapseCollection({model.implementation: np.arange(ids.start, ids.stop)})
     return None
 
 

@@ -46,15 +46,16 @@ class ConnectionTable:
     def __len__(self) -> int:
         return len(self.conn_id) + self.n_pending
 
-    def append(self, columns: dict[str, np.ndarray]) -> np.ndarray:
+    def append(self, columns: dict[str, np.ndarray]) -> range:
         """Queue new connections; return their permanent ids."""
         n = len(columns["source"])
-        block = {k: np.asarray(columns[k], dtype=d) for k, d in self.dtypes.items()}
+        # contiguous copies only where needed (broadcast constants, other dtypes)
+        block = {k: np.ascontiguousarray(columns[k], dtype=d) for k, d in self.dtypes.items()}
         first = len(self)
         self.pending.append(block)
         self.n_pending += n
         self.sorted_for = -1
-        return np.arange(first, first + n, dtype=np.int64)
+        return range(first, first + n)
 
     def finalize(self, n_nodes: int) -> None:
         """Merge queued rows, sort by source (stable) and rebuild ``ptr`` for gids 0..n_nodes."""
@@ -90,6 +91,24 @@ class ConnectionTable:
     def rows(self, ids: np.ndarray) -> np.ndarray:
         """Rows of connection ids (the table must be finalized)."""
         return self.row_of[ids]
+
+
+def is_constant(values: np.ndarray) -> bool:
+    """Whether ``values`` is one value broadcast over a 1-D array (stride 0): Connect passes
+    scalar weights, delays and receptors so, which lets checks look at one element."""
+    return values.ndim == 1 and values.size > 0 and values.strides[0] == 0
+
+
+def values_to_check(values: np.ndarray) -> np.ndarray:
+    """The distinct elements a check must see: one for a broadcast constant, else all."""
+    return values[:1] if is_constant(values) else values
+
+
+def as_dtype(values: np.ndarray, dtype: Any) -> np.ndarray:
+    """``values.astype(dtype)`` that keeps a broadcast constant broadcast."""
+    if is_constant(values):
+        return np.broadcast_to(values[:1].astype(dtype), values.shape)
+    return values.astype(dtype)
 
 
 

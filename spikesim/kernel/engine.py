@@ -31,7 +31,7 @@ from spikesim.errors import (
     did_you_mean,
 )
 from spikesim.kernel import archiving, kinds, scheduler
-from spikesim.kernel.connections import ConnectionTable
+from spikesim.kernel.connections import ConnectionTable, values_to_check
 from spikesim.kernel.rng import INVERSION_TABLE_LEN, connection_keys, construction_rng
 from spikesim.kernel.timeconv import STEPS_INF, TimeGrid
 from spikesim.models import iaf_psc_alpha
@@ -384,7 +384,7 @@ class Kernel:
         return groups
 
     def kinds_of(self, gids: np.ndarray) -> np.ndarray:
-        """Kinds of node ids (checked to exist)."""
+        """Kinds of node ids (checked to exist), as int8."""
         gids = np.asarray(gids, dtype=np.int64)
         if gids.size:
             lo, hi = int(gids.min()), int(gids.max())
@@ -393,7 +393,7 @@ class Kernel:
                     f"node id {lo if lo < 1 else hi} does not exist (the network has "
                     f"{self.n_nodes} nodes)."
                 )
-        return self.node_kind[gids]
+        return self.node_kind.astype(np.int8)[gids]
 
     def model_name_of(self, gid: int) -> str:
         """Name of the model node ``gid`` was created from."""
@@ -425,17 +425,18 @@ class Kernel:
         self, syn: SynapseModel, sources: np.ndarray, targets: np.ndarray,
         weights: np.ndarray, delays_ms: np.ndarray, receptors: np.ndarray,
         extra: dict[str, np.ndarray] | None = None,
-    ) -> np.ndarray:
+    ) -> range:
         """Validate and store connections; return their ids."""
         self.check_not_in_run("Connect")
         if len(sources) == 0:
-            return np.zeros(0, np.int64)
+            return range(0)
         src_kind = self.kinds_of(sources)
         tgt_kind = self.kinds_of(targets)
         self._check_kinds(syn, src_kind, tgt_kind, receptors)
-        self._check_multimeter_pairs(np.asarray(sources), np.asarray(targets))
-        if not np.all(np.isfinite(weights)):
-            bad = weights[~np.isfinite(weights)][0]
+        self._check_multimeter_pairs(np.asarray(sources), np.asarray(targets), src_kind)
+        probe = values_to_check(weights)
+        if not np.all(np.isfinite(probe)):
+            bad = probe[~np.isfinite(probe)][0]
             raise BadProperty(f"{syn.name}: weight must be finite, got {bad}.")
         extra = self._plastic_columns(syn, weights, len(sources), dict(extra or {}))
         delay_steps = self.grid.check_delays(delays_ms)
@@ -444,16 +445,17 @@ class Kernel:
         cols = {
             "source": sources, "target": targets, "weight": weights, "delay": delay_steps,
             "receptor": receptors,
-            "synapse_id": np.full(len(sources), syn.synapse_id, dtype=np.int32),
+            "synapse_id": np.broadcast_to(np.int32(syn.synapse_id), (len(sources),)),
             **extra,
         }
         ids = table.append(cols)
         self.structure_dirty = True
         return ids
 
-    def _check_multimeter_pairs(self, sources: np.ndarray, targets: np.ndarray) -> None:
+    def _check_multimeter_pairs(self, sources: np.ndarray, targets: np.ndarray,
+                                src_kind: np.ndarray) -> None:
         """A multimeter may be connected to a given node only once."""
-        mm = self.node_kind[sources] == kinds.MULTIMETER
+        mm = src_kind == kinds.MULTIMETER
         if not np.any(mm):
             return
         table = self.tables["static"]
@@ -492,9 +494,9 @@ class Kernel:
                      receptors: np.ndarray) -> None:
         name = {k: cls.nest_name for k, cls in KIND_CLASSES.items()}
         if src_kind.min() == src_kind.max() and tgt_kind.min() == tgt_kind.max():
-            pair_codes = np.array([src_kind[0] * kinds.N_KINDS + tgt_kind[0]])
+            pair_codes = np.array([int(src_kind[0]) * kinds.N_KINDS + int(tgt_kind[0])])
         else:
-            pair_codes = np.unique(src_kind * kinds.N_KINDS + tgt_kind)
+            pair_codes = np.unique(src_kind.astype(np.int16) * kinds.N_KINDS + tgt_kind)
         for sk, tk in zip((pair_codes // kinds.N_KINDS).tolist(),
                           (pair_codes % kinds.N_KINDS).tolist(), strict=True):
             s_name, t_name = name[sk], name[tk]
@@ -535,8 +537,10 @@ class Kernel:
                     f"{s_name} cannot be the source of a {syn.name} connection: devices cannot "
                     "drive plastic synapses. Put a parrot_neuron in between."
                 )
+        if not np.any(values_to_check(receptors)):
+            return  # receptor 0 exists on every target
         bad_rec = (tgt_kind == kinds.IAF_PSC_ALPHA) & (receptors != 0)
-        bad_rec |= (tgt_kind == kinds.PARROT_NEURON) & ~np.isin(receptors, (0, 1))
+        bad_rec |= (tgt_kind == kinds.PARROT_NEURON) & (receptors != 0) & (receptors != 1)
         if np.any(bad_rec):
             i = int(np.argmax(bad_rec))
             allowed = "0 or 1" if tgt_kind[i] == kinds.PARROT_NEURON else "0"

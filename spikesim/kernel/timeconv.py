@@ -74,8 +74,11 @@ class TimeGrid:
         return np.floor(arr * self.steps_per_ms + 0.5).astype(np.int64)
 
     def check_delays(self, ms: np.ndarray) -> np.ndarray:
-        """Convert delays to steps, raising :class:`BadDelay` for any below one step."""
+        """Convert delays to steps, raising :class:`BadDelay` for any below one step (a
+        broadcast constant is converted once and stays broadcast)."""
         arr = np.asarray(ms, dtype=np.float64)
+        if arr.ndim == 1 and arr.size > 1 and arr.strides[0] == 0:
+            return np.broadcast_to(self.check_delays(arr[:1]), arr.shape)
         if not np.all(np.isfinite(arr)):
             bad = arr[~np.isfinite(arr)][0]
             raise BadDelay(f"Delay {bad} ms is invalid: a delay must be a finite number of ms.")

@@ -37,7 +37,7 @@ def test_merging_blocks_into_a_sorted_table_matches_a_stable_sort() -> None:
     for k, col in merged.items():
         np.testing.assert_array_equal(table.cols[k], col[order].astype(table.dtypes[k]), k)
         assert table.cols[k].dtype == table.dtypes[k]
-    all_ids = np.concatenate(ids)
+    all_ids = np.concatenate([np.arange(r.start, r.stop) for r in ids])
     np.testing.assert_array_equal(table.conn_id, all_ids[order])
     np.testing.assert_array_equal(table.rows(all_ids), np.argsort(order))
     counts = np.bincount(merged["source"], minlength=n_nodes + 1)
@@ -52,4 +52,4 @@ def test_blocks_in_source_order_are_concatenated() -> None:
     ids = table.append(block)
     table.finalize(5)
     np.testing.assert_array_equal(table.cols["weight"], np.arange(15.0))
-    np.testing.assert_array_equal(table.rows(ids), np.arange(15))
+    np.testing.assert_array_equal(table.rows(np.arange(ids.start, ids.stop)), np.arange(15))
