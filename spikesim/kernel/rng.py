@@ -5,8 +5,9 @@ whose key is derived from ``rng_seed`` and the connection's permanent id: draw n
 the connection is ``mix64(key + c·γ)``. The stream does not depend on the order in which the
 kernel processes connections or on how a simulation is split into runs, and adding nodes or
 connections does not change the spikes of existing connections. Poisson counts use inversion
-by sequential search for small means and Hörmann's PTRS transformed rejection for means ≥ 10;
-gaps between non-empty steps are drawn from the geometric distribution (all exact).
+by sequential search for small means (searched in a CDF table made the same way when a
+generator draws every step) and Hörmann's PTRS transformed rejection for means ≥ 10; gaps
+between non-empty steps are drawn from the geometric distribution (all exact).
 """
 
 from __future__ import annotations
