@@ -137,7 +137,7 @@ class NodeKind:
                 arr = arr.astype(np.float64)
                 if not _numbers_in_bounds(arr, p):
                     if np.isnan(arr).any():
-                        raise BadProperty(f"{model}: {key} must be a number, got nan.")
+                        p.convert(model, key, float("nan"))  # raises the scalar's message
                     if p.gt is not None and not np.all(arr > p.gt):
                         bad = arr[~(arr > p.gt)][0]
                         p.convert(model, key, float(bad))

@@ -140,10 +140,13 @@ def test_out_of_bounds_value_in_a_list_fails_as_the_scalar(model: str, key: str,
 
 @pytest.mark.parametrize(("model", "key"), [("poisson_generator", "rate"),
                                             ("iaf_psc_alpha", "C_m"), ("iaf_psc_alpha", "I_e")])
-def test_nan_in_a_list_is_refused(model: str, key: str) -> None:
+def test_nan_in_a_list_is_refused_as_a_scalar_nan(model: str, key: str) -> None:
     nodes = nest.Create(model, 2)
-    with pytest.raises(BadProperty, match=f"{model}: {key} must be a number, got nan"):
+    with pytest.raises(BadProperty, match=f"{model}: {key} must be a number .*, got nan") as listed:
         nodes.set({key: [-1.0, float("nan")]})
+    with pytest.raises(BadProperty) as scalar:
+        nodes.set({key: float("nan")})
+    assert str(listed.value) == str(scalar.value)
 
 
 # --------------------------------------------------------------------------- rates in place

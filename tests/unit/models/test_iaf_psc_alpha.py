@@ -531,7 +531,7 @@ def test_nan_parameter_refused() -> None:
     n = nest.Create("iaf_psc_alpha")
     with pytest.raises(nest.NESTErrors.BadProperty, match="I_e must be a number pA, got nan"):
         n.set(I_e=float("nan"))
-    with pytest.raises(nest.NESTErrors.BadProperty, match="I_e must be a number, got nan"):
+    with pytest.raises(nest.NESTErrors.BadProperty, match="I_e must be a number pA, got nan"):
         n.set(I_e=[float("nan")])
 
 
