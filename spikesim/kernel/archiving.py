@@ -85,19 +85,6 @@ def k_minus_before(t: np.ndarray, k: np.ndarray, count: np.ndarray, tau_minus: n
     return k[gid, i] * math.exp((t[gid, i] - t_query) / tau_minus[gid])
 
 
-@njit(cache=True, inline="always")
-def k_minus_below(t: np.ndarray, k: np.ndarray, tau_minus: np.ndarray, gid: int, below: int,
-                  t_query: float) -> float:
-    """:func:`k_minus_before` when every entry from index ``below`` on is known to lie at or
-    after ``t_query − eps``: searches backwards from ``below`` instead of the whole row."""
-    i = below - 1
-    while i >= 0 and t[gid, i] >= t_query - STDP_EPS:
-        i -= 1
-    if i < 0:
-        return 0.0
-    return k[gid, i] * math.exp((t[gid, i] - t_query) / tau_minus[gid])
-
-
 @njit(cache=True)
 def prune(t: np.ndarray, k: np.ndarray, m: np.ndarray, count: np.ndarray, gid: int,
           t_needed: float) -> None:

@@ -71,8 +71,7 @@ def send(j: int, t_spike: float, d_ms: float, post: int, weight: np.ndarray,
             norm = w / wm + lam[j] * _power(1.0 - w / wm, mu_plus[j]) * k_pre
             w = norm * wm if norm < 1.0 else wm
         i += 1
-    # every entry from i on lies at or after t_spike - d + eps: K− is found just before i
-    k_post = archiving.k_minus_below(ht, hk, tau_minus, post, i, t_spike - d_ms)
+    k_post = archiving.k_minus_before(ht, hk, hcount, tau_minus, post, t_spike - d_ms)
     norm = w / wm - alpha[j] * lam[j] * _power(w / wm, mu_minus[j]) * k_post
     w = norm * wm if norm > 0.0 else 0.0
     weight[j] = w
