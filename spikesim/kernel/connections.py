@@ -65,24 +65,27 @@ class ConnectionTable:
             parts = [self.cols, *self.pending]
             first = len(self.conn_id)
             ids = [self.conn_id, np.arange(first, first + self.n_pending, dtype=np.int64)]
+            self.pending = []
+            self.n_pending = 0
             keys = np.concatenate([part["source"] for part in parts])
-            if len(keys) > 1 and np.any(keys[1:] < keys[:-1]):
-                # the merged rows go straight to their sorted places, part by part
+            total = len(keys)
+            if total > 1 and np.any(keys[1:] < keys[:-1]):
+                # the merged rows go straight to their sorted places, part by part; each
+                # part's column is let go once merged, so the next column can reuse its memory
                 ranks = stable_ranks(keys, n_nodes + 1)
+                del keys
                 bounds = np.cumsum([0, *(len(part["source"]) for part in parts)])
-                self.cols = {k: _scatter([part[k] for part in parts], ranks, bounds)
+                self.cols = {k: _scatter([part.pop(k) for part in parts], ranks, bounds)
                              for k in self.dtypes}
-                self.row_of = np.empty(len(keys), np.int64)
+                self.row_of = np.empty(total, np.int64)
                 _scatter_into(ranks, np.concatenate(ids), self.row_of)
                 self.conn_id = _scatter(ids, ranks, bounds[[0, 1, -1]])
             else:
-                self.cols = {k: np.concatenate([part[k] for part in parts])
+                self.cols = {k: np.concatenate([part.pop(k) for part in parts])
                              for k in self.dtypes}
                 self.conn_id = np.concatenate(ids)
-                self.row_of = np.empty(len(keys), np.int64)
-                self.row_of[self.conn_id] = np.arange(len(keys))
-            self.pending = []
-            self.n_pending = 0
+                self.row_of = np.empty(total, np.int64)
+                self.row_of[self.conn_id] = np.arange(total)
         counts = np.bincount(self.cols["source"], minlength=n_nodes + 1)[: n_nodes + 1]
         self.ptr = np.zeros(n_nodes + 2, np.int64)
         np.cumsum(counts, out=self.ptr[1:])
@@ -112,21 +115,26 @@ def as_dtype(values: np.ndarray, dtype: Any) -> np.ndarray:
 
 
 
-@njit(cache=True)
 def stable_ranks(keys: np.ndarray, n_keys: int) -> np.ndarray:
     """Position of every row in the stable sort of ``keys`` (integers in 0..n_keys-1), by
-    counting sort in O(n): ``ranks[np.argsort(keys, kind="stable")] == arange(n)``."""
+    counting sort in O(n): ``ranks[np.argsort(keys, kind="stable")] == arange(n)``. The
+    positions are int32 below 2**31 rows (half the memory of int64)."""
+    ranks = np.empty(len(keys), np.int32 if len(keys) < 2**31 else np.int64)
+    _stable_ranks_into(keys, n_keys, ranks)
+    return ranks
+
+
+@njit(cache=True)
+def _stable_ranks_into(keys: np.ndarray, n_keys: int, ranks: np.ndarray) -> None:
     start = np.zeros(n_keys + 1, np.int64)
     for i in range(keys.shape[0]):
         start[keys[i] + 1] += 1
     for k in range(n_keys):
         start[k + 1] += start[k]
-    ranks = np.empty(keys.shape[0], np.int64)
     for i in range(keys.shape[0]):
         k = keys[i]
         ranks[i] = start[k]
         start[k] += 1
-    return ranks
 
 
 @njit(cache=True)
