@@ -839,8 +839,8 @@ class Kernel:
         iaf = self.kinds[kinds.IAF_PSC_ALPHA]
         d = self._derived(kinds.IAF_PSC_ALPHA)
         return scheduler.IafArrays(iaf.gids, iaf.packed, d["propagators"],
-                                   d["propagator_row"], iaf.cols["refractory_steps_left"],
-                                   d["refractory_counts"], self.buffers["iaf"])
+                                   iaf.cols["refractory_steps_left"], d["refractory_counts"],
+                                   self.buffers["iaf"])
 
     def _parrot_args(self) -> scheduler.ParrotArrays:
         self._derived(kinds.PARROT_NEURON)

@@ -59,9 +59,7 @@ K_TICS_PER_STEP = 13
 K_SIZE = 14
 
 IafArrays = namedtuple(
-    "IafArrays",
-    ["gid", "state", "propagators", "propagator_row", "refractory_left", "refractory_counts",
-     "buf"],
+    "IafArrays", ["gid", "state", "propagators", "refractory_left", "refractory_counts", "buf"]
 )
 ParrotArrays = namedtuple("ParrotArrays", ["gid", "buf"])
 PoissonArrays = namedtuple(
@@ -651,9 +649,8 @@ def _advance(
                 break
             stamp = step + 1
             # ---- neurons: iaf_psc_alpha first, then parrots
-            n_spiked = iaf_psc_alpha.update(iaf.state, iaf.propagators, iaf.propagator_row,
-                                            iaf.refractory_left, iaf.refractory_counts,
-                                            iaf.buf, slot, spiked)
+            n_spiked = iaf_psc_alpha.update(iaf.state, iaf.propagators, iaf.refractory_left,
+                                            iaf.refractory_counts, iaf.buf, slot, spiked)
             for s in range(n_spiked):
                 spiked_gid[s] = iaf.gid[spiked[s]]
                 spiked_mult[s] = 1

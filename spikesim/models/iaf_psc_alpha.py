@@ -150,25 +150,20 @@ class IafPscAlpha(NodeKind):
         return super().read(idx, key)
 
     def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
-        """NEST's ``pre_run_hook``: propagators and refractory steps.
-
-        Neurons with the same (tau_m, C_m, tau_syn_ex, tau_syn_in) share one propagator row
-        (``propagator_row[i]`` is neuron i's), which keeps the step's memory traffic small.
-        """
+        """NEST's ``pre_run_hook``: propagators (one row per neuron) and refractory steps."""
         c = self.cols
-        shape = np.stack([c["tau_m"], c["C_m"], c["tau_syn_ex"], c["tau_syn_in"]], axis=1)
-        shapes, row = np.unique(shape, axis=0, return_inverse=True)
-        tau_m, c_m, tau_ex, tau_in = shapes.T
+        tau_m, c_m = c["tau_m"], c["C_m"]
+        ex = propagators(tau_m, c["tau_syn_ex"], c_m, h)
+        inh = propagators(tau_m, c["tau_syn_in"], c_m, h)
         columns = [
-            *propagators(tau_m, tau_ex, c_m, h), *propagators(tau_m, tau_in, c_m, h),
+            *ex, *inh,
             -tau_m / c_m * np.expm1(-h / tau_m),
             np.expm1(-h / tau_m),
-            math.e / tau_ex,
-            math.e / tau_in,
+            math.e / c["tau_syn_ex"],
+            math.e / c["tau_syn_in"],
         ]
         return {
-            "propagators": np.ascontiguousarray(np.stack(columns, axis=1)),
-            "propagator_row": row.reshape(-1).astype(np.int64),
+            "propagators": np.ascontiguousarray(np.stack(columns, axis=1).reshape(self.n, 14)),
             "refractory_counts": np.array(
                 [grid.duration_steps(float(t)) for t in c["t_ref"]], dtype=np.int64
             ),
@@ -187,27 +182,25 @@ BUF_EX, BUF_IN, BUF_CUR = range(3)
 
 @nrt_free
 def update(
-    s: np.ndarray, p_rows: np.ndarray, p_row: np.ndarray, refractory_left: np.ndarray,
-    refractory_counts: np.ndarray, buf: np.ndarray, slot: int, spiked: np.ndarray,
+    s: np.ndarray, p: np.ndarray, refractory_left: np.ndarray, refractory_counts: np.ndarray,
+    buf: np.ndarray, slot: int, spiked: np.ndarray,
 ) -> int:
     """Advance every ``iaf_psc_alpha`` by one step reading ring-buffer ``slot``.
 
-    ``s`` is the packed state (n, 11), ``p_rows`` the propagator rows (k, 14) with row
-    ``p_row[i]`` for neuron i, ``buf`` the input ring buffer (ring, 3, n). Writes the local
-    indices of the neurons that spiked into ``spiked`` and returns their number. Order of
-    operations as NEST (spec §2.5).
+    ``s`` is the packed state (n, 11), ``p`` the propagators (n, 14), ``buf`` the input ring
+    buffer (ring, 3, n). Writes the local indices of the neurons that spiked into
+    ``spiked`` and returns their number. Order of operations as NEST (spec §2.5).
     """
     n_spiked = 0
     for i in range(s.shape[0]):
-        r = p_row[i]
         if refractory_left[i] == 0:
             y3 = (
-                p_rows[r, P30] * (s[i, Y0] + s[i, I_E])
-                + p_rows[r, P31_EX] * s[i, DI_EX]
-                + p_rows[r, P32_EX] * s[i, I_EX]
-                + p_rows[r, P31_IN] * s[i, DI_IN]
-                + p_rows[r, P32_IN] * s[i, I_IN]
-                + p_rows[r, EXPM1_TAU_M] * s[i, Y3]
+                p[i, P30] * (s[i, Y0] + s[i, I_E])
+                + p[i, P31_EX] * s[i, DI_EX]
+                + p[i, P32_EX] * s[i, I_EX]
+                + p[i, P31_IN] * s[i, DI_IN]
+                + p[i, P32_IN] * s[i, I_IN]
+                + p[i, EXPM1_TAU_M] * s[i, Y3]
                 + s[i, Y3]
             )
             if y3 < s[i, V_MIN]:
@@ -215,12 +208,12 @@ def update(
             s[i, Y3] = y3
         else:
             refractory_left[i] -= 1
-        s[i, I_EX] = p_rows[r, P21_EX] * s[i, DI_EX] + p_rows[r, P22_EX] * s[i, I_EX]
-        s[i, DI_EX] = p_rows[r, P11_EX] * s[i, DI_EX]
-        s[i, DI_EX] += p_rows[r, EPSC_EX] * buf[slot, BUF_EX, i]
-        s[i, I_IN] = p_rows[r, P21_IN] * s[i, DI_IN] + p_rows[r, P22_IN] * s[i, I_IN]
-        s[i, DI_IN] = p_rows[r, P11_IN] * s[i, DI_IN]
-        s[i, DI_IN] += p_rows[r, EPSC_IN] * buf[slot, BUF_IN, i]
+        s[i, I_EX] = p[i, P21_EX] * s[i, DI_EX] + p[i, P22_EX] * s[i, I_EX]
+        s[i, DI_EX] = p[i, P11_EX] * s[i, DI_EX]
+        s[i, DI_EX] += p[i, EPSC_EX] * buf[slot, BUF_EX, i]
+        s[i, I_IN] = p[i, P21_IN] * s[i, DI_IN] + p[i, P22_IN] * s[i, I_IN]
+        s[i, DI_IN] = p[i, P11_IN] * s[i, DI_IN]
+        s[i, DI_IN] += p[i, EPSC_IN] * buf[slot, BUF_IN, i]
         if s[i, Y3] >= s[i, V_TH]:
             refractory_left[i] = refractory_counts[i]
             s[i, Y3] = s[i, V_RESET]
