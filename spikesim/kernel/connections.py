@@ -114,7 +114,6 @@ def as_dtype(values: np.ndarray, dtype: Any) -> np.ndarray:
     return values.astype(dtype)
 
 
-
 def stable_ranks(keys: np.ndarray, n_keys: int) -> np.ndarray:
     """Position of every row in the stable sort of ``keys`` (integers in 0..n_keys-1), by
     counting sort in O(n): ``ranks[np.argsort(keys, kind="stable")] == arange(n)``. The
