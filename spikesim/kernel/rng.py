@@ -79,7 +79,7 @@ def _inversion(u: float, lam: float, exp_neg_lam: float) -> int:
     return k
 
 
-#: entries of a Poisson CDF table (:func:`inversion_table`); P(X ≥ 32) < 1e-8 for λ < 10,
+#: entries of a Poisson CDF table (:func:`inversion_table`); P(X ≥ 32) < 3e-8 for λ < 10,
 #: the means that :func:`poisson` draws by inversion
 INVERSION_TABLE_LEN = 32
 #: below this mean Poisson counts are drawn by inversion, from it on by PTRS
