@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from spikesim.errors import BadDelay, BadProperty
+from spikesim.kernel.connections import is_constant
 
 TICS_PER_MS_DEFAULT = 1000.0
 
@@ -77,8 +78,8 @@ class TimeGrid:
         """Convert delays to steps, raising :class:`BadDelay` for any below one step (a
         broadcast constant is converted once and stays broadcast)."""
         arr = np.asarray(ms, dtype=np.float64)
-        if arr.ndim == 1 and arr.size > 1 and arr.strides[0] == 0:
-            return np.broadcast_to(self.check_delays(arr[:1]), arr.shape)
+        if is_constant(arr):
+            return np.broadcast_to(self.check_delays(arr[:1].copy()), arr.shape)
         if not np.all(np.isfinite(arr)):
             bad = arr[~np.isfinite(arr)][0]
             raise BadDelay(f"Delay {bad} ms is invalid: a delay must be a finite number of ms.")
