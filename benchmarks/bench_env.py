@@ -30,7 +30,7 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 import robotics  # noqa: F401  (registers the envs)
-from robotics.scripted import GeometricController
+from robotics.control.scripted import GeometricController
 
 TARGET = 80.0  # control steps/s
 

@@ -18,9 +18,9 @@ import time
 os.environ.setdefault("MPLBACKEND", "Agg")
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from robotics.render import save_top_view
-from robotics.scripted import drive_lap
-from robotics.tracks import SCENARIOS, make_track
+from robotics.control.scripted import drive_lap
+from robotics.world.render import save_top_view
+from robotics.world.tracks import SCENARIOS, make_track
 
 LIMIT = 0.06  # m, the bound on the distance to the lane centre
 

@@ -27,8 +27,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 import robotics  # noqa: F401  (registers the envs)
-from robotics.render import save_gif, save_top_view
-from robotics.scripted import GeometricController
+from robotics.control.scripted import GeometricController
+from robotics.world.render import save_gif, save_top_view
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,8 +1,11 @@
 """LiDAR lane-keeping study: tracks, PyBullet world, robot, VLP-16, Gymnasium envs.
 
 Importing the package registers the environments ``spikesim/LaneKeepingSNN-v0`` and
-``spikesim/LaneKeepingDQN-v0`` (see :mod:`robotics.envs`); the simulator modules
-(:mod:`robotics.world`, :mod:`robotics.robot`, :mod:`robotics.lidar`) load PyBullet only when
+``spikesim/LaneKeepingDQN-v0`` (see :mod:`robotics.envs`). The package reads in the order the data
+flows: :mod:`robotics.world` (tracks, PyBullet scene, robot), :mod:`robotics.sensors` (LiDAR),
+:mod:`robotics.perception` (points → state), :mod:`robotics.envs` (Gymnasium),
+:mod:`robotics.control` (controllers) and :mod:`robotics.experiments` (configs, training and
+test commands, run folders, figures, tables). The PyBullet modules load PyBullet only when
 imported.
 """
 

@@ -21,11 +21,11 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-from robotics.lidar import Lidar, LidarConfig
-from robotics.perceptions import Perception, PerceptionContext, make_perception
-from robotics.robot import CONTROL_DT, MAX_WHEEL_SPEED, MOUNTS, DiffDriveRobot, Mount
-from robotics.tracks import LaneState, LaneTracker, Track, make_track
-from robotics.world import World
+from robotics.perception.registry import PerceptionContext, PerceptionLike, make_perception
+from robotics.sensors.lidar import Lidar, LidarConfig
+from robotics.world.robot import CONTROL_DT, MAX_WHEEL_SPEED, MOUNTS, DiffDriveRobot, Mount
+from robotics.world.scene import World
+from robotics.world.tracks import LaneState, LaneTracker, Track, make_track
 
 __all__ = ["LaneKeepingBase", "LaneKeepingDQNEnv", "LaneKeepingSNNEnv"]
 
@@ -40,7 +40,7 @@ class LaneKeepingBase(gym.Env):
     scenario : str or Track
         ``"scenario1"``, ``"scenario2"``, ``"scenario3"``, ``"right_lane"`` or a track.
     mode : {"kinematic", "dynamic"}
-        Robot integration (see :mod:`robotics.robot`); kinematic is the training default.
+        Robot integration (see :mod:`robotics.world.robot`); kinematic is the training default.
     mount : str or Mount, optional
         LiDAR mount; default ``"low"`` for ``"right_lane"`` and ``"top"`` otherwise.
     vertical_fov : float
@@ -156,7 +156,7 @@ class LaneKeepingBase(gym.Env):
         self.last_points = np.zeros((0, 3), dtype=np.float32)
 
     # -- perception hooks ---------------------------------------------------------------
-    def _set_perception(self, perception: Perception) -> None:
+    def _set_perception(self, perception: PerceptionLike) -> None:
         self.perception = perception
         low = getattr(perception, "state_low", 0.0)
         high = getattr(perception, "state_high", np.inf)
@@ -274,7 +274,7 @@ class LaneKeepingBase(gym.Env):
 
     @property
     def lane_state(self) -> LaneState | None:
-        """Latest :class:`~robotics.tracks.LaneState` (distance, heading error, progress)."""
+        """Latest :class:`~robotics.world.tracks.LaneState` (distance, heading error, progress)."""
         return self._lane
 
     def reset_timings(self) -> None:
@@ -285,9 +285,9 @@ class LaneKeepingBase(gym.Env):
     def render(self) -> NDArray[np.uint8] | None:
         """Bird's-eye RGB image (``"rgb_array"``); the GUI draws itself in ``"human"`` mode."""
         if self.render_mode == "rgb_array":
-            from robotics.render import birdseye_image
+            from robotics.world.render import overhead_camera_image
 
-            return birdseye_image(self.world, self.robot.pose)
+            return overhead_camera_image(self.world, self.robot.pose)
         return None
 
     def close(self) -> None:
@@ -319,7 +319,7 @@ class LaneKeepingSNNEnv(LaneKeepingBase):
     right lane 2 000).
 
     ## Arguments
-    ``perception`` (a name from :func:`robotics.perceptions.perception_names` or an object
+    ``perception`` (a name from :func:`robotics.perception.perception_names` or an object
     with ``state_shape`` and ``__call__``), ``perception_kwargs``, ``max_wheel_command``
     (rad/s, default 4) and those of :class:`LaneKeepingBase`.
     """
@@ -328,7 +328,7 @@ class LaneKeepingSNNEnv(LaneKeepingBase):
         self,
         scenario: str | Track = "scenario1",
         *,
-        perception: str | Perception = "height_band",
+        perception: str | PerceptionLike = "height_band",
         perception_kwargs: dict[str, Any] | None = None,
         max_wheel_command: float = 4.0,
         **kwargs: Any,
@@ -412,7 +412,7 @@ class LaneKeepingDQNEnv(LaneKeepingBase):
         v: float = 1.0,
         v_turn: float = 0.25,
         reward_sigma: float = 0.15,
-        perception: str | Perception = "occupancy",
+        perception: str | PerceptionLike = "occupancy",
         perception_kwargs: dict[str, Any] | None = None,
         flatten: bool = True,
         **kwargs: Any,

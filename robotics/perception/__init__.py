@@ -2,8 +2,9 @@
 
 Four methods behind one interface (:class:`Perception`), selectable by name with
 :func:`make_perception`: ``"height_band"``, ``"grid_gradient"``, ``"fcn_grid"`` and
-``"fcn_laplacian"``. See ``robotics/perception/README.md`` for the data set, training and
-evaluation commands (``python -m robotics.perception --help``).
+``"fcn_laplacian"``, and the DQN's binarised occupancy grid, ``"occupancy"``. See
+``robotics/perception/README.md`` for the data set, training and evaluation commands
+(``python -m robotics.perception --help``).
 """
 
 from robotics.perception.base import (
@@ -26,7 +27,14 @@ from robotics.perception.errors import (
 )
 from robotics.perception.grid_gradient import GridGradientPerception
 from robotics.perception.height_band import HeightBandPerception
-from robotics.perception.registry import make_perception, perception_names, register_perception
+from robotics.perception.occupancy import OccupancyGrid
+from robotics.perception.registry import (
+    PerceptionContext,
+    PerceptionLike,
+    make_perception,
+    perception_names,
+    register_perception,
+)
 
 __all__ = [
     "CROP_X",
@@ -36,8 +44,11 @@ __all__ = [
     "HeightBandPerception",
     "ModelFileError",
     "ModelNotFoundError",
+    "OccupancyGrid",
     "Perception",
     "PerceptionConfigError",
+    "PerceptionContext",
+    "PerceptionLike",
     "PerceptionResult",
     "UnknownPerceptionError",
     "birdseye_image",

@@ -160,14 +160,14 @@ def count_grid(
     """Count points per cell of a ``(rows, cols)`` grid over the crop.
 
     The one count grid of the package: the height band's state and the DQN env's occupancy
-    grid (:class:`robotics.height_band.OccupancyGrid`) are both built on it.
+    grid (:class:`robotics.perception.occupancy.OccupancyGrid`) are both built on it.
 
     Parameters
     ----------
     points : array_like, shape (N, 2) or (N, 3)
         Sensor-frame points (m); only x and y are used. Points outside the crop are ignored;
         the bounds are inclusive (a point at ``x = x_max`` falls in row 0, one at
-        ``y = y_min`` in the last column), as in :func:`robotics.lidar.crop_points`.
+        ``y = y_min`` in the last column), as in :func:`robotics.sensors.lidar.crop_points`.
     shape : tuple of int
         ``(rows, cols)``; rows far → near (row 0 at ``x = x_max``), columns left → right
         (column 0 at ``y = y_max``).

@@ -6,7 +6,7 @@ error (default ±25°), a curb height (default 0.04–0.08 m), a vertical field 
 ±30°), range noise and dropout; it scans the PyBullet world with the simulated VLP-16 and
 rasterises the crop (:func:`robotics.perception.birdseye.birdseye_image`). The mask marks the
 pixels whose centre lies within half a lane width of the lane centre
-(:meth:`robotics.tracks.Track.in_drivable_area`), for the right-hand-lane road only the right
+(:meth:`robotics.world.tracks.Track.in_drivable_area`), for the right-hand-lane road only the right
 lane of the driving direction.
 
 On disk (``<out>/``)::
@@ -164,7 +164,7 @@ def sample_poses(
 
     Parameters
     ----------
-    track : robotics.tracks.Track
+    track : robotics.world.tracks.Track
     n : int
         Number of poses.
     rng : numpy.random.Generator
@@ -216,7 +216,7 @@ def mask_for_pose(
 
     Parameters
     ----------
-    track : robotics.tracks.Track
+    track : robotics.world.tracks.Track
     sensor_x, sensor_y : float
         Sensor position in the world (m).
     sensor_yaw : float
@@ -257,7 +257,7 @@ def _write(ds: PerceptionDataset, out: Path, png: bool) -> None:
             Image.fromarray(ds.masks[i] * 255).save(pdir / f"{i:05d}_mask.png")
 
 
-#: LiDAR mount per scenario (names of :data:`robotics.robot.MOUNTS`): the right-hand-lane road
+#: LiDAR mount per scenario (names of :data:`robotics.world.robot.MOUNTS`): the right-hand-lane road
 #: uses the low mount of the study so that the right edge stays visible.
 DEFAULT_MOUNTS = {"right_lane": "low"}
 
@@ -296,9 +296,9 @@ def generate_dataset(
     PerceptionConfigError
         For an unknown scenario or an empty configuration.
     """
-    from robotics.lidar import Lidar, LidarConfig, PoseScanner
-    from robotics.robot import MOUNTS
-    from robotics.tracks import SCENARIOS, make_track
+    from robotics.sensors.lidar import Lidar, LidarConfig, PoseScanner
+    from robotics.world.robot import MOUNTS
+    from robotics.world.tracks import SCENARIOS, make_track
 
     cfg = config or DatasetConfig()
     unknown = sorted(set(cfg.samples_per_scenario) - set(SCENARIOS))
@@ -329,7 +329,7 @@ def generate_dataset(
         mount_name = DEFAULT_MOUNTS.get(scenario, "top")
         mount = MOUNTS[mount_name]
         if scenario in cfg.mount_heights:
-            from robotics.robot import Mount
+            from robotics.world.robot import Mount
 
             mount = Mount(mount.x, mount.y, float(cfg.mount_heights[scenario]))
         poses = sample_poses(
@@ -394,7 +394,7 @@ def generate_dataset(
         "generator": cfg.to_dict(),
         "mounts": {s: DEFAULT_MOUNTS.get(s, "top") for s in cfg.samples_per_scenario},
         "mask_rule": "pixel centre within half a lane width of the lane centre "
-        "(robotics.tracks.Track.in_drivable_area)",
+        "(robotics.world.tracks.Track.in_drivable_area)",
         "image_channels": ["height: max z clipped to z_range, 0..255", "has a return: 0 or 255"],
         "drivable_fraction": float(masks.mean()),
         "seconds": round(seconds, 2),

@@ -19,8 +19,8 @@ class PerceptionConfigError(ValueError):
     """A perception or image setting is outside its allowed range."""
 
 
-class UnknownPerceptionError(KeyError):
-    """A perception name that is not registered."""
+class UnknownPerceptionError(KeyError, ValueError):
+    """A perception name that is not registered (a lookup miss and a bad argument value)."""
 
     def __str__(self) -> str:  # KeyError quotes its argument; keep the message readable
         return str(self.args[0]) if self.args else ""

@@ -53,9 +53,9 @@ def scan_pose(
         ``points`` (sensor frame, m), ``truth`` (drivable mask, 80 × 40), ``mount_height``
         (m), ``pose`` (x, y, yaw) and the arguments.
     """
-    from robotics.lidar import LidarConfig, PoseScanner
-    from robotics.robot import MOUNTS
-    from robotics.tracks import make_track
+    from robotics.sensors.lidar import LidarConfig, PoseScanner
+    from robotics.world.robot import MOUNTS
+    from robotics.world.tracks import make_track
 
     track = make_track(scenario)
     path = track.path(direction)

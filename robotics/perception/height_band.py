@@ -4,8 +4,8 @@ Points whose height lies in a band just above the ground (default ``z ∈ [-0.26
 the sensor frame of the 0.30 m mount, i.e. 0.04–0.08 m above the ground) are curb hits; the
 state counts them on a coarse grid over the crop (thesis: 4 × 4).
 
-This is the only height-band implementation: the environments' ``"height_band"``
-(:mod:`robotics.perceptions`) builds this class with the env's sensor height.
+This is the only height-band implementation: the registry's ``"height_band"``
+(:mod:`robotics.perception.registry`) builds this class with the env's sensor height.
 """
 
 from __future__ import annotations
@@ -93,7 +93,7 @@ class HeightBandPerception(Perception):
         raw = clean_points(points)
         z = raw[:, 2]
         band = raw[(z >= self._sensor_band[0]) & (z <= self._sensor_band[1])]
-        # count_grid crops with inclusive bounds, like the envs' crop (robotics.lidar)
+        # count_grid crops with inclusive bounds, like the envs' crop (robotics.sensors.lidar)
         state = count_grid(band, self.state_shape)
         pts = crop(raw)
         if self.mount_height != REFERENCE_MOUNT_HEIGHT and len(pts):

@@ -12,15 +12,14 @@ from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import robotics
+from robotics.control.scripted import GeometricController
 from robotics.envs import ENV_IDS
-from robotics.perceptions import (
-    PERCEPTIONS,
+from robotics.perception import (
     PerceptionContext,
     make_perception,
     perception_names,
     register_perception,
 )
-from robotics.scripted import GeometricController
 
 pytestmark = pytest.mark.robotics
 
@@ -209,7 +208,7 @@ def test_bad_env_arguments() -> None:
         gym.make("spikesim/LaneKeepingSNN-v0", scenario="oval")
     with pytest.raises(
         ValueError,
-        match=r"unknown perception 'height_bnd'.*Did you mean "
+        match=r"'height_bnd' is not a known perception. Did you mean "
         r"'height_band'\?",
     ):
         gym.make("spikesim/LaneKeepingSNN-v0", perception="height_bnd")
@@ -246,7 +245,7 @@ def test_pluggable_perception_object_and_registry() -> None:
         env.close()
 
     name = "test_count_all"
-    if name not in PERCEPTIONS:
+    if name not in perception_names():
         register_perception(name, lambda ctx, **kw: _CountAll())
     with pytest.raises(ValueError, match=r"perception 'test_count_all' is already registered"):
         register_perception(name, lambda ctx, **kw: _CountAll())
@@ -281,21 +280,20 @@ def test_height_band_counts_curb_hits() -> None:
 
 
 def test_env_height_band_is_the_perception_package_one() -> None:
-    from robotics import height_band as env_hb
-    from robotics.perception import HeightBandPerception, count_grid
+    from robotics.perception import HeightBandPerception, count_grid, occupancy
     from robotics.perception import height_band as pkg_hb
 
-    assert env_hb.count_grid is count_grid and pkg_hb.count_grid is count_grid
+    assert occupancy.count_grid is count_grid and pkg_hb.count_grid is count_grid
     hb = make_perception("height_band", PerceptionContext(sensor_height=0.12, max_points=900))
     assert type(hb) is HeightBandPerception
     assert hb.state_shape == (4, 4) and hb.z_band == (-0.26, -0.22)
     assert hb.mount_height == 0.12 and hb.state_high == 900.0
-    # the crop bounds are inclusive, as in robotics.lidar.crop_points
+    # the crop bounds are inclusive, as in robotics.sensors.lidar.crop_points
     edges = np.array([[4.0, 0.0, -0.24], [0.0, -1.0, -0.24]], np.float32)
     expected = np.zeros((4, 4), np.float32)
     expected[0, 2] = expected[3, 3] = 1
     np.testing.assert_array_equal(make_perception("height_band")(edges), expected)
-    np.testing.assert_array_equal(env_hb.HeightBandGrid()(edges), expected)
+    np.testing.assert_array_equal(HeightBandPerception()(edges), expected)
 
 
 def test_render_rgb_array() -> None:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from robotics.scripted import GeometricController, drive_lap
-from robotics.tracks import make_track
+from robotics.control.scripted import GeometricController, drive_lap
+from robotics.world.tracks import make_track
 
 pytestmark = pytest.mark.robotics
 

@@ -7,14 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from robotics.lidar import (
+from robotics.sensors.lidar import (
     MAX_RAYS_PER_BATCH,
     Lidar,
     LidarConfig,
     PoseScanner,
     crop_points,
 )
-from robotics.robot import Mount
+from robotics.world.robot import Mount
 
 pytestmark = pytest.mark.robotics
 
@@ -157,9 +157,9 @@ def test_crop_points_bounds() -> None:
 
 
 def test_fast_path_exact_on_tilting_dynamic_robot() -> None:
-    from robotics.robot import DiffDriveRobot
-    from robotics.tracks import make_track
-    from robotics.world import World
+    from robotics.world.robot import DiffDriveRobot
+    from robotics.world.scene import World
+    from robotics.world.tracks import make_track
 
     track = make_track("scenario1")
     with World(track) as world:

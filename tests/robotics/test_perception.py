@@ -251,9 +251,10 @@ def test_state_bounds_for_observation_spaces():
     assert HeightBandPerception().state_high == np.inf
 
 
-def test_env_registry_finds_these_perceptions():
-    envp = pytest.importorskip("robotics.perceptions")
-    ctx = envp.PerceptionContext(sensor_height=0.12)
-    p = envp.make_perception("grid_gradient", ctx, state_shape=(4, 4))
+def test_context_sets_the_mount_height():
+    from robotics.perception import PerceptionContext
+
+    ctx = PerceptionContext(sensor_height=0.12)
+    p = make_perception("grid_gradient", ctx, state_shape=(4, 4))
     assert isinstance(p, GridGradientPerception) and p.mount_height == 0.12
-    assert {"grid_gradient", "fcn_grid", "fcn_laplacian"} <= set(envp.perception_names())
+    assert make_perception("grid_gradient", state_shape=(4, 4)).mount_height == 0.30

@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from robotics.render import birdseye_image, plot_top_view, save_gif, save_top_view
-from robotics.scripted import drive_lap
-from robotics.tracks import make_track
-from robotics.world import World
+from robotics.control.scripted import drive_lap
+from robotics.world.render import overhead_camera_image, plot_top_view, save_gif, save_top_view
+from robotics.world.scene import World
+from robotics.world.tracks import make_track
 
 pytestmark = pytest.mark.robotics
 
@@ -43,8 +43,8 @@ def test_top_view_png(tmp_path) -> None:
 
 def test_birdseye_and_gif(tmp_path) -> None:
     with World(make_track("scenario1")) as world:
-        a = birdseye_image(world, (5.0, 0.5, 0.0), size=64)
-        b = birdseye_image(world, (5.0, 0.5, np.pi / 2), size=64)
+        a = overhead_camera_image(world, (5.0, 0.5, 0.0), size=64)
+        b = overhead_camera_image(world, (5.0, 0.5, np.pi / 2), size=64)
     assert a.shape == (64, 64, 3) and a.dtype == np.uint8
     assert not np.array_equal(a, b)
     path = save_gif([a, b], str(tmp_path / "ep.gif"))

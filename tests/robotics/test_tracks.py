@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from robotics.tracks import SCENARIOS, LaneTracker, make_track
+from robotics.world.tracks import SCENARIOS, LaneTracker, make_track
 
 pytestmark = pytest.mark.robotics
 

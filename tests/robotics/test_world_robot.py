@@ -9,7 +9,7 @@ import numpy as np
 import pybullet as p
 import pytest
 
-from robotics.robot import (
+from robotics.world.robot import (
     CHASSIS_SIZE,
     URDF_PATH,
     WHEEL_RADIUS,
@@ -18,8 +18,8 @@ from robotics.robot import (
     Mount,
     unicycle_step,
 )
-from robotics.tracks import make_track
-from robotics.world import World, curb_mesh
+from robotics.world.scene import World, curb_mesh
+from robotics.world.tracks import make_track
 
 pytestmark = pytest.mark.robotics
 

@@ -22,7 +22,7 @@ import numpy as np
 import pybullet as p
 from numpy.typing import NDArray
 
-from robotics.tracks import Track, TrackPath
+from robotics.world.tracks import Track, TrackPath
 
 __all__ = [
     "GROUP_CURB",
@@ -236,7 +236,7 @@ class World:
     Parameters
     ----------
     track : Track
-        Scenario geometry (see :func:`robotics.tracks.make_track`).
+        Scenario geometry (see :func:`robotics.world.tracks.make_track`).
     curb_height : float
         Curb height (m), 0 < h <= 0.5; about 0.06 in the study.
     curb_width : float

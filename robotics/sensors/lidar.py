@@ -3,7 +3,7 @@
 Points are returned in the **sensor frame**: x forward, y left, z up, metres; with the 0.30 m
 top mount the ground lies at z ≈ -0.30. Rays are cast in chunks of at most 16 383
 (``p.rayTestBatch`` returns at most that many results per call) and ignore the robot's own
-body (collision mask, see :mod:`robotics.world`).
+body (collision mask, see :mod:`robotics.world.scene`).
 
 The **fast path** casts only the rays that can land in the crop: a ray can only hit something
 at a height between the ground and the tallest obstacle, which bounds its range from below;
@@ -16,7 +16,7 @@ each return with a fixed probability; both are drawn from a caller's ``np.random
 
 Examples
 --------
->>> from robotics.lidar import LidarConfig, PoseScanner  # doctest: +SKIP
+>>> from robotics.sensors.lidar import LidarConfig, PoseScanner  # doctest: +SKIP
 >>> scanner = PoseScanner("scenario1", LidarConfig(vertical_fov=30.0))  # doctest: +SKIP
 >>> pts = scanner.crop_at(5.0, 0.55, 0.1, rng=np.random.default_rng(0))  # doctest: +SKIP
 """
@@ -31,7 +31,7 @@ import numpy as np
 import pybullet as p
 from numpy.typing import NDArray
 
-from robotics.world import RAY_MASK, World
+from robotics.world.scene import RAY_MASK, World
 
 __all__ = [
     "CROP",
@@ -399,11 +399,11 @@ class PoseScanner:
     Parameters
     ----------
     scenario : str or Track
-        Scenario name (see :func:`robotics.tracks.make_track`) or a track.
+        Scenario name (see :func:`robotics.world.tracks.make_track`) or a track.
     config : LidarConfig, optional
         Sensor parameters (FOV, resolution, noise, dropout).
     mount : str or Mount
-        ``"top"``, ``"low"`` or a :class:`robotics.robot.Mount` (base-frame offsets).
+        ``"top"``, ``"low"`` or a :class:`robotics.world.robot.Mount` (base-frame offsets).
     curb_height : float
         Initial curb height (m).
     fast : bool
@@ -419,8 +419,8 @@ class PoseScanner:
         curb_height: float = 0.06,
         fast: bool = True,
     ) -> None:
-        from robotics.robot import MOUNTS, Mount
-        from robotics.tracks import Track, make_track
+        from robotics.world.robot import MOUNTS, Mount
+        from robotics.world.tracks import Track, make_track
 
         track = scenario if isinstance(scenario, Track) else make_track(str(scenario))
         if isinstance(mount, str):

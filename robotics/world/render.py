@@ -2,8 +2,8 @@
 
 * :func:`plot_top_view` draws a track (lane centre, lane edges) and a driven trajectory
   coloured by the distance error, from the track model alone.
-* :func:`birdseye_image` renders the PyBullet world from above around the robot (TinyRenderer,
-  works in DIRECT mode); :func:`save_gif` writes a list of frames to a GIF.
+* :func:`overhead_camera_image` renders the PyBullet world from above around the robot
+  (TinyRenderer, works in DIRECT mode); :func:`save_gif` writes a list of frames to a GIF.
 """
 
 from __future__ import annotations
@@ -15,14 +15,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from robotics.tracks import Track
+from robotics.world.tracks import Track
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-    from robotics.world import World
+    from robotics.world.scene import World
 
-__all__ = ["birdseye_image", "plot_top_view", "save_gif", "save_top_view"]
+__all__ = ["overhead_camera_image", "plot_top_view", "save_gif", "save_top_view"]
 
 
 def plot_top_view(
@@ -64,7 +64,7 @@ def plot_top_view(
 
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 6))
-    from robotics.world import curb_centre_lines
+    from robotics.world.scene import curb_centre_lines
 
     half = 0.5 * track.lane_width
     for pts, _, closed in curb_centre_lines(track):
@@ -112,7 +112,7 @@ def save_top_view(path: str, track: Track, xy: ArrayLike, errors: ArrayLike, **k
     return path
 
 
-def birdseye_image(
+def overhead_camera_image(
     world: World,
     pose: Sequence[float],
     *,

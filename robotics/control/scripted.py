@@ -19,9 +19,9 @@ import numpy as np
 import pybullet as p
 from numpy.typing import NDArray
 
-from robotics.robot import WHEEL_RADIUS, WHEEL_TRACK, DiffDriveRobot
-from robotics.tracks import LaneState, Track, make_track
-from robotics.world import World
+from robotics.world.robot import WHEEL_RADIUS, WHEEL_TRACK, DiffDriveRobot
+from robotics.world.scene import World
+from robotics.world.tracks import LaneState, Track, make_track
 
 __all__ = ["GeometricController", "LapResult", "drive_lap"]
 

@@ -1,4 +1,4 @@
-"""A Pioneer P3-DX-sized differential-drive robot in a :class:`~robotics.world.World`.
+"""A Pioneer P3-DX-sized differential-drive robot in a :class:`~robotics.world.scene.World`.
 
 Wheel commands are wheel **angular velocities in rad/s** (as in the original code, spec §2):
 1.5 rad/s on both wheels drives at 0.146 m/s. One :meth:`DiffDriveRobot.step` is one 50 ms
@@ -29,7 +29,7 @@ import numpy as np
 import pybullet as p
 from numpy.typing import NDArray
 
-from robotics.world import GROUP_GROUND, GROUP_ROBOT, PHYSICS_DT, World
+from robotics.world.scene import GROUP_GROUND, GROUP_ROBOT, PHYSICS_DT, World
 
 __all__ = [
     "CONTROL_DT",

@@ -1,7 +1,7 @@
 <?xml version="1.0"?>
 <!--
   Pioneer P3-DX-sized differential-drive robot for the spikesim robotics study.
-  Dimensions mirror robotics/robot.py (WHEEL_RADIUS, WHEEL_TRACK, CHASSIS_*); a test checks
+  Dimensions mirror robotics/world/robot.py (WHEEL_RADIUS, WHEEL_TRACK, CHASSIS_*); a test checks
   that they agree. The base link origin is the midpoint of the wheel axle, 0.0975 m above
   the ground; its inertial origin is the link origin, so resetBasePositionAndOrientation
   places the robot exactly (PyBullet resets the base's inertial frame). The heavy chassis is a
