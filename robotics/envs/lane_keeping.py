@@ -12,6 +12,7 @@ Two environments share one implementation (:class:`LaneKeepingBase`):
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from typing import Any, ClassVar
@@ -271,6 +272,58 @@ class LaneKeepingBase(gym.Env):
         if self.info_points:
             info["points"] = self.last_points
         return info
+
+    # -- checkpoints ----------------------------------------------------------------------
+    def get_state(self) -> dict[str, Any]:
+        """Everything a later :meth:`set_state` needs to continue this episode exactly.
+
+        A JSON-serialisable dict: the random generator's state, the episode and step
+        counters, the driving direction, the robot pose and the lane tracker's latch.
+
+        Raises
+        ------
+        ValueError
+            In ``"dynamic"`` mode, whose PyBullet contact state cannot be saved exactly.
+        """
+        if self.robot.mode != "kinematic":
+            raise ValueError(
+                "get_state needs mode='kinematic': the dynamic mode's PyBullet contact state "
+                "cannot be saved exactly"
+            )
+        if self._tracker is None or self._lane is None:
+            raise ValueError("get_state needs a started episode; call reset() first")
+        tracker = self._tracker
+        return {
+            "np_random": self.np_random.bit_generator.state,
+            "episode": self._episode,
+            "steps": self._steps,
+            "direction": self.direction,
+            "pose": list(self.robot.pose),
+            "tracker": [tracker._segment, tracker._s, tracker._progress],
+            "lane": dataclasses.asdict(self._lane),
+        }
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Continue from a :meth:`get_state` dict (same scenario and settings)."""
+        if self.robot.mode != "kinematic":
+            raise ValueError("set_state needs mode='kinematic' (see get_state)")
+        direction = int(state["direction"])
+        if direction not in self.track.directions:
+            raise ValueError(
+                f"state direction {direction!r} is not a direction of {self.track.name}"
+            )
+        self.reset(options={"direction": direction})
+        self.np_random.bit_generator.state = state["np_random"]
+        self._episode = int(state["episode"])
+        self._steps = int(state["steps"])
+        x, y, yaw = (float(v) for v in state["pose"])
+        self.robot.reset(x, y, yaw)
+        self.robot._pose = (x, y, yaw)  # exactly the saved floats (reset wraps the yaw)
+        segment, s, progress = state["tracker"]
+        tracker = self._tracker
+        assert tracker is not None
+        tracker._segment, tracker._s, tracker._progress = int(segment), float(s), float(progress)
+        self._lane = LaneState(**state["lane"])
 
     @property
     def lane_state(self) -> LaneState | None:

@@ -49,6 +49,8 @@ class FCNPerception(Perception):
         Threshold of the Laplacian method.
     mount_height : float, default 0.30
         LiDAR height above the ground (m); the image's height band is shifted with it.
+    num_threads : int or None, default 1
+        Torch threads for inference (process-wide, see Notes).
 
     Raises
     ------
@@ -59,7 +61,9 @@ class FCNPerception(Perception):
 
     Notes
     -----
-    Inference runs on the CPU with whatever ``torch.get_num_threads()`` is set; the whole
+    Inference runs on the CPU. ``num_threads`` (default 1) sets torch's thread count for the
+    whole process (``torch.set_num_threads``; None leaves it alone): torch's default made one
+    frame 75–280 ms instead of 11 ms on a shared 2-core machine. The whole
     chain with the 80 × 40 model takes about 3 ms per frame on one core, 2.6 ms of it in the
     network (``benchmarks/bench_perception.py``).
     """
@@ -76,8 +80,18 @@ class FCNPerception(Perception):
         laplacian_sigma: float = 1.0,
         laplacian_threshold: float = 0.15,
         mount_height: float = REFERENCE_MOUNT_HEIGHT,
+        num_threads: int | None = 1,
     ) -> None:
+        import torch
+
         from robotics.perception.fcn import load_model
+
+        if num_threads is not None:
+            if int(num_threads) != num_threads or num_threads < 1:
+                raise PerceptionConfigError(
+                    f"num_threads must be a positive integer or None, got {num_threads!r}."
+                )
+            torch.set_num_threads(int(num_threads))
 
         if edge_method not in EDGE_METHODS:
             raise PerceptionConfigError(

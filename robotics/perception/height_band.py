@@ -11,7 +11,7 @@ This is the only height-band implementation: the registry's ``"height_band"``
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from robotics.perception.base import (
     REFERENCE_MOUNT_HEIGHT,
@@ -82,6 +82,14 @@ class HeightBandPerception(Perception):
         """Upper bound of a cell count: ``max_count`` when given, else ``inf``."""
         return float("inf") if self.max_count is None else self.max_count
 
+    def __call__(self, points: ArrayLike) -> NDArray[np.float32]:
+        """Band points per cell, float32 of ``state_shape`` (no plotting image is built)."""
+        return count_grid(self._band_points(clean_points(points)), self.state_shape)
+
+    def _band_points(self, raw: NDArray[np.float32]) -> NDArray[np.float32]:
+        z = raw[:, 2]
+        return raw[(z >= self._sensor_band[0]) & (z <= self._sensor_band[1])]
+
     def process(self, points: ArrayLike) -> PerceptionResult:
         """Count band points per cell.
 
@@ -91,8 +99,7 @@ class HeightBandPerception(Perception):
             ``images["band_hits"]``: band points per 5 cm pixel (80 × 40), for plotting.
         """
         raw = clean_points(points)
-        z = raw[:, 2]
-        band = raw[(z >= self._sensor_band[0]) & (z <= self._sensor_band[1])]
+        band = self._band_points(raw)
         # count_grid crops with inclusive bounds, like the envs' crop (robotics.sensors.lidar)
         state = count_grid(band, self.state_shape)
         pts = crop(raw)

@@ -1,0 +1,171 @@
+"""``python -m robotics``: train, test, draw and tabulate the lane-keeping study.
+
+::
+
+    python -m robotics train rstdp --scenario scenario1 --perception height_band \\
+        --steps 6000 --seed 0 --out runs/s1-height [--set reward_factor=0 ...]
+    python -m robotics train --resume runs/s1-height     # continue an interrupted run
+    python -m robotics test runs/s1-height               # one test lap per direction
+    python -m robotics figures runs/s1-height            # (re)draw the run's figures
+    python -m robotics table --seeds 5 --out runs/table  # the thesis's Table 5.1
+    python -m robotics calibrate --perception fcn_grid   # n_events_max for our sensor
+    python -m robotics presets                           # list the presets
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+__all__ = ["main"]
+
+
+def _add_train(sub: Any) -> None:
+    p = sub.add_parser("train", help="train a controller into a run folder")
+    p.add_argument("controller", nargs="?", choices=["rstdp"],
+                   help="the controller to train (R-STDP)")
+    p.add_argument("--scenario", default="scenario1",
+                   help="scenario1, scenario2, scenario3 or right_lane (default scenario1)")
+    p.add_argument("--perception", default="height_band",
+                   help="height_band, grid_gradient, fcn_grid or fcn_laplacian")
+    p.add_argument("--preset", help="a preset name (see `presets`) instead of scenario and "
+                   "perception")
+    p.add_argument("--steps", type=int, help="training steps of 50 ms (default: the preset's)")
+    p.add_argument("--seed", type=int, default=0, help="fixes every random stream")
+    p.add_argument("--out", help="run folder to create")
+    p.add_argument("--set", dest="overrides", action="append", default=[],
+                   metavar="KEY=VALUE", help="override a config value (repeatable)")
+    p.add_argument("--resume", metavar="RUN", help="continue the run in this folder")
+    p.add_argument("--no-test", action="store_true", help="skip the test laps after training")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m robotics", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="command", required=True)
+    _add_train(sub)
+    p = sub.add_parser("test", help="drive the test laps of a trained run")
+    p.add_argument("run", help="run folder")
+    p.add_argument("--no-progress", action="store_true")
+    p = sub.add_parser("figures", help="draw a run's figures into RUN/figures")
+    p.add_argument("run", help="run folder")
+    p = sub.add_parser("table", help="Table 5.1: the seven R-STDP rows over seeds")
+    p.add_argument("--seeds", type=int, default=5, help="seeds per row (0..N-1)")
+    p.add_argument("--out", default="runs/table51", help="folder for the runs and table")
+    p.add_argument("--rows", nargs="*", help="preset names (default: all seven)")
+    p.add_argument("--steps", type=int, help="training steps per run (default: the preset's)")
+    p.add_argument("--jobs", type=int, help="parallel processes (default: all cores)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    p = sub.add_parser("calibrate", help="n_events_max for our sensor (see config docs)")
+    p.add_argument("--scenario", default="scenario1")
+    p.add_argument("--perception", default="height_band")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    sub.add_parser("presets", help="list the presets")
+    return ap
+
+
+def _train(args: argparse.Namespace) -> int:
+    from robotics.experiments.config import preset_config, preset_for
+    from robotics.experiments.rstdp_run import test_rstdp, train_rstdp
+
+    progress = not args.no_progress
+    if args.resume:
+        run = Path(args.resume)
+        print(f"Resuming the R-STDP run in {run}", flush=True)
+        metrics = train_rstdp(None, run, 0, resume=True, progress=progress)  # type: ignore[arg-type]
+    else:
+        if args.controller is None:
+            print("train: name the controller (`train rstdp ...`) or give --resume RUN",
+                  file=sys.stderr)
+            return 2
+        if not args.out:
+            print("train: --out RUN is required", file=sys.stderr)
+            return 2
+        config = (preset_config(args.preset) if args.preset
+                  else preset_for(args.scenario, args.perception))
+        if args.steps is not None:
+            config = config.replace(steps=args.steps)
+        config = config.with_overrides(args.overrides)
+        run = Path(args.out)
+        print(f"Training R-STDP on {config.scenario} with the {config.perception} perception "
+              f"({config.state_shape[0]}x{config.state_shape[1]} cells, n_events_max "
+              f"{config.n_events_max:g}, f_max {config.f_max:g} Hz) for {config.steps} steps "
+              f"of 50 ms, seed {args.seed} -> {run}", flush=True)
+        metrics = train_rstdp(config, run, args.seed, progress=progress)
+    _print_train(metrics)
+    if not args.no_test:
+        print("Testing: one lap per driving direction with the trained weights "
+              "(plasticity frozen unless test_plastic)", flush=True)
+        test = test_rstdp(run, progress=progress)
+        _print_test(test)
+    _figures(run)
+    return 0
+
+
+def _print_train(metrics: dict[str, Any]) -> None:
+    t = metrics["train"]
+    ms = t["per_step_ms"]
+    split = ", ".join(f"{k} {v:.2f}" for k, v in ms.items())
+    print(f"Trained {t['steps']} steps ({t['env_time_s']:.0f} s of robot time) in "
+          f"{t['wall_s']:.1f} s: {t['episodes']} episodes, {t['laps_completed']} laps; first "
+          f"lap at step {t['first_lap_step']}, stable from step {t['stable_step']}. "
+          f"Per step (ms): {split}", flush=True)
+
+
+def _print_test(test: dict[str, Any]) -> None:
+    print(f"Test: lap{'s' if len(test['laps']) > 1 else ''} completed: "
+          f"{test['lap_completed']}; e = {test['mean_abs_error_m']:.4f} m, RMS "
+          f"{test['rms_error_m']:.4f} m, max {test['max_abs_error_m']:.3f} m over "
+          f"{test['steps']} steps", flush=True)
+
+
+def _figures(run: Path) -> None:
+    try:
+        from robotics.experiments.figures import make_figures
+    except ImportError as exc:  # matplotlib missing
+        print(f"figures skipped: {exc}")
+        return
+    paths = make_figures(run)
+    print(f"Figures in {run / 'figures'}: {', '.join(p.name for p in paths)}", flush=True)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``python -m robotics``."""
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "train":
+            return _train(args)
+        if args.command == "test":
+            from robotics.experiments.rstdp_run import test_rstdp
+
+            _print_test(test_rstdp(Path(args.run), progress=not args.no_progress))
+            _figures(Path(args.run))
+            return 0
+        if args.command == "figures":
+            _figures(Path(args.run))
+            return 0
+        if args.command == "table":
+            from robotics.experiments.table import run_table
+
+            run_table(Path(args.out), seeds=args.seeds, rows=args.rows, steps=args.steps,
+                      jobs=args.jobs, overrides=args.overrides)
+            return 0
+        if args.command == "calibrate":
+            from robotics.experiments.calibrate import calibrate_command
+
+            calibrate_command(args.scenario, args.perception, args.overrides)
+            return 0
+        if args.command == "presets":
+            from robotics.experiments.config import PRESETS, preset_config
+
+            for name in PRESETS:
+                print(name, json.dumps(preset_config(name).to_dict()))
+            return 0
+    except (ValueError, FileNotFoundError, FileExistsError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    return 2
