@@ -70,7 +70,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def _train(args: argparse.Namespace) -> int:
     from robotics.experiments.config import preset_config, preset_for
-    from robotics.experiments.rstdp_run import test_rstdp, train_rstdp
+    from robotics.experiments.rstdp_run import evaluate_rstdp, train_rstdp
 
     progress = not args.no_progress
     if args.resume:
@@ -100,7 +100,7 @@ def _train(args: argparse.Namespace) -> int:
     if not args.no_test:
         print("Testing: one lap per driving direction with the trained weights "
               "(plasticity frozen unless test_plastic)", flush=True)
-        test = test_rstdp(run, progress=progress)
+        test = evaluate_rstdp(run, progress=progress)
         _print_test(test)
     _figures(run)
     return 0
@@ -124,12 +124,13 @@ def _print_test(test: dict[str, Any]) -> None:
 
 
 def _figures(run: Path) -> None:
+    from robotics.experiments.figures import make_figures
+
     try:
-        from robotics.experiments.figures import make_figures
+        paths = make_figures(run)
     except ImportError as exc:  # matplotlib missing
         print(f"figures skipped: {exc}")
         return
-    paths = make_figures(run)
     print(f"Figures in {run / 'figures'}: {', '.join(p.name for p in paths)}", flush=True)
 
 
@@ -140,9 +141,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "train":
             return _train(args)
         if args.command == "test":
-            from robotics.experiments.rstdp_run import test_rstdp
+            from robotics.experiments.rstdp_run import evaluate_rstdp
 
-            _print_test(test_rstdp(Path(args.run), progress=not args.no_progress))
+            _print_test(evaluate_rstdp(Path(args.run), progress=not args.no_progress))
             _figures(Path(args.run))
             return 0
         if args.command == "figures":

@@ -196,7 +196,11 @@ class RSTDPConfig:
             if not sep or not key:
                 raise ValueError(f"--set expects key=value, got {text!r}")
             changes[key] = _parse_value(key, raw.strip())
-        return self.replace(**changes)
+        field_of = {f.name: f for f in fields(self)}
+        unknown = sorted(set(changes) - set(field_of))
+        if unknown:
+            raise ValueError(_unknown_message(unknown[0]))
+        return self.replace(**{k: _coerce(field_of[k], v) for k, v in changes.items()})
 
     def to_dict(self) -> dict[str, Any]:
         """Plain values of every field (tuples as lists), in field order."""
@@ -230,6 +234,10 @@ def _unknown_message(key: str) -> str:
     return f"unknown config key {key!r}.{extra} Keys: {', '.join(names)}"
 
 
+_KIND_NAMES = {bool: "true or false", int: "an integer", float: "a number",
+               tuple: "a list of integers", str: "a string"}
+
+
 def _coerce(f: dataclasses.Field[Any], value: Any) -> Any:
     """Convert a TOML value to the field's type, with an error naming the key."""
     default = f.default
@@ -255,7 +263,8 @@ def _coerce(f: dataclasses.Field[Any], value: Any) -> Any:
             return value
     except (TypeError, ValueError):
         raise ValueError(
-            f"config key {f.name!r} needs a {kind.__name__} value, got {value!r}"
+            f"config key {f.name!r} needs {_KIND_NAMES.get(kind, kind.__name__)}, "
+            f"got {value!r}"
         ) from None
     return value
 

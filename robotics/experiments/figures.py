@@ -136,7 +136,7 @@ def _read_run(run_dir: str | Path) -> _Run:
         weights = np.asarray(npz["weights"], dtype=np.float64).reshape(-1, 2, rows, cols)
         final = np.asarray(npz["final"], dtype=np.float64).reshape(2, rows, cols)
     return _Run(root, config, metrics, _read_episodes(root / "episodes.csv"),
-                   weight_steps, weights, final, _read_test_laps(root, metrics))
+                weight_steps, weights, final, _read_test_laps(root, metrics))
 
 
 def _read_episodes(path: Path) -> dict[str, NDArray[Any]]:
@@ -157,12 +157,14 @@ def _read_test_laps(root: Path, metrics: dict[str, Any]) -> list[_Lap]:
     path = root / "test_laps.npz"
     if not test or not path.is_file():
         return []
+    laps = []
     with np.load(path) as npz:
-        return [_Lap(int(lap["direction"]), str(lap["end"]),
-                        np.asarray(npz[f"d_{lap['direction']:+d}"], dtype=np.float64),
-                        np.asarray(npz[f"xy_{lap['direction']:+d}"],
-                                   dtype=np.float64).reshape(-1, 2))
-                for lap in test["laps"]]
+        for lap in test["laps"]:
+            key = f"{lap['direction']:+d}"
+            laps.append(_Lap(int(lap["direction"]), str(lap["end"]),
+                             npz[f"d_{key}"].astype(np.float64),
+                             npz[f"xy_{key}"].astype(np.float64).reshape(-1, 2)))
+    return laps
 
 
 # --- figures ---------------------------------------------------------------------------------

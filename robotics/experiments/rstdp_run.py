@@ -7,7 +7,8 @@
     episodes.csv       one row per training episode
     weights.npz        the weight history: steps (K,), weights (K, 2, rows, cols) in pA
     network.npz        the trained network (spikesim snapshot) after the last step
-    test_laps.npz      per test lap: x, y, d along the lap
+    test_laps.npz      per test lap of direction D (+1, -1): d_D (M,) distance (m),
+                       xy_D (M, 2) positions (m)
     checkpoints/       step_NNNNNNNN/ folders, the whole state every checkpoint_every steps
     figures/           PNG figures (robotics.experiments.figures)
 
@@ -52,7 +53,7 @@ from robotics.control.rstdp import RSTDPNetwork
 from robotics.control.steering import SteeringWheel
 from robotics.experiments.config import RSTDPConfig, load_config, save_config
 
-__all__ = ["RunFolder", "TrainingState", "test_rstdp", "train_rstdp"]
+__all__ = ["RunFolder", "TrainingState", "evaluate_rstdp", "train_rstdp"]
 
 CHECKPOINT_FORMAT = "spikesim-robotics-rstdp-checkpoint"
 CHECKPOINT_VERSION = 1
@@ -469,7 +470,7 @@ def restore_checkpoint(path: Path, config_digest: str, network: RSTDPNetwork,
 
 
 # --- test laps ---------------------------------------------------------------------------------
-def test_rstdp(run_dir: str | Path, *, progress: bool = True,
+def evaluate_rstdp(run_dir: str | Path, *, progress: bool = True,
                log: Callable[[str], None] = print) -> dict[str, Any]:
     """Drive one test lap per driving direction with the trained network (no step cap).
 

@@ -1,0 +1,216 @@
+"""R-STDP controller: steering model, network protocol, config, run folders, checkpoints."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from robotics.control.rstdp import NetworkConfig, RSTDPNetwork
+from robotics.control.steering import SteeringConfig, SteeringWheel
+from robotics.experiments.config import (
+    PRESETS,
+    RSTDPConfig,
+    load_config,
+    preset_config,
+    preset_for,
+    save_config,
+)
+from robotics.experiments.rstdp_run import (
+    CheckpointError,
+    evaluate_rstdp,
+    stable_step,
+    train_rstdp,
+)
+
+pytestmark = pytest.mark.robotics
+
+
+# --- steering-wheel model ---------------------------------------------------------------------
+def test_steering_formula_by_hand() -> None:
+    wheel = SteeringWheel()
+    assert (wheel.v, wheel.s) == (1.0, 0.0)
+    left, right = wheel(9, 3)  # m = 0.6, 0.2
+    a, c = 0.4, math.sqrt((0.36 + 0.04) / 2)
+    v = c * (1.5 - a * 0.5) + (1 - c) * 1.0
+    s = c * 0.5 * a
+    assert left == pytest.approx(v + s, abs=1e-15) and right == pytest.approx(v - s, abs=1e-15)
+    wheel.reset()
+    assert (wheel.v, wheel.s) == (1.0, 0.0)
+    # silence keeps the command; the left neuron firing more turns right (left wheel faster)
+    assert wheel(0, 0) == (1.0, 1.0)
+    left, right = wheel(15, 0)
+    assert left > right
+
+
+def test_steering_activity_clip_and_wheel_limit() -> None:
+    free, clipped = SteeringWheel(), SteeringWheel(SteeringConfig(clip_activity=True))
+    for _ in range(3):
+        f, g = free(60, 0), clipped(60, 0)
+    c = math.sqrt(0.5)  # m clipped to (1, 0): s approaches S = 0.5 geometrically
+    assert clipped.s == pytest.approx(0.5 * (1 - (1 - c) ** 3), abs=1e-15)
+    assert free.s != clipped.s
+    assert max(abs(x) for x in f) <= 4.0 and max(abs(x) for x in g) <= 4.0
+    wheel = SteeringWheel()
+    wheel.load_state_dict({"v": 1.2, "s": -0.1})
+    assert wheel.state_dict() == {"v": 1.2, "s": -0.1}
+    with pytest.raises(ValueError, match="v_min <= v_max"):
+        SteeringConfig(v_min=2.0, v_max=1.5)
+    with pytest.raises(ValueError, match="n_max must be > 0"):
+        SteeringConfig(n_max=0)
+
+
+# --- network ------------------------------------------------------------------------------------
+def test_rates_follow_the_state() -> None:
+    net = RSTDPNetwork(NetworkConfig(n_inputs=4, n_events_max=10.0, f_max=300.0), seed=0)
+    np.testing.assert_allclose(net.rates([0, 5, 10, 40]), [0, 150, 300, 300])
+    with pytest.raises(ValueError, match="state has 3 cells, the network has 4"):
+        net.rates([1, 2, 3])
+    with pytest.raises(ValueError, match="finite counts >= 0"):
+        net.rates([1, -2, 3, 4])
+    with pytest.raises(ValueError, match="reward must be finite"):
+        net.step([1, 2, 3, 4], float("nan"))
+
+
+def test_reward_sign_and_frozen_plasticity() -> None:
+    """A positive reward (robot right of centre) strengthens the right neuron's active inputs
+    and weakens the left one's; frozen, the weights do not move at all."""
+    cfg = NetworkConfig(n_inputs=4, n_events_max=10.0)
+    state = [10, 10, 0, 0]
+    net = RSTDPNetwork(cfg, seed=3)
+    for _ in range(20):
+        net.step(state, 0.2)
+    w = net.weights()
+    assert np.all(w[1, :2] > 200.0) and np.all(w[0, :2] < 200.0)
+    np.testing.assert_array_equal(w[:, 2:], 200.0)  # silent inputs: no eligibility
+    net.plastic = False
+    for _ in range(20):
+        counts = net.step(state, 0.2)
+    np.testing.assert_array_equal(net.weights(), w)
+    assert sum(counts) > 0
+    with pytest.raises(ValueError, match="initial weights"):
+        NetworkConfig(n_inputs=2, w_init=4000.0)
+
+
+# --- config ---------------------------------------------------------------------------------------
+def test_config_toml_round_trip_and_overrides(tmp_path: Path) -> None:
+    cfg = preset_config("s1_fcn_grid").with_overrides(
+        ["reward_factor=0", "clip_activity=true", "state_shape=[4, 4]", "scenario=scenario3"])
+    assert cfg.reward_factor == 0.0 and cfg.clip_activity and cfg.state_shape == (4, 4)
+    assert cfg.scenario == "scenario3" and cfg.n_inputs == 16
+    path = save_config(cfg, tmp_path / "config.toml")
+    assert load_config(path) == cfg
+    with pytest.raises(ValueError, match=r"unknown config key 'reward_factr'.*'reward_factor'"):
+        cfg.with_overrides(["reward_factr=0"])
+    with pytest.raises(ValueError, match=r"config key 'steps' needs an integer, got 1\.5"):
+        cfg.with_overrides(["steps=1.5"])
+    with pytest.raises(ValueError, match="perception 'fcn' is not allowed"):
+        RSTDPConfig(perception="fcn")
+    with pytest.raises(ValueError, match="vertical_fov must be 15 or 30"):
+        RSTDPConfig(vertical_fov=20.0)
+    with pytest.raises(ValueError, match="--set expects key=value"):
+        cfg.with_overrides(["steps"])
+
+
+def test_presets_cover_table_5_1() -> None:
+    assert len(PRESETS) == 7
+    for name in PRESETS:
+        cfg = preset_config(name)
+        assert cfg.preset == name and cfg.n_events_max > 0 and cfg.n_events_max_thesis > 0
+    assert preset_for("scenario1", "height_band").preset == "s1_height"
+    right = preset_for("right_lane", "fcn_grid")
+    assert right.reset_distance == 0.15 and right.f_max == 225.0
+    assert preset_for("scenario1", "grid_gradient").vertical_fov == 30.0
+    other = preset_for("scenario3", "height_band")
+    assert other.preset == "" and other.state_shape == (4, 4)
+
+
+def test_stable_step_definition() -> None:
+    eps = [{"end": "off_track", "start_step": 0}, {"end": "lap", "start_step": 10},
+           {"end": "off_track", "start_step": 50}, {"end": "cap", "start_step": 60},
+           {"end": "budget", "start_step": 90}]
+    assert stable_step(eps) == 60
+    assert stable_step(eps[:3]) is None
+    assert stable_step([{"end": "lap", "start_step": 0}]) == 0
+    assert stable_step([{"end": "budget", "start_step": 0}]) is None
+
+
+# --- run folders, resume, test laps ------------------------------------------------------------
+def _tiny(**changes) -> RSTDPConfig:
+    base = {"steps": 240, "checkpoint_every": 80, "weight_record_every": 5,
+            "episode_steps": 70, "n_events_max": 60.0, "reward_factor": 2.0}
+    return preset_config("s1_height").replace(**{**base, **changes})
+
+
+def _outputs(run: Path) -> tuple[dict, list, dict]:
+    metrics = json.loads((run / "metrics.json").read_text())
+    with (run / "episodes.csv").open() as fh:
+        episodes = list(csv.DictReader(fh))
+    with np.load(run / "weights.npz") as data:
+        weights = {k: data[k] for k in data.files}
+    for key in ("wall_s", "steps_per_s", "per_step_ms"):
+        metrics["train"].pop(key)
+    return metrics, episodes, weights
+
+
+def test_killed_run_resumes_to_the_same_result(tmp_path: Path) -> None:
+    cfg = _tiny()
+    train_rstdp(cfg, tmp_path / "full", seed=4, progress=False)
+    train_rstdp(cfg, tmp_path / "part", seed=4, progress=False, stop_after=100)
+    part = json.loads((tmp_path / "part" / "metrics.json").read_text())
+    assert part["train"]["steps"] == 100
+    train_rstdp(None, tmp_path / "part", seed=99, resume=True, progress=False)
+    m_full, e_full, w_full = _outputs(tmp_path / "full")
+    m_part, e_part, w_part = _outputs(tmp_path / "part")
+    assert m_full == m_part and e_full == e_part
+    assert m_full["train"]["steps"] == 240 and m_full["train"]["episodes"] >= 3
+    for key in w_full:
+        np.testing.assert_array_equal(w_full[key], w_part[key])
+    assert w_full["weights"].shape == (48, 2, 4, 4)
+    assert not np.all(w_full["final"] == 200.0)  # it learned something
+    with pytest.raises(FileExistsError, match="already holds a run"):
+        train_rstdp(cfg, tmp_path / "full", seed=4, progress=False)
+
+
+def test_bad_checkpoints_give_clear_errors(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    train_rstdp(_tiny(steps=80), run, seed=0, progress=False)
+    (ckpt,) = sorted((run / "checkpoints").glob("step_*"))
+    state = ckpt / "state.json"
+    state.write_text(state.read_text().replace('"step": 80', '"step": 81'))
+    with pytest.raises(CheckpointError, match=r"state\.json is corrupted"):
+        train_rstdp(None, run, 0, resume=True, progress=False)
+    (ckpt / "manifest.json").write_text('{"format": "something-else"}')
+    with pytest.raises(CheckpointError, match="is not an R-STDP checkpoint"):
+        train_rstdp(None, run, 0, resume=True, progress=False)
+    with pytest.raises(CheckpointError, match="no checkpoint"):
+        (tmp_path / "empty").mkdir()
+        save_config(_tiny(), tmp_path / "empty" / "config.toml")
+        train_rstdp(None, tmp_path / "empty", 0, resume=True, progress=False)
+
+
+def test_test_laps_write_the_test_section(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    train_rstdp(_tiny(steps=40, test_episode_steps=60), run, seed=1, progress=False)
+    test = evaluate_rstdp(run, progress=False, log=lambda _: None)
+    metrics = json.loads((run / "metrics.json").read_text())
+    assert metrics["test"] == test and metrics["controller"] == "rstdp"
+    assert set(test) >= {"lap_completed", "mean_abs_error_m", "rms_error_m",
+                         "max_abs_error_m", "steps"}
+    assert [lap["direction"] for lap in test["laps"]] == [1, -1]
+    with np.load(run / "test_laps.npz") as laps:
+        d = np.concatenate([laps["d_+1"], laps["d_-1"]])
+        assert laps["xy_+1"].shape == (len(laps["d_+1"]), 2)
+    assert test["steps"] == len(d)
+    assert test["mean_abs_error_m"] == pytest.approx(np.mean(np.abs(d)))
+    assert test["rms_error_m"] == pytest.approx(np.sqrt(np.mean(d**2)))
+    # the frozen test does not change the trained network
+    with np.load(run / "weights.npz") as w:
+        final = w["final"]
+    evaluate_rstdp(run, progress=False, log=lambda _: None)
+    with np.load(run / "weights.npz") as w:
+        np.testing.assert_array_equal(w["final"], final)
