@@ -15,7 +15,8 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 main: setup
-	$(PY) examples/brunel_network.py
+	$(PY) -m robotics train rstdp --scenario scenario1 --perception height_band --seed 0 \
+		--out runs/quickstart --force
 
 test: setup
 	$(VENV)/bin/ruff check .

@@ -39,6 +39,7 @@ def _add_train(sub: Any) -> None:
     p.add_argument("--set", dest="overrides", action="append", default=[],
                    metavar="KEY=VALUE", help="override a config value (repeatable)")
     p.add_argument("--resume", metavar="RUN", help="continue the run in this folder")
+    p.add_argument("--force", action="store_true", help="replace a run already in --out")
     p.add_argument("--no-test", action="store_true", help="skip the test laps after training")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -76,7 +77,7 @@ def _train(args: argparse.Namespace) -> int:
     if args.resume:
         run = Path(args.resume)
         print(f"Resuming the R-STDP run in {run}", flush=True)
-        metrics = train_rstdp(None, run, 0, resume=True, progress=progress)  # type: ignore[arg-type]
+        metrics = train_rstdp(None, run, 0, resume=True, progress=progress)
     else:
         if args.controller is None:
             print("train: name the controller (`train rstdp ...`) or give --resume RUN",
@@ -95,7 +96,7 @@ def _train(args: argparse.Namespace) -> int:
               f"({config.state_shape[0]}x{config.state_shape[1]} cells, n_events_max "
               f"{config.n_events_max:g}, f_max {config.f_max:g} Hz) for {config.steps} steps "
               f"of 50 ms, seed {args.seed} -> {run}", flush=True)
-        metrics = train_rstdp(config, run, args.seed, progress=progress)
+        metrics = train_rstdp(config, run, args.seed, overwrite=args.force, progress=progress)
     _print_train(metrics)
     if not args.no_test:
         print("Testing: one lap per driving direction with the trained weights "

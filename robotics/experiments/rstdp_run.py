@@ -141,11 +141,12 @@ def _make_env(config: RSTDPConfig, *, test: bool = False) -> Any:
 
 
 def train_rstdp(
-    config: RSTDPConfig,
+    config: RSTDPConfig | None,
     out: str | Path,
     seed: int,
     *,
     resume: bool = False,
+    overwrite: bool = False,
     progress: bool = True,
     stop_after: int | None = None,
     log: Callable[[str], None] = print,
@@ -154,8 +155,9 @@ def train_rstdp(
 
     Parameters
     ----------
-    config : RSTDPConfig
-        The run's constants (ignored on resume: the folder's ``config.toml`` is used).
+    config : RSTDPConfig or None
+        The run's constants; None (or ignored) on resume, which reads the folder's
+        ``config.toml``.
     out : path
         Run folder; must not hold a run yet unless ``resume``.
     seed : int
@@ -163,6 +165,8 @@ def train_rstdp(
     resume : bool
         Continue the run in ``out`` from its latest checkpoint (the same weights and
         metrics as the run uninterrupted, wall-clock times aside).
+    overwrite : bool
+        Replace a run already in ``out`` (a folder with a ``config.toml``).
     progress : bool
         Show a progress bar (tqdm) with steps, episodes, lap progress and distance error.
     stop_after : int, optional
@@ -177,6 +181,10 @@ def train_rstdp(
             raise CheckpointError(f"{run.root} holds no run to resume (no config.toml)")
         config = load_config(run.config)
         seed = int(run.read_metrics().get("seed", seed))
+    elif config is None:
+        raise ValueError("train_rstdp needs a config unless it resumes a run")
+    elif run.config.exists() and overwrite:
+        shutil.rmtree(run.root)
     elif run.config.exists():
         raise FileExistsError(
             f"{run.root} already holds a run; pick another --out or resume it with "

@@ -214,3 +214,51 @@ def test_test_laps_write_the_test_section(tmp_path: Path) -> None:
     evaluate_rstdp(run, progress=False, log=lambda _: None)
     with np.load(run / "weights.npz") as w:
         np.testing.assert_array_equal(w["final"], final)
+
+
+# --- commands -------------------------------------------------------------------------------------
+def test_cli_train_test_resume(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from robotics.experiments.cli import main
+
+    run = tmp_path / "run"
+    args = ["train", "rstdp", "--scenario", "scenario1", "--perception", "height_band",
+            "--steps", "30", "--seed", "2", "--out", str(run), "--no-progress",
+            "--set", "test_episode_steps=20", "--set", "checkpoint_every=10"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "Training R-STDP on scenario1 with the height_band perception" in out
+    assert "Test: laps completed: False" in out and "Figures in" in out
+    metrics = json.loads((run / "metrics.json").read_text())
+    assert metrics["train"]["steps"] == 30 and metrics["seed"] == 2
+    assert set(metrics["train"]["per_step_ms"]) == {"physics", "lidar", "perception", "snn",
+                                                    "other"}
+    assert load_config(run / "config.toml").test_episode_steps == 20
+    assert (run / "figures" / "weights.png").exists()
+    assert main(args) == 2  # the folder holds a run
+    assert "already holds a run" in capsys.readouterr().err
+    assert main([*args, "--force"]) == 0
+    assert main(["train", "--resume", str(run), "--no-progress", "--no-test"]) == 0
+    assert "Resuming the R-STDP run" in capsys.readouterr().out
+    assert main(["train", "rstdp", "--out", str(tmp_path / "x"), "--set", "stps=3"]) == 2
+    assert "unknown config key 'stps'. Did you mean 'steps'?" in capsys.readouterr().err
+
+
+def test_table_runs_rows_over_seeds(tmp_path: Path) -> None:
+    from robotics.experiments.table import format_table, run_table
+
+    path = run_table(tmp_path, seeds=1, rows=["s1_height"], steps=20, jobs=1,
+                     overrides=["test_episode_steps=20"])
+    text = path.read_text()
+    assert "| S1 height (4×4) |" in text and "| 0.023 |" in text
+    assert "paced by a wall clock" in text
+    first = (tmp_path / "s1_height" / "seed0" / "metrics.json").read_text()
+    run_table(tmp_path, seeds=1, rows=["s1_height"], steps=20, jobs=1,
+              overrides=["test_episode_steps=20"])  # done runs are not run again
+    assert (tmp_path / "s1_height" / "seed0" / "metrics.json").read_text() == first
+    fake = {"train": {"first_lap_step": None, "stable_step": 100, "episodes": 3},
+            "test": {"mean_abs_error_m": 0.02, "rms_error_m": 0.03, "lap_completed": True}}
+    table = format_table({"s1_grid": [fake, fake, {**fake, "train": {**fake["train"],
+                                                                     "first_lap_step": 5}}]}, 3)
+    assert "| S1 grid (4×8) | 0.020 [0.020–0.020] |" in table and "— (1/3)" in table
+    with pytest.raises(ValueError, match="preset 's1_hight' is not allowed"):
+        run_table(tmp_path, rows=["s1_hight"])

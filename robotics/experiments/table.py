@@ -1,0 +1,160 @@
+"""Table 5.1 of the thesis, reproduced over seeds: ``python -m robotics table --seeds 5``.
+
+Each (preset, seed) pair is one independent train + test job in its own process (spikesim
+has one kernel per process), run on all cores by a process pool; its run folder is
+``OUT/<preset>/seed<k>/``. A run whose ``metrics.json`` already holds a test section is not
+run again, so an interrupted table resumes. The table (``OUT/table51.md``) gives, per row,
+the median over seeds with the range (min–max) in brackets, next to the thesis's numbers.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import statistics
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+from robotics.experiments.config import PRESETS, preset_config
+
+__all__ = ["THESIS_TABLE_5_1", "format_table", "run_table"]
+
+#: The thesis's Table 5.1 and chapter 5: e and "MSE" (m), the learning milestones.
+THESIS_TABLE_5_1: dict[str, dict[str, Any]] = {
+    "s1_height": {"label": "S1 height (4×4)", "e": 0.023, "rms": 0.036,
+                  "learning": "lap at episode 7, stable after ~12 000 steps"},
+    "s1_grid": {"label": "S1 grid (4×8)", "e": 0.069, "rms": 0.083,
+                "learning": "lap at episode 10, stable from episode 14, ~40 000 steps"},
+    "s1_fcn_grid": {"label": "S1 FCN Grid (8×8)", "e": 0.025, "rms": 0.036,
+                    "learning": "stable from ~6 000 steps, episode 18"},
+    "s1_fcn_laplacian": {"label": "S1 FCN Laplacian (8×8)", "e": 0.031, "rms": 0.041,
+                         "learning": "stable from ~10 000 steps, episode 24"},
+    "s1_right_lane": {"label": "S1 right lane (FCN Grid)", "e": 0.016, "rms": 0.025,
+                      "learning": "stable from ~12 000 steps, episode 11"},
+    "s2_fcn_grid": {"label": "S2 figure eight (FCN Grid)", "e": 0.042, "rms": 0.052,
+                    "learning": "stable from ~8 000 steps, episode 16"},
+    "s3_fcn_grid": {"label": "S3 square (FCN Grid)", "e": 0.016, "rms": 0.019,
+                    "learning": "stable from ~8 000 steps, episode 13"},
+}
+
+
+def _job(preset: str, seed: int, run_dir: str, steps: int | None,
+         overrides: Sequence[str]) -> dict[str, Any]:
+    """Train and test one run in this (fresh) process; return its metrics."""
+    from robotics.experiments.rstdp_run import RunFolder, evaluate_rstdp, train_rstdp
+
+    run = RunFolder(Path(run_dir))
+    if run.config.exists() and not list(run.checkpoints.glob("step_*")):
+        shutil.rmtree(run.root)  # killed before its first checkpoint: start it again
+    if run.config.exists():
+        metrics = run.read_metrics()
+        if metrics.get("test"):
+            return metrics
+        train = metrics.get("train", {})
+        if train.get("steps") != train.get("target_steps"):
+            train_rstdp(None, run.root, seed, resume=True, progress=False, log=lambda _: None)
+    else:
+        config = preset_config(preset)
+        if steps is not None:
+            config = config.replace(steps=steps)
+        config = config.with_overrides(list(overrides))
+        train_rstdp(config, run.root, seed, progress=False, log=lambda _: None)
+    evaluate_rstdp(run.root, progress=False, log=lambda _: None)
+    try:
+        from robotics.experiments.figures import make_figures
+
+        make_figures(run.root)
+    except ImportError:
+        pass
+    return run.read_metrics()
+
+
+def run_table(out: Path, *, seeds: int = 5, rows: Sequence[str] | None = None,
+              steps: int | None = None, jobs: int | None = None,
+              overrides: Sequence[str] = ()) -> Path:
+    """Run every (row, seed) job on ``jobs`` processes and write ``OUT/table51.md``."""
+    rows = list(rows or PRESETS)
+    for name in rows:
+        preset_config(name)  # a clear error for an unknown name, before any work
+    if seeds < 1:
+        raise ValueError(f"--seeds must be >= 1, got {seeds}")
+    jobs = jobs or os.cpu_count() or 1
+    out.mkdir(parents=True, exist_ok=True)
+    pending = [(name, seed) for name in rows for seed in range(seeds)]
+    print(f"Table 5.1: {len(rows)} rows × {seeds} seeds = {len(pending)} runs on {jobs} "
+          f"processes -> {out}", flush=True)
+    results: dict[str, list[dict[str, Any]]] = {name: [] for name in rows}
+    ctx = get_context("spawn")
+    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, max_tasks_per_child=1) as pool:
+        futures = {pool.submit(_job, name, seed, str(out / name / f"seed{seed}"), steps,
+                               tuple(overrides)): (name, seed) for name, seed in pending}
+        for done, future in enumerate(as_completed(futures), start=1):
+            name, seed = futures[future]
+            metrics = future.result()
+            results[name].append(metrics)
+            test = metrics["test"]
+            print(f"[{done}/{len(pending)}] {name} seed {seed}: e = "
+                  f"{test['mean_abs_error_m']:.4f} m, laps completed {test['lap_completed']}, "
+                  f"first lap at step {metrics['train']['first_lap_step']}", flush=True)
+    table = format_table(results, seeds)
+    path = out / "table51.md"
+    path.write_text(table)
+    (out / "table51.json").write_text(json.dumps(results, indent=1))
+    print(table)
+    return path
+
+
+def _stat(values: list[float | None], fmt: str) -> str:
+    """Median [min–max] of the non-null values; '—' when most are null."""
+    present = [v for v in values if v is not None and math.isfinite(v)]
+    if len(present) * 2 <= len(values):
+        return f"— ({len(present)}/{len(values)})"
+    text = format(statistics.median(present), fmt)
+    if len(present) > 1:
+        text += f" [{format(min(present), fmt)}–{format(max(present), fmt)}]"
+    if len(present) < len(values):
+        text += f" ({len(present)}/{len(values)})"
+    return text
+
+
+def format_table(results: dict[str, list[dict[str, Any]]], seeds: int) -> str:
+    """The Markdown table of :func:`run_table` from each row's list of metrics."""
+    lines = [
+        f"# Table 5.1, R-STDP rows: median [min–max] over {seeds} seeds",
+        "",
+        "| run | e (m) | thesis e | RMS (m) | thesis \"MSE\" | first lap (step) | "
+        "stable from (step) | episodes | test laps done | thesis learning |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, runs in results.items():
+        thesis = THESIS_TABLE_5_1.get(name, {"label": name, "e": None, "rms": None,
+                                             "learning": ""})
+        e = [r["test"]["mean_abs_error_m"] for r in runs]
+        rms = [r["test"]["rms_error_m"] for r in runs]
+        first = [r["train"]["first_lap_step"] for r in runs]
+        stable = [r["train"]["stable_step"] for r in runs]
+        episodes = [r["train"]["episodes"] for r in runs]
+        laps = sum(bool(r["test"]["lap_completed"]) for r in runs)
+        lines.append(
+            f"| {thesis['label']} | {_stat(e, '.3f')} | {thesis['e']} | {_stat(rms, '.3f')} | "
+            f"{thesis['rms']} | {_stat(first, '.0f')} | {_stat(stable, '.0f')} | "
+            f"{_stat(episodes, '.0f')} | {laps}/{len(runs)} | {thesis['learning']} |")
+    lines += [
+        "",
+        "e is the mean |d| over one test lap per driving direction with plasticity frozen, "
+        "RMS the root mean square of d (the thesis's \"MSE\" column); a step is 50 ms. "
+        "(k/N) counts the seeds that reached a milestone. \"Stable from\" is the step after "
+        "which no training episode left the lane.",
+        "",
+        "Our runs are stepped synchronously and seeded: the network, the sensor and the "
+        "robot advance in lock step, so every run repeats exactly. The thesis's runs were "
+        "paced by a wall clock (V-REP/ROS with NEST), where late or dropped messages add "
+        "noise to the state and the timing; its numbers are single runs.",
+        "",
+    ]
+    return "\n".join(lines)
