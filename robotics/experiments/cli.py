@@ -74,6 +74,7 @@ def _train(args: argparse.Namespace) -> int:
     from robotics.experiments.rstdp_run import evaluate_rstdp, train_rstdp
 
     progress = not args.no_progress
+    _compile_notice()
     if args.resume:
         run = Path(args.resume)
         print(f"Resuming the R-STDP run in {run}", flush=True)
@@ -105,6 +106,17 @@ def _train(args: argparse.Namespace) -> int:
         _print_test(test)
     _figures(run)
     return 0
+
+
+def _compile_notice() -> None:
+    """Say so when spikesim's kernels are not compiled yet (the first run waits ~1 min)."""
+    import numba
+
+    import spikesim  # noqa: F401  (sets numba's cache folder)
+
+    if not any(Path(numba.config.CACHE_DIR).rglob("*.nbi")):
+        print("First run on this machine: compiling spikesim's Numba kernels (about a "
+              "minute, once; later runs load them from the cache)", flush=True)
 
 
 def _print_train(metrics: dict[str, Any]) -> None:

@@ -270,7 +270,7 @@ def _train_loop(
                 lane = env.lane_state
                 bar.update(state.step - last_update)
                 last_update = state.step
-                bar.set_postfix(episode=len(state.episodes) + 1,
+                bar.set_postfix(episode=len(state.episodes) + (not budget_done),
                                 lap=f"{100 * lane.progress / lap_length:.0f}%",
                                 d=f"{lane.lateral:+.3f}m", refresh=False)
             checkpoint_due = state.step % config.checkpoint_every == 0

@@ -66,3 +66,12 @@ def test_example_quick(script: str, tmp_path) -> None:
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert any(name.endswith(".png") for name in os.listdir(tmp_path))
+
+
+def test_rstdp_loop_example_quick() -> None:
+    proc = subprocess.run(
+        [sys.executable, os.path.join(ROOT, "examples", "robotics_rstdp_loop.py"), "--quick"],
+        capture_output=True, text=True, timeout=180, cwd=ROOT, check=False,
+    )
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "300 steps; weights to the left neuron" in proc.stdout
