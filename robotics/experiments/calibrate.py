@@ -1,12 +1,15 @@
 """Calibrate ``n_events_max`` (the cell count that saturates a generator) for our sensor.
 
-The rule (:mod:`robotics.experiments.config` explains why the thesis's values do not carry
-over): drive one lap on the lane centre in each driving direction with the scripted
-:class:`~robotics.control.scripted.GeometricController`, record the perception's state at
-every step, and choose ``n_events_max`` so that the R-STDP network with its initial weights
-and plasticity frozen fires ``calibration_target_spikes`` spikes per 50 ms step, both motor
-neurons together, averaged over those states. The mean spike count falls as
-``n_events_max`` grows, so a bisection on its logarithm finds it.
+The rule (:mod:`robotics.experiments.config` explains why the thesis's values do not all
+carry over): drive one lap on the lane centre in each driving direction with the scripted
+:class:`~robotics.control.scripted.GeometricController` and record the perception's state at
+every step. With the R-STDP network at its initial weights and plasticity frozen, the mean
+spike count per 50 ms step (both motor neurons together) over those states is the *drive*.
+
+* If the thesis's ``n_events_max`` gives a drive within :data:`WORKING_RANGE` (5–12 spikes a
+  step, where learning worked in our measurements), the preset keeps the thesis's value.
+* Otherwise the preset uses the value that gives ``calibration_target_spikes`` (8) spikes a
+  step. The drive falls as ``n_events_max`` grows, so a bisection on its logarithm finds it.
 
     python -m robotics calibrate --scenario scenario1 --perception fcn_grid
 """
@@ -22,7 +25,16 @@ from numpy.typing import NDArray
 from robotics.control.rstdp import RSTDPNetwork
 from robotics.experiments.config import RSTDPConfig, preset_for
 
-__all__ = ["calibrate_command", "calibrate_n_events_max", "lap_states", "mean_spikes"]
+__all__ = [
+    "WORKING_RANGE",
+    "calibrate_command",
+    "calibrate_n_events_max",
+    "lap_states",
+    "mean_spikes",
+]
+
+#: Spikes per step (both motor neurons) in which the thesis's value is kept.
+WORKING_RANGE = (5.0, 12.0)
 
 
 def lap_states(config: RSTDPConfig, every: int = 2) -> NDArray[np.float32]:
@@ -119,8 +131,14 @@ def calibrate_command(scenario: str, perception: str, overrides: list[str]) -> d
     value, spikes = calibrate_n_events_max(config, states)
     at_preset = mean_spikes(config, states, config.n_events_max)
     at_thesis = mean_spikes(config, states, config.n_events_max_thesis)
+    lo, hi = WORKING_RANGE
+    keep = lo <= at_thesis <= hi
+    chosen = config.n_events_max_thesis if keep else value
     print(f"n_events_max = {value:g} gives {spikes:.2f} spikes per step (target "
           f"{config.calibration_target_spikes:g}); the preset's {config.n_events_max:g} gives "
           f"{at_preset:.2f}, the thesis's {config.n_events_max_thesis:g} gives {at_thesis:.2f}")
-    return {"n_events_max": value, "spikes": spikes, "preset_spikes": at_preset,
-            "thesis_spikes": at_thesis}
+    print(f"rule: the thesis's value gives {at_thesis:.2f} spikes per step, "
+          f"{'inside' if keep else 'outside'} {lo:g}-{hi:g}, so n_events_max = {chosen:g}"
+          f"{' (the preset)' if chosen == config.n_events_max else ' (the preset differs)'}")
+    return {"n_events_max": chosen, "calibrated": value, "spikes": spikes,
+            "preset_spikes": at_preset, "thesis_spikes": at_thesis}

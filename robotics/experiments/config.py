@@ -8,20 +8,22 @@ and a perception.
 Event counts per cell
 ---------------------
 The rate of a generator is ``min(count / n_events_max, 1) · f_max``. The thesis tuned
-``n_events_max`` for its sensor (130 height band, 20 grid, 5.3 FCN, 5.5 right lane); on
-ours these fit only the height band at ±15°: the grid gradient at ±15° gives at most 6 events
-a cell and the FCN Grid state at most 5, which left the motor neurons nearly silent or
-saturated. The presets therefore use a value calibrated on our sensor by one rule
-(:mod:`robotics.experiments.calibrate`): drive one scripted lap on the lane centre in each
-direction, and choose ``n_events_max`` so that the motor neurons, with the initial weights,
-fire ``calibration_target_spikes`` spikes per 50 ms step on average (both together; learning
-worked with about 5–12). The thesis's value stays beside it as ``n_events_max_thesis``.
+``n_events_max`` for its sensor (130 height band, 20 grid, 5.3 FCN, 5.5 right lane). On ours
+only the height band's fits: with the initial weights it drives the motor neurons at 5.2
+spikes per 50 ms step along a centre-line lap, while the grid gradient's 20 gives 3.5 (too
+quiet to learn) and the FCN's 5.3 gives 35 (inputs saturated, weights pinned at 0 and
+3000). The presets follow one rule (:mod:`robotics.experiments.calibrate`): keep the thesis's
+value where its drive lies within 5–12 spikes a step (where learning worked here), otherwise
+use the value that gives ``calibration_target_spikes`` (8). ``n_events_max_thesis`` keeps the
+thesis's value beside it. Measured with ``python -m robotics calibrate``: height band 130
+(thesis, 5.2 spikes; 8 spikes would be 99), grid gradient 13, FCN Grid 42 (scenarios 1, 2
+and 3), FCN Laplacian 120, right lane 30 (at 225 Hz).
 
 Vertical field of view
 ----------------------
 ±15° (the real VLP-16) everywhere except the grid gradient, which uses ±30°: at ±15° its edge
-cells lie 1.1–4 m ahead only and, measured here, it never learned; at ±30° the first ring is
-at ~0.5 m and it learns (the thesis's grid runs used ±30° too).
+cells lie 1.1–4 m ahead only and give at most 6 events a cell, and a prototype of this
+controller never learned with them; at ±30° the first ring is at ~0.5 m and it learned.
 """
 
 from __future__ import annotations
@@ -311,17 +313,17 @@ def load_config(path: str | Path) -> RSTDPConfig:
 
 
 # --- presets: the thesis's R-STDP runs (Table 5.1) -------------------------------------------
-# ``n_events_max`` is our calibrated value (module docstring), ``n_events_max_thesis`` the
-# thesis's. Episode caps and reset distances are the thesis's (FCN runs: 1 300 steps, S2 and
+# ``n_events_max`` follows the calibration rule (module docstring), ``n_events_max_thesis``
+# is the thesis's. Episode caps and reset distances are the thesis's (FCN runs: 1 300 steps, S2 and
 # right lane 2 000, otherwise 10 000; reset at 0.25 m, right lane 0.15 m).
 _PERCEPTION_PRESETS: dict[str, dict[str, Any]] = {
     "height_band": {"state_shape": (4, 4), "vertical_fov": 15.0, "n_events_max": 130.0,
-                    "n_events_max_thesis": 130.0, "episode_steps": 10_000, "steps": 17_000},
-    "grid_gradient": {"state_shape": (4, 8), "vertical_fov": 30.0, "n_events_max": 20.0,
-                      "n_events_max_thesis": 20.0, "episode_steps": 10_000, "steps": 40_000},
-    "fcn_grid": {"state_shape": (8, 8), "vertical_fov": 15.0, "n_events_max": 15.0,
+                    "n_events_max_thesis": 130.0, "episode_steps": 10_000, "steps": 20_000},
+    "grid_gradient": {"state_shape": (4, 8), "vertical_fov": 30.0, "n_events_max": 13.0,
+                      "n_events_max_thesis": 20.0, "episode_steps": 10_000, "steps": 30_000},
+    "fcn_grid": {"state_shape": (8, 8), "vertical_fov": 15.0, "n_events_max": 42.0,
                  "n_events_max_thesis": 5.3, "episode_steps": 1_300, "steps": 17_000},
-    "fcn_laplacian": {"state_shape": (8, 8), "vertical_fov": 15.0, "n_events_max": 15.0,
+    "fcn_laplacian": {"state_shape": (8, 8), "vertical_fov": 15.0, "n_events_max": 120.0,
                       "n_events_max_thesis": 5.3, "episode_steps": 1_300, "steps": 17_000},
 }
 
@@ -331,7 +333,7 @@ PRESETS: dict[str, dict[str, Any]] = {
     "s1_fcn_grid": {"scenario": "scenario1", "perception": "fcn_grid"},
     "s1_fcn_laplacian": {"scenario": "scenario1", "perception": "fcn_laplacian"},
     "s1_right_lane": {"scenario": "right_lane", "perception": "fcn_grid", "f_max": 225.0,
-                      "n_events_max": 15.0, "n_events_max_thesis": 5.5,
+                      "n_events_max": 30.0, "n_events_max_thesis": 5.5,
                       "reset_distance": 0.15, "episode_steps": 2_000},
     "s2_fcn_grid": {"scenario": "scenario2", "perception": "fcn_grid", "episode_steps": 2_000},
     "s3_fcn_grid": {"scenario": "scenario3", "perception": "fcn_grid"},

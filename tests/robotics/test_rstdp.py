@@ -262,3 +262,17 @@ def test_table_runs_rows_over_seeds(tmp_path: Path) -> None:
     assert "| S1 grid (4×8) | 0.020 [0.020–0.020] |" in table and "— (1/3)" in table
     with pytest.raises(ValueError, match="preset 's1_hight' is not allowed"):
         run_table(tmp_path, rows=["s1_hight"])
+
+
+def test_calibration_bisects_to_the_target_spike_count() -> None:
+    from robotics.experiments.calibrate import calibrate_n_events_max, mean_spikes
+
+    config = preset_config("s1_height").replace(calibration_target_spikes=6.0)
+    states = np.random.default_rng(0).integers(0, 60, (60, 4, 4)).astype(np.float32)
+    value, spikes = calibrate_n_events_max(config, states)
+    assert spikes == mean_spikes(config, states, value)
+    assert abs(spikes - 6.0) < 1.0
+    assert mean_spikes(config, states, value / 3) > spikes > mean_spikes(config, states,
+                                                                          value * 3)
+    with pytest.raises(ValueError, match="all-zero state"):
+        calibrate_n_events_max(config, np.zeros((5, 4, 4), np.float32))
