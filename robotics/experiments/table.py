@@ -88,7 +88,8 @@ def run_table(out: Path, *, seeds: int = 5, rows: Sequence[str] | None = None,
     pending = [(name, seed) for name in rows for seed in range(seeds)]
     print(f"Table 5.1: {len(rows)} rows × {seeds} seeds = {len(pending)} runs on {jobs} "
           f"processes -> {out}", flush=True)
-    results: dict[str, list[dict[str, Any]]] = {name: [] for name in rows}
+    # the jobs run in the order given; the table lists the rows in the thesis's order
+    results: dict[str, list[dict[str, Any]]] = {name: [] for name in PRESETS if name in rows}
     ctx = get_context("spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, max_tasks_per_child=1) as pool:
         futures = {pool.submit(_job, name, seed, str(out / name / f"seed{seed}"), steps,
