@@ -305,3 +305,32 @@ def test_render_rgb_array() -> None:
         assert img.std() > 1.0  # not a blank image
     finally:
         env.close()
+
+
+def test_get_state_set_state_continues_exactly() -> None:
+    """A second env set to the first one's state (noise and dropout on) steps identically."""
+    kwargs = {"range_noise": 0.005, "dropout": 0.05, **FAST}
+    a = make("spikesim/LaneKeepingSNN-v0", **kwargs)
+    b = make("spikesim/LaneKeepingSNN-v0", **kwargs)
+    try:
+        a.reset(seed=3)
+        for _ in range(30):
+            a.step(np.float32([1.6, 1.4]))
+        state = a.get_state()
+        b.set_state(state)
+        assert b.get_state() == state
+        for _ in range(30):
+            obs_a, r_a, *_ = a.step(np.float32([1.3, 1.7]))
+            obs_b, r_b, *_ = b.step(np.float32([1.3, 1.7]))
+            np.testing.assert_array_equal(obs_a, obs_b)
+            assert r_a == r_b
+    finally:
+        a.close()
+        b.close()
+    dyn = make("spikesim/LaneKeepingSNN-v0", mode="dynamic", **FAST)
+    try:
+        dyn.reset(seed=0)
+        with pytest.raises(ValueError, match="get_state needs mode='kinematic'"):
+            dyn.get_state()
+    finally:
+        dyn.close()
