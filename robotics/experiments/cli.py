@@ -61,6 +61,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=int, help="training steps per run (default: the preset's)")
     p.add_argument("--jobs", type=int, help="parallel processes (default: all cores)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--report", action="store_true",
+                   help="only write the table from the finished runs in --out")
     p = sub.add_parser("calibrate", help="n_events_max for our sensor (see config docs)")
     p.add_argument("--scenario", default="scenario1")
     p.add_argument("--perception", default="height_band")
@@ -166,7 +168,7 @@ def main(argv: list[str] | None = None) -> int:
             from robotics.experiments.table import run_table
 
             run_table(Path(args.out), seeds=args.seeds, rows=args.rows, steps=args.steps,
-                      jobs=args.jobs, overrides=args.overrides)
+                      jobs=args.jobs, overrides=args.overrides, report_only=args.report)
             return 0
         if args.command == "calibrate":
             from robotics.experiments.calibrate import calibrate_command

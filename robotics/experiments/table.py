@@ -3,8 +3,10 @@
 Each (preset, seed) pair is one independent train + test job in its own process (spikesim
 has one kernel per process), run on all cores by a process pool; its run folder is
 ``OUT/<preset>/seed<k>/``. A run whose ``metrics.json`` already holds a test section is not
-run again, so an interrupted table resumes. The table (``OUT/table51.md``) gives, per row,
-the median over seeds with the range (min–max) in brackets, next to the thesis's numbers.
+run again and an unfinished one resumes from its checkpoint, so an interrupted table
+resumes; ``--report`` writes the table from the finished runs without running anything.
+The table (``OUT/table51.md``) gives, per row, the median over seeds with the range
+(min–max) in brackets, next to the thesis's numbers.
 """
 
 from __future__ import annotations
@@ -76,8 +78,13 @@ def _job(preset: str, seed: int, run_dir: str, steps: int | None,
 
 def run_table(out: Path, *, seeds: int = 5, rows: Sequence[str] | None = None,
               steps: int | None = None, jobs: int | None = None,
-              overrides: Sequence[str] = ()) -> Path:
-    """Run every (row, seed) job on ``jobs`` processes and write ``OUT/table51.md``."""
+              overrides: Sequence[str] = (), report_only: bool = False) -> Path:
+    """Run every (row, seed) job on ``jobs`` processes and write ``OUT/table51.md``.
+
+    Jobs run seed by seed (seed 0 of every row first), so a table stopped early still has
+    every row. With ``report_only`` nothing is run: the table is made from the finished runs
+    (those with a test section) already in ``OUT``.
+    """
     rows = list(rows or PRESETS)
     for name in rows:
         preset_config(name)  # a clear error for an unknown name, before any work
@@ -85,11 +92,30 @@ def run_table(out: Path, *, seeds: int = 5, rows: Sequence[str] | None = None,
         raise ValueError(f"--seeds must be >= 1, got {seeds}")
     jobs = jobs or os.cpu_count() or 1
     out.mkdir(parents=True, exist_ok=True)
-    pending = [(name, seed) for name in rows for seed in range(seeds)]
-    print(f"Table 5.1: {len(rows)} rows × {seeds} seeds = {len(pending)} runs on {jobs} "
-          f"processes -> {out}", flush=True)
-    # the jobs run in the order given; the table lists the rows in the thesis's order
+    # the table lists the rows in the thesis's order
     results: dict[str, list[dict[str, Any]]] = {name: [] for name in PRESETS if name in rows}
+    if report_only:
+        for name in results:
+            for path in sorted((out / name).glob("seed*/metrics.json")):
+                metrics = json.loads(path.read_text())
+                if metrics.get("test"):
+                    results[name].append(metrics)
+    else:
+        pending = [(name, seed) for seed in range(seeds) for name in rows]
+        print(f"Table 5.1: {len(rows)} rows × {seeds} seeds = {len(pending)} runs on {jobs} "
+              f"processes -> {out}", flush=True)
+        _run_jobs(out, pending, results, jobs, steps, overrides)
+    table = format_table(results)
+    path = out / "table51.md"
+    path.write_text(table)
+    (out / "table51.json").write_text(json.dumps(results, indent=1))
+    print(table)
+    return path
+
+
+def _run_jobs(out: Path, pending: list[tuple[str, int]],
+              results: dict[str, list[dict[str, Any]]], jobs: int, steps: int | None,
+              overrides: Sequence[str]) -> None:
     ctx = get_context("spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, max_tasks_per_child=1) as pool:
         futures = {pool.submit(_job, name, seed, str(out / name / f"seed{seed}"), steps,
@@ -102,12 +128,6 @@ def run_table(out: Path, *, seeds: int = 5, rows: Sequence[str] | None = None,
             print(f"[{done}/{len(pending)}] {name} seed {seed}: e = "
                   f"{test['mean_abs_error_m']:.4f} m, laps completed {test['lap_completed']}, "
                   f"first lap at step {metrics['train']['first_lap_step']}", flush=True)
-    table = format_table(results, seeds)
-    path = out / "table51.md"
-    path.write_text(table)
-    (out / "table51.json").write_text(json.dumps(results, indent=1))
-    print(table)
-    return path
 
 
 def _stat(values: list[float | None], fmt: str) -> str:
@@ -123,14 +143,14 @@ def _stat(values: list[float | None], fmt: str) -> str:
     return text
 
 
-def format_table(results: dict[str, list[dict[str, Any]]], seeds: int) -> str:
+def format_table(results: dict[str, list[dict[str, Any]]]) -> str:
     """The Markdown table of :func:`run_table` from each row's list of metrics."""
     lines = [
-        f"# Table 5.1, R-STDP rows: median [min–max] over {seeds} seeds",
+        "# Table 5.1, R-STDP rows: median [min–max] over seeds",
         "",
-        "| run | e (m) | thesis e | RMS (m) | thesis \"MSE\" | first lap (step) | "
+        "| run | seeds | e (m) | thesis e | RMS (m) | thesis \"MSE\" | first lap (step) | "
         "stable from (step) | episodes | test laps done | thesis learning |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, runs in results.items():
         thesis = THESIS_TABLE_5_1.get(name, {"label": name, "e": None, "rms": None,
@@ -142,9 +162,10 @@ def format_table(results: dict[str, list[dict[str, Any]]], seeds: int) -> str:
         episodes = [r["train"]["episodes"] for r in runs]
         laps = sum(bool(r["test"]["lap_completed"]) for r in runs)
         lines.append(
-            f"| {thesis['label']} | {_stat(e, '.3f')} | {thesis['e']} | {_stat(rms, '.3f')} | "
-            f"{thesis['rms']} | {_stat(first, '.0f')} | {_stat(stable, '.0f')} | "
-            f"{_stat(episodes, '.0f')} | {laps}/{len(runs)} | {thesis['learning']} |")
+            f"| {thesis['label']} | {len(runs)} | {_stat(e, '.3f')} | {thesis['e']} | "
+            f"{_stat(rms, '.3f')} | {thesis['rms']} | {_stat(first, '.0f')} | "
+            f"{_stat(stable, '.0f')} | {_stat(episodes, '.0f')} | {laps}/{len(runs)} | "
+            f"{thesis['learning']} |")
     lines += [
         "",
         "e is the mean |d| over one test lap per driving direction with plasticity frozen, "

@@ -249,7 +249,7 @@ def test_table_runs_rows_over_seeds(tmp_path: Path) -> None:
     path = run_table(tmp_path, seeds=1, rows=["s1_height"], steps=20, jobs=1,
                      overrides=["test_episode_steps=20"])
     text = path.read_text()
-    assert "| S1 height (4×4) |" in text and "| 0.023 |" in text
+    assert "| S1 height (4×4) | 1 |" in text and "| 0.023 |" in text
     assert "paced by a wall clock" in text
     first = (tmp_path / "s1_height" / "seed0" / "metrics.json").read_text()
     run_table(tmp_path, seeds=1, rows=["s1_height"], steps=20, jobs=1,
@@ -258,8 +258,10 @@ def test_table_runs_rows_over_seeds(tmp_path: Path) -> None:
     fake = {"train": {"first_lap_step": None, "stable_step": 100, "episodes": 3},
             "test": {"mean_abs_error_m": 0.02, "rms_error_m": 0.03, "lap_completed": True}}
     table = format_table({"s1_grid": [fake, fake, {**fake, "train": {**fake["train"],
-                                                                     "first_lap_step": 5}}]}, 3)
-    assert "| S1 grid (4×8) | 0.020 [0.020–0.020] |" in table and "— (1/3)" in table
+                                                                     "first_lap_step": 5}}]})
+    assert "| S1 grid (4×8) | 3 | 0.020 [0.020–0.020] |" in table and "— (1/3)" in table
+    report = run_table(tmp_path, rows=["s1_height"], report_only=True).read_text()
+    assert "| S1 height (4×4) | 1 |" in report
     with pytest.raises(ValueError, match="preset 's1_hight' is not allowed"):
         run_table(tmp_path, rows=["s1_hight"])
 
