@@ -126,7 +126,8 @@ def _print_train(metrics: dict[str, Any]) -> None:
     ms = t["per_step_ms"]
     split = ", ".join(f"{k} {v:.2f}" for k, v in ms.items())
     print(f"Trained {t['steps']} steps ({t['env_time_s']:.0f} s of robot time) in "
-          f"{t['wall_s']:.1f} s: {t['episodes']} episodes, {t['laps_completed']} laps; first "
+          f"{t['wall_s']:.1f} s ({t['startup_s']:.1f} s of it loading or compiling the "
+          f"kernels): {t['episodes']} episodes, {t['laps_completed']} laps; first "
           f"lap at step {t['first_lap_step']}, stable from step {t['stable_step']}. "
           f"Per step (ms): {split}", flush=True)
 

@@ -29,6 +29,10 @@ Definitions used in ``metrics.json``:
 * ``stable_step``: the step after which no episode failed any more, i.e. the step at which
   the episode after the last failure began (0 if none failed), provided at least one
   episode after it completed its lap or reached the cap; null otherwise;
+* ``train.wall_s`` is the wall-clock time of the training loop; ``train.startup_s`` the part
+  of it spent in the first control step of each session (spikesim loads its compiled
+  kernels there, and compiles them on a machine's first run), which ``per_step_ms`` leaves
+  out;
 * ``test.mean_abs_error_m`` is the thesis's e (mean |d| over every step of the test laps),
   ``test.rms_error_m`` its "MSE" column (the root of the mean of d²).
 """
@@ -129,6 +133,7 @@ class TrainingState:
     observation: list[float] = field(default_factory=list)
     timings: dict[str, float] = field(default_factory=lambda: dict.fromkeys(_TIMING_KEYS, 0.0))
     wall_s: float = 0.0
+    startup_s: float = 0.0
     weight_steps: list[int] = field(default_factory=list)
     weight_rows: list[list[float]] = field(default_factory=list)
 
@@ -237,11 +242,17 @@ def _train_loop(
     session_start = time.perf_counter()
     snn_time = 0.0
     last_update = state.step
+    first_step = True
+    startup_mark = state.startup_s
     try:
         while state.step < config.steps:
             t0 = time.perf_counter()
             n_left, n_right = network.step(obs, state.reward)
-            snn_time += time.perf_counter() - t0
+            if first_step:  # loads (or, once per machine, compiles) the kernels: kept apart
+                state.startup_s += time.perf_counter() - t0
+                first_step = False
+            else:
+                snn_time += time.perf_counter() - t0
             omega = steering(n_left, n_right)
             obs, reward, terminated, truncated, info = env.step(np.asarray(omega, np.float32))
             state.step += 1
@@ -277,7 +288,9 @@ def _train_loop(
             stopping = stop_after is not None and state.step >= stop_after
             if checkpoint_due or budget_done or stopping:
                 state.observation = obs.ravel().tolist()
-                _add_timings(state, env, snn_time, time.perf_counter() - session_start)
+                _add_timings(state, env, snn_time, time.perf_counter() - session_start,
+                             startup_mark)
+                startup_mark = state.startup_s
                 env.reset_timings()
                 snn_time = 0.0
                 session_start = time.perf_counter()
@@ -309,14 +322,15 @@ def _close_episode(state: TrainingState, end: str, info: dict[str, Any], lap_len
     state.episode_spikes = 0
 
 
-def _add_timings(state: TrainingState, env: Any, snn_s: float, wall_s: float) -> None:
+def _add_timings(state: TrainingState, env: Any, snn_s: float, wall_s: float,
+                 startup_before: float) -> None:
     t = env.timings
     state.timings["physics"] += t["physics"]
     state.timings["lidar"] += t["lidar"]
     state.timings["perception"] += t["perception"]
     state.timings["snn"] += snn_s
     known = t["physics"] + t["lidar"] + t["perception"] + snn_s
-    state.timings["other"] += max(wall_s - known, 0.0)
+    state.timings["other"] += max(wall_s - known - (state.startup_s - startup_before), 0.0)
     state.wall_s += wall_s
 
 
@@ -365,6 +379,7 @@ def _metrics(config: RSTDPConfig, state: TrainingState, env: Any,
             "off_track_episodes": sum(e["end"] == "off_track" for e in done),
             "env_time_s": state.step * 0.05,
             "wall_s": state.wall_s,
+            "startup_s": state.startup_s,
             "steps_per_s": state.step / state.wall_s if state.wall_s > 0 else None,
             "per_step_ms": per_step,
         },

@@ -152,7 +152,7 @@ def _outputs(run: Path) -> tuple[dict, list, dict]:
         episodes = list(csv.DictReader(fh))
     with np.load(run / "weights.npz") as data:
         weights = {k: data[k] for k in data.files}
-    for key in ("wall_s", "steps_per_s", "per_step_ms"):
+    for key in ("wall_s", "startup_s", "steps_per_s", "per_step_ms"):
         metrics["train"].pop(key)
     return metrics, episodes, weights
 
