@@ -152,19 +152,16 @@ class RSTDPConfig:
         return self.state_shape[0] * self.state_shape[1]
 
     def network_config(self) -> NetworkConfig:
-        """The network's part of this config."""
-        return NetworkConfig(
-            n_inputs=self.n_inputs, f_max=self.f_max, n_events_max=self.n_events_max,
-            reward_factor=self.reward_factor, w_init=self.w_init,
-            w_init_spread=self.w_init_spread, w_min=self.w_min, w_max=self.w_max,
-            tau_n=self.tau_n, tau_c=self.tau_c, tau_plus=self.tau_plus, A_plus=self.A_plus,
-            A_minus=self.A_minus, delay=self.delay, resolution=self.resolution,
-        )
+        """The network's part of this config (the fields both classes share, by name)."""
+        return NetworkConfig(n_inputs=self.n_inputs, **self._shared_with(NetworkConfig))
 
     def steering_config(self) -> SteeringConfig:
-        """The steering model's part of this config."""
-        return SteeringConfig(n_max=self.n_max, v_max=self.v_max, v_min=self.v_min,
-                              c_turn=self.c_turn, clip_activity=self.clip_activity)
+        """The steering model's part of this config (the fields both share, by name)."""
+        return SteeringConfig(**self._shared_with(SteeringConfig))
+
+    def _shared_with(self, cls: type) -> dict[str, Any]:
+        mine = {f.name for f in fields(self)}
+        return {f.name: getattr(self, f.name) for f in fields(cls) if f.name in mine}
 
     def env_kwargs(self, *, test: bool = False) -> dict[str, Any]:
         """Keyword arguments of :class:`~robotics.envs.lane_keeping.LaneKeepingSNNEnv`."""

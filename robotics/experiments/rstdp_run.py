@@ -294,8 +294,9 @@ def _train_loop(
                 env.reset_timings()
                 snn_time = 0.0
                 session_start = time.perf_counter()
-                _write_checkpoint(run, config_digest, state, network, steering, env)
-                _write_outputs(config, run, state, network, env)
+                checkpoint = _write_checkpoint(run, config_digest, state, network, steering,
+                                               env)
+                _write_outputs(config, run, state, network, env, checkpoint)
                 if stopping and not budget_done:
                     return
     finally:
@@ -388,9 +389,9 @@ def _metrics(config: RSTDPConfig, state: TrainingState, env: Any,
 
 
 def _write_outputs(config: RSTDPConfig, run: RunFolder, state: TrainingState,
-                   network: RSTDPNetwork, env: Any) -> None:
+                   network: RSTDPNetwork, env: Any, checkpoint: Path) -> None:
     """Rewrite every derived file of the run folder from the state (idempotent)."""
-    network.save(run.network)
+    shutil.copyfile(checkpoint / "network.npz", run.network)  # saved once, in the checkpoint
     rows, cols = config.state_shape
     weights = np.asarray(state.weight_rows, dtype=np.float64).reshape(-1, 2, rows, cols)
     np.savez(run.weights, steps=np.asarray(state.weight_steps, dtype=np.int64),
