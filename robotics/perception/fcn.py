@@ -17,6 +17,7 @@ Model files (``torch.save`` of a plain dict, loaded with ``weights_only=True``):
 from __future__ import annotations
 
 import os
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -41,6 +42,7 @@ __all__ = [
     "MODEL_DIR",
     "VERSION",
     "FCN8s",
+    "InferenceModel",
     "build_hint",
     "default_model_path",
     "load_model",
@@ -329,3 +331,44 @@ def predict_probability(model: FCN8s, images: NDArray[np.float32]) -> NDArray[np
     with torch.inference_mode():
         prob = torch.sigmoid(model(x))[:, 0].numpy()
     return prob[0] if single else prob
+
+
+class InferenceModel:
+    """A model frozen for fast one-image inference (TorchScript trace, freeze, optimise).
+
+    ``torch.jit.optimize_for_inference`` folds each batch norm into its convolution and
+    runs the convolutions in oneDNN's layout: on one core an 80 × 40 frame takes ~3.1 ms
+    against ~4.6 ms eager. The logits agree with the eager model's to ~2e-5 (float32
+    rounding), so a pixel whose probability lies within that of the threshold may flip.
+
+    Parameters
+    ----------
+    model : FCN8s
+        Network in eval mode.
+    image_shape : tuple of int
+        ``(C, H, W)`` of the images it will be called with (the trace fixes it).
+    """
+
+    def __init__(self, model: FCN8s, image_shape: tuple[int, int, int]) -> None:
+        self.image_shape = tuple(int(n) for n in image_shape)
+        example = torch.zeros((1, *self.image_shape), dtype=torch.float32)
+        with warnings.catch_warnings():
+            # the trace turns the padding arithmetic on the (fixed) shape into constants
+            warnings.simplefilter("ignore", torch.jit.TracerWarning)
+            # TorchScript is deprecated in recent torch but works in the pinned 2.13.0;
+            # torch.compile needs a C++ toolchain and ~30 s per process
+            warnings.filterwarnings("ignore", category=DeprecationWarning, module="torch.jit")
+            with torch.no_grad():
+                traced = torch.jit.trace(model.eval(), example)
+                self._module = torch.jit.optimize_for_inference(torch.jit.freeze(traced))
+
+    def __call__(self, image: NDArray[np.float32]) -> NDArray[np.float32]:
+        """Drivable-area probability ``(H, W)`` of one image ``(C, H, W)``."""
+        arr = np.asarray(image, dtype=np.float32)
+        if arr.shape != self.image_shape:
+            raise PerceptionConfigError(
+                f"image shape {arr.shape} does not match the traced shape {self.image_shape}"
+            )
+        x = torch.from_numpy(np.ascontiguousarray(arr))[None]
+        with torch.inference_mode():
+            return torch.sigmoid(self._module(x))[0, 0].numpy()

@@ -51,6 +51,10 @@ class FCNPerception(Perception):
         LiDAR height above the ground (m); the image's height band is shifted with it.
     num_threads : int or None, default 1
         Torch threads for inference (process-wide, see Notes).
+    optimize : bool, default True
+        Run a frozen, optimised trace of the network
+        (:class:`~robotics.perception.fcn.InferenceModel`, ~1.5 ms a frame faster) instead
+        of the eager model.
 
     Raises
     ------
@@ -64,7 +68,7 @@ class FCNPerception(Perception):
     Inference runs on the CPU. ``num_threads`` (default 1) sets torch's thread count for the
     whole process (``torch.set_num_threads``; None leaves it alone): torch's default made one
     frame 75–280 ms instead of 11 ms on a shared 2-core machine. The whole
-    chain with the 80 × 40 model takes about 3 ms per frame on one core, 2.6 ms of it in the
+    chain with the 80 × 40 model takes about 3–4 ms per frame on one core, most of it in the
     network (``benchmarks/bench_perception.py``).
     """
 
@@ -81,10 +85,11 @@ class FCNPerception(Perception):
         laplacian_threshold: float = 0.15,
         mount_height: float = REFERENCE_MOUNT_HEIGHT,
         num_threads: int | None = 1,
+        optimize: bool = True,
     ) -> None:
         import torch
 
-        from robotics.perception.fcn import load_model
+        from robotics.perception.fcn import InferenceModel, load_model, predict_probability
 
         if num_threads is not None:
             if int(num_threads) != num_threads or num_threads < 1:
@@ -114,6 +119,12 @@ class FCNPerception(Perception):
         self.laplacian_threshold = float(laplacian_threshold)
         self.mount_height = check_mount_height(mount_height)
         self.model, self.birdseye, self.model_info = load_model(model_path)
+        self.optimize = bool(optimize)
+        if self.optimize:
+            channels = int(self.model.arch["in_channels"])
+            self._predict = InferenceModel(self.model, (channels, *self.birdseye.shape))
+        else:
+            self._predict = lambda image: predict_probability(self.model, image)
 
     @property
     def state_high(self) -> float:
@@ -132,15 +143,10 @@ class FCNPerception(Perception):
             ``"edges"`` (H, W, 0/1). With no point in the crop the network is not run: the
             mask, the edges and the state are all zero (no evidence of a lane).
         """
-        from robotics.perception.fcn import predict_probability
-
         pts = self._prepare(points)
         image = birdseye_image(pts, self.birdseye)
         h, w = self.birdseye.shape
-        if len(pts) == 0:
-            prob = np.zeros((h, w), dtype=np.float32)
-        else:
-            prob = predict_probability(self.model, image)
+        prob = np.zeros((h, w), dtype=np.float32) if len(pts) == 0 else self._predict(image)
         mask = (prob > self.mask_threshold).astype(np.float32)
         edges = extract_edges(
             mask,

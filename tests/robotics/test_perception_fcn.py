@@ -336,3 +336,25 @@ def test_command_line_dataset_and_evaluate(tmp_path, capsys):
     r = json.loads(out_json.read_text())
     assert r["samples"] == 6 and 0.0 <= r["overall"]["iou"] <= 1.0
     assert "IoU" in capsys.readouterr().out
+
+
+def test_optimized_inference_matches_the_eager_model():
+    """The frozen trace (the perception's default) gives the eager model's probabilities to
+    float32 rounding and the same states on scans along a track; a wrong shape is refused."""
+    from robotics.perception.errors import PerceptionConfigError
+    from robotics.perception.fcn import InferenceModel, predict_probability
+    from robotics.perception.figure import scan_pose
+
+    fast = make_perception("fcn_grid")
+    eager = make_perception("fcn_grid", optimize=False)
+    assert isinstance(fast._predict, InferenceModel)
+    for s, lateral in ((2.0, 0.0), (11.0, 0.1), (19.0, -0.15)):
+        points = scan_pose("scenario1", s=s, lateral=lateral, fov_deg=15.0)["points"]
+        img = fast.process(points).images["birdseye"]
+        np.testing.assert_allclose(fast._predict(img), predict_probability(eager.model, img),
+                                   atol=1e-4)
+        np.testing.assert_array_equal(fast(points), eager(points))
+    with pytest.raises(PerceptionConfigError, match="traced shape"):
+        fast._predict(np.zeros((2, 10, 10), dtype=np.float32))
+    assert isinstance(InferenceModel(_small(), (2, 32, 16))(np.zeros((2, 32, 16), np.float32)),
+                      np.ndarray)
