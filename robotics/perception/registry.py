@@ -221,6 +221,7 @@ def _fcn(edge_method: str) -> PerceptionFactory:
 def _occupancy(context: PerceptionContext, **kwargs: Any) -> PerceptionLike:
     from robotics.perception.occupancy import OccupancyGrid
 
+    kwargs.setdefault("mount_height", context.sensor_height)
     return OccupancyGrid(crop=context.crop, **kwargs)
 
 

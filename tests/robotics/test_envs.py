@@ -334,3 +334,20 @@ def test_get_state_set_state_continues_exactly() -> None:
             dyn.get_state()
     finally:
         dyn.close()
+
+
+def test_dqn_occupancy_counts_lane_points_by_default() -> None:
+    """The DQN's grid marks curb (height band) cells only; ``z_band=None`` marks every crop
+    point, ground included, as the raw grid did."""
+    env = make("spikesim/LaneKeepingDQN-v0")
+    raw = make("spikesim/LaneKeepingDQN-v0", perception_kwargs={"z_band": None})
+    try:
+        lane, _ = env.reset(seed=0)
+        every, _ = raw.reset(seed=0)
+        assert 10 < lane.sum() < 60 < 120 < every.sum()
+        assert np.all(every >= lane)  # a lane cell is also a crop-point cell
+    finally:
+        env.close()
+        raw.close()
+    with pytest.raises(ValueError, match="z_band"):
+        make_perception("occupancy", z_band=(0.1, -0.1))
