@@ -19,6 +19,16 @@ thesis's value beside it. Measured with ``python -m robotics calibrate``: height
 (thesis, 5.2 spikes; 8 spikes would be 99), grid gradient 13, FCN Grid 42 (scenarios 1, 2
 and 3), FCN Laplacian 120, right lane 30 (at 225 Hz).
 
+Steering activity and training length
+-------------------------------------
+The height band preset clips the steering model's activity (``clip_activity``: m = n/n_max
+at most 1, so the update weight c stays within [0, 1]); measured over seeds 0–4 (20 000
+steps each, ``python -m robotics table --rows s1_height --set clip_activity=...``), the
+median test error fell from 0.021 m to 0.017 m with the first lap at the same step. The
+other presets keep the original's unclipped model. The right lane trains 25 000 steps
+instead of the FCN runs' 17 000: its seeds reached stable lane keeping only at steps
+12 400–14 100, and one seed trained for 17 000 steps still left the lane on a test lap.
+
 Vertical field of view
 ----------------------
 ±15° (the real VLP-16) everywhere except the grid gradient, which uses ±30°: at ±15° its edge
@@ -34,7 +44,7 @@ import math
 import tomllib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, Self
 
 from robotics.control.rstdp import NetworkConfig
 from robotics.control.steering import SteeringConfig
@@ -43,6 +53,7 @@ __all__ = [
     "PRESETS",
     "SCENARIOS",
     "RSTDPConfig",
+    "TomlConfig",
     "load_config",
     "preset_for",
     "save_config",
@@ -53,8 +64,52 @@ PERCEPTIONS = ("height_band", "grid_gradient", "fcn_grid", "fcn_laplacian")
 MODES = ("kinematic", "dynamic")
 
 
+class TomlConfig:
+    """Methods shared by the run configs (frozen dataclasses): copies, ``--set``, TOML."""
+
+    def replace(self, **changes: Any) -> Self:
+        """A copy with some fields changed (checked like a new config)."""
+        unknown = sorted(set(changes) - {f.name for f in fields(self)})
+        if unknown:
+            raise ValueError(_unknown_message(type(self), unknown[0]))
+        return dataclasses.replace(self, **changes)
+
+    def with_overrides(self, assignments: list[str]) -> Self:
+        """Apply ``key=value`` strings (the command line's ``--set``), values parsed as TOML."""
+        changes: dict[str, Any] = {}
+        for text in assignments:
+            key, sep, raw = text.partition("=")
+            key = key.strip()
+            if not sep or not key:
+                raise ValueError(f"--set expects key=value, got {text!r}")
+            changes[key] = _parse_value(key, raw.strip())
+        field_of = {f.name: f for f in fields(self)}
+        unknown = sorted(set(changes) - set(field_of))
+        if unknown:
+            raise ValueError(_unknown_message(type(self), unknown[0]))
+        return self.replace(**{k: _coerce(field_of[k], v) for k, v in changes.items()})
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values of every field (tuples as lists), in field order."""
+        out = {}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            out[f.name] = list(value) if isinstance(value, tuple) else value
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Self:
+        """Build from :meth:`to_dict`-style values; unknown keys are an error with a hint."""
+        names = {f.name: f for f in fields(cls)}
+        for key in data:
+            if key not in names:
+                raise ValueError(_unknown_message(cls, key))
+        values = {k: _coerce(names[k], v) for k, v in data.items()}
+        return cls(**values)
+
+
 @dataclass(frozen=True)
-class RSTDPConfig:
+class RSTDPConfig(TomlConfig):
     """All constants of one R-STDP training and test run (units in the field docs).
 
     World and sensor: ``scenario``, ``perception``, ``state_shape`` (rows, cols),
@@ -179,55 +234,14 @@ class RSTDPConfig:
             "info_points": False,
         }
 
-    def replace(self, **changes: Any) -> RSTDPConfig:
-        """A copy with some fields changed (checked like a new config)."""
-        unknown = sorted(set(changes) - {f.name for f in fields(self)})
-        if unknown:
-            raise ValueError(_unknown_message(unknown[0]))
-        return dataclasses.replace(self, **changes)
-
-    def with_overrides(self, assignments: list[str]) -> RSTDPConfig:
-        """Apply ``key=value`` strings (the command line's ``--set``), values parsed as TOML."""
-        changes: dict[str, Any] = {}
-        for text in assignments:
-            key, sep, raw = text.partition("=")
-            key = key.strip()
-            if not sep or not key:
-                raise ValueError(f"--set expects key=value, got {text!r}")
-            changes[key] = _parse_value(key, raw.strip())
-        field_of = {f.name: f for f in fields(self)}
-        unknown = sorted(set(changes) - set(field_of))
-        if unknown:
-            raise ValueError(_unknown_message(unknown[0]))
-        return self.replace(**{k: _coerce(field_of[k], v) for k, v in changes.items()})
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain values of every field (tuples as lists), in field order."""
-        out = {}
-        for f in fields(self):
-            value = getattr(self, f.name)
-            out[f.name] = list(value) if isinstance(value, tuple) else value
-        return out
-
-    @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> RSTDPConfig:
-        """Build from :meth:`to_dict`-style values; unknown keys are an error with a hint."""
-        names = {f.name: f for f in fields(cls)}
-        for key in data:
-            if key not in names:
-                raise ValueError(_unknown_message(key))
-        values = {k: _coerce(names[k], v) for k, v in data.items()}
-        return cls(**values)
-
-
 def _choice_message(name: str, value: Any, allowed: tuple[str, ...]) -> str:
     hint = difflib.get_close_matches(str(value), allowed, n=1)
     extra = f" Did you mean {hint[0]!r}?" if hint else ""
     return f"{name} {value!r} is not allowed; allowed: {', '.join(allowed)}.{extra}"
 
 
-def _unknown_message(key: str) -> str:
-    names = [f.name for f in fields(RSTDPConfig)]
+def _unknown_message(cls: type, key: str) -> str:
+    names = [f.name for f in fields(cls)]
     hint = difflib.get_close_matches(key, names, n=1)
     extra = f" Did you mean {hint[0]!r}?" if hint else ""
     return f"unknown config key {key!r}.{extra} Keys: {', '.join(names)}"
@@ -290,23 +304,27 @@ def _toml_value(value: Any) -> str:
     raise TypeError(f"cannot write {value!r} to TOML")
 
 
-def save_config(config: RSTDPConfig, path: str | Path) -> Path:
+def save_config(config: TomlConfig, path: str | Path) -> Path:
     """Write ``config`` as TOML (one ``key = value`` line per field); return the path."""
     path = Path(path)
-    lines = ["# R-STDP run configuration (robotics.experiments.config.RSTDPConfig)"]
+    cls = type(config)
+    lines = [f"# run configuration ({cls.__module__}.{cls.__qualname__})"]
     lines += [f"{k} = {_toml_value(v)}" for k, v in config.to_dict().items()]
     path.write_text("\n".join(lines) + "\n")
     return path
 
 
-def load_config(path: str | Path) -> RSTDPConfig:
-    """Read a config written by :func:`save_config` (or by hand: missing keys take defaults)."""
+def load_config(path: str | Path, cls: type[Any] | None = None) -> Any:
+    """Read a config written by :func:`save_config` (or by hand: missing keys take defaults).
+
+    ``cls`` is the config class (default :class:`RSTDPConfig`).
+    """
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{path} is not valid TOML: {exc}") from None
-    return RSTDPConfig.from_dict(data)
+    return (cls or RSTDPConfig).from_dict(data)
 
 
 # --- presets: the thesis's R-STDP runs (Table 5.1) -------------------------------------------
@@ -315,7 +333,8 @@ def load_config(path: str | Path) -> RSTDPConfig:
 # right lane 2 000, otherwise 10 000; reset at 0.25 m, right lane 0.15 m).
 _PERCEPTION_PRESETS: dict[str, dict[str, Any]] = {
     "height_band": {"state_shape": (4, 4), "vertical_fov": 15.0, "n_events_max": 130.0,
-                    "n_events_max_thesis": 130.0, "episode_steps": 10_000, "steps": 20_000},
+                    "n_events_max_thesis": 130.0, "episode_steps": 10_000, "steps": 20_000,
+                    "clip_activity": True},
     "grid_gradient": {"state_shape": (4, 8), "vertical_fov": 30.0, "n_events_max": 13.0,
                       "n_events_max_thesis": 20.0, "episode_steps": 10_000, "steps": 30_000},
     "fcn_grid": {"state_shape": (8, 8), "vertical_fov": 15.0, "n_events_max": 42.0,
@@ -331,7 +350,7 @@ PRESETS: dict[str, dict[str, Any]] = {
     "s1_fcn_laplacian": {"scenario": "scenario1", "perception": "fcn_laplacian"},
     "s1_right_lane": {"scenario": "right_lane", "perception": "fcn_grid", "f_max": 225.0,
                       "n_events_max": 30.0, "n_events_max_thesis": 5.5,
-                      "reset_distance": 0.15, "episode_steps": 2_000},
+                      "reset_distance": 0.15, "episode_steps": 2_000, "steps": 25_000},
     "s2_fcn_grid": {"scenario": "scenario2", "perception": "fcn_grid", "episode_steps": 2_000},
     "s3_fcn_grid": {"scenario": "scenario3", "perception": "fcn_grid"},
 }
