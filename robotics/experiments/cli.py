@@ -4,6 +4,8 @@
 
     python -m robotics train rstdp --scenario scenario1 --perception height_band \\
         --steps 6000 --seed 0 --out runs/s1-height [--set reward_factor=0 ...]
+    python -m robotics train dqn --scenario scenario1 --preset thesis --steps 170000 \
+        --seed 0 --out runs/s1-dqn                       # the DQN baseline (SB3)
     python -m robotics train --resume runs/s1-height     # continue an interrupted run
     python -m robotics test runs/s1-height               # one test lap per direction
     python -m robotics figures runs/s1-height            # (re)draw the run's figures
@@ -25,15 +27,16 @@ __all__ = ["main"]
 
 def _add_train(sub: Any) -> None:
     p = sub.add_parser("train", help="train a controller into a run folder")
-    p.add_argument("controller", nargs="?", choices=["rstdp"],
-                   help="the controller to train (R-STDP)")
+    p.add_argument("controller", nargs="?", choices=["rstdp", "dqn"],
+                   help="the controller to train: rstdp (R-STDP) or dqn (the DQN baseline)")
     p.add_argument("--scenario", default="scenario1",
                    help="scenario1, scenario2, scenario3 or right_lane (default scenario1)")
     p.add_argument("--perception", default="height_band",
                    help="height_band, grid_gradient, fcn_grid or fcn_laplacian")
-    p.add_argument("--preset", help="a preset name (see `presets`) instead of scenario and "
-                   "perception")
-    p.add_argument("--steps", type=int, help="training steps of 50 ms (default: the preset's)")
+    p.add_argument("--preset", help="a preset name (see `presets`): for rstdp instead of "
+                   "scenario and perception, for dqn thesis (default) or original")
+    p.add_argument("--steps", type=int, help="training steps (50 ms for rstdp, 0.5 s for dqn; "
+                   "default: the preset's)")
     p.add_argument("--seed", type=int, default=0, help="fixes every random stream")
     p.add_argument("--out", help="run folder to create")
     p.add_argument("--set", dest="overrides", action="append", default=[],
@@ -72,42 +75,93 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _train(args: argparse.Namespace) -> int:
-    from robotics.experiments.config import preset_config, preset_for
-    from robotics.experiments.rstdp_run import evaluate_rstdp, train_rstdp
-
     progress = not args.no_progress
-    _compile_notice()
     if args.resume:
         run = Path(args.resume)
-        print(f"Resuming the R-STDP run in {run}", flush=True)
-        metrics = train_rstdp(None, run, 0, resume=True, progress=progress)
+        controller = _controller_of(run)
+        print(f"Resuming the {_NAMES[controller]} run in {run}", flush=True)
+        if controller == "dqn":
+            from robotics.experiments.dqn_run import train_dqn
+
+            metrics = train_dqn(None, run, 0, resume=True, progress=progress)
+        else:
+            from robotics.experiments.rstdp_run import train_rstdp
+
+            _compile_notice()
+            metrics = train_rstdp(None, run, 0, resume=True, progress=progress)
     else:
         if args.controller is None:
-            print("train: name the controller (`train rstdp ...`) or give --resume RUN",
-                  file=sys.stderr)
+            print("train: name the controller (`train rstdp ...` or `train dqn ...`) or give "
+                  "--resume RUN", file=sys.stderr)
             return 2
         if not args.out:
             print("train: --out RUN is required", file=sys.stderr)
             return 2
-        config = (preset_config(args.preset) if args.preset
-                  else preset_for(args.scenario, args.perception))
-        if args.steps is not None:
-            config = config.replace(steps=args.steps)
-        config = config.with_overrides(args.overrides)
         run = Path(args.out)
-        print(f"Training R-STDP on {config.scenario} with the {config.perception} perception "
-              f"({config.state_shape[0]}x{config.state_shape[1]} cells, n_events_max "
-              f"{config.n_events_max:g}, f_max {config.f_max:g} Hz) for {config.steps} steps "
-              f"of 50 ms, seed {args.seed} -> {run}", flush=True)
-        metrics = train_rstdp(config, run, args.seed, overwrite=args.force, progress=progress)
+        controller = args.controller
+        metrics = (_train_dqn(args, run, progress) if controller == "dqn"
+                   else _train_rstdp(args, run, progress))
     _print_train(metrics)
     if not args.no_test:
-        print("Testing: one lap per driving direction with the trained weights "
-              "(plasticity frozen unless test_plastic)", flush=True)
-        test = evaluate_rstdp(run, progress=progress)
-        _print_test(test)
+        what = ("policy (greedy)" if controller == "dqn"
+                else "weights (plasticity frozen unless test_plastic)")
+        print(f"Testing: one lap per driving direction with the trained {what}", flush=True)
+        _print_test(_evaluate(run, progress))
     _figures(run)
     return 0
+
+
+_NAMES = {"rstdp": "R-STDP", "dqn": "DQN"}
+
+
+def _controller_of(run: Path) -> str:
+    """The controller of a run folder, from its ``metrics.json`` (R-STDP when absent)."""
+    metrics = run / "metrics.json"
+    if not metrics.exists():
+        return "rstdp"
+    return str(json.loads(metrics.read_text()).get("controller", "rstdp"))
+
+
+def _train_rstdp(args: argparse.Namespace, run: Path, progress: bool) -> dict[str, Any]:
+    from robotics.experiments.config import preset_config, preset_for
+    from robotics.experiments.rstdp_run import train_rstdp
+
+    _compile_notice()
+    config = (preset_config(args.preset) if args.preset
+              else preset_for(args.scenario, args.perception))
+    if args.steps is not None:
+        config = config.replace(steps=args.steps)
+    config = config.with_overrides(args.overrides)
+    print(f"Training R-STDP on {config.scenario} with the {config.perception} perception "
+          f"({config.state_shape[0]}x{config.state_shape[1]} cells, n_events_max "
+          f"{config.n_events_max:g}, f_max {config.f_max:g} Hz) for {config.steps} steps "
+          f"of 50 ms, seed {args.seed} -> {run}", flush=True)
+    return train_rstdp(config, run, args.seed, overwrite=args.force, progress=progress)
+
+
+def _train_dqn(args: argparse.Namespace, run: Path, progress: bool) -> dict[str, Any]:
+    from robotics.experiments.dqn_config import dqn_preset_config
+    from robotics.experiments.dqn_run import train_dqn
+
+    config = dqn_preset_config(args.preset or "thesis", args.scenario)
+    if args.steps is not None:
+        config = config.replace(steps=args.steps)
+    config = config.with_overrides(args.overrides)
+    print(f"Training DQN ({config.preset} preset, {config.algorithm} algorithm) on "
+          f"{config.scenario} with the {config.perception} grid "
+          f"({config.grid_shape[0]}x{config.grid_shape[1]}) for {config.steps} steps of 0.5 s, "
+          f"seed {args.seed} -> {run}", flush=True)
+    return train_dqn(config, run, args.seed, overwrite=args.force, progress=progress)
+
+
+def _evaluate(run: Path, progress: bool) -> dict[str, Any]:
+    if _controller_of(run) == "dqn":
+        from robotics.experiments.dqn_run import evaluate_dqn
+
+        return evaluate_dqn(run, progress=progress)
+    from robotics.experiments.rstdp_run import evaluate_rstdp
+
+    return evaluate_rstdp(run, progress=progress)
 
 
 def _compile_notice() -> None:
@@ -125,9 +179,11 @@ def _print_train(metrics: dict[str, Any]) -> None:
     t = metrics["train"]
     ms = t["per_step_ms"]
     split = ", ".join(f"{k} {v:.2f}" for k, v in ms.items())
+    startup = (f" ({t['startup_s']:.1f} s of it loading or compiling the kernels)"
+               if metrics["controller"] == "rstdp" else "")
     print(f"Trained {t['steps']} steps ({t['env_time_s']:.0f} s of robot time) in "
-          f"{t['wall_s']:.1f} s ({t['startup_s']:.1f} s of it loading or compiling the "
-          f"kernels): {t['episodes']} episodes, {t['laps_completed']} laps; first "
+          f"{t['wall_s']:.1f} s{startup}: {t['episodes']} episodes, {t['laps_completed']} "
+          f"laps; first "
           f"lap at step {t['first_lap_step']}, stable from step {t['stable_step']}. "
           f"Per step (ms): {split}", flush=True)
 
@@ -140,10 +196,10 @@ def _print_test(test: dict[str, Any]) -> None:
 
 
 def _figures(run: Path) -> None:
-    from robotics.experiments.figures import make_figures
+    from robotics.experiments.figures import make_dqn_figures, make_figures
 
     try:
-        paths = make_figures(run)
+        paths = make_dqn_figures(run) if _controller_of(run) == "dqn" else make_figures(run)
     except ImportError as exc:  # matplotlib missing
         print(f"figures skipped: {exc}")
         return
@@ -157,9 +213,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "train":
             return _train(args)
         if args.command == "test":
-            from robotics.experiments.rstdp_run import evaluate_rstdp
-
-            _print_test(evaluate_rstdp(Path(args.run), progress=not args.no_progress))
+            _print_test(_evaluate(Path(args.run), progress=not args.no_progress))
             _figures(Path(args.run))
             return 0
         if args.command == "figures":
@@ -178,9 +232,12 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         if args.command == "presets":
             from robotics.experiments.config import PRESETS, preset_config
+            from robotics.experiments.dqn_config import DQN_PRESETS, dqn_preset_config
 
             for name in PRESETS:
-                print(name, json.dumps(preset_config(name).to_dict()))
+                print("rstdp", name, json.dumps(preset_config(name).to_dict()))
+            for name in DQN_PRESETS:
+                print("dqn", name, json.dumps(dqn_preset_config(name).to_dict()))
             return 0
     except (ValueError, FileNotFoundError, FileExistsError) as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -36,7 +36,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-__all__ = ["make_figures"]
+__all__ = ["make_dqn_figures", "make_figures"]
 
 STEP_S = 0.05  # s, one env step
 REQUIRED_FILES = ("config.toml", "metrics.json", "episodes.csv", "weights.npz")
@@ -80,6 +80,25 @@ class _Run:
         m = self.metrics
         return f"R-STDP, {m['scenario']}, {m['perception']}, seed {m['seed']}"
 
+    step_s = STEP_S
+
+
+@dataclass(frozen=True)
+class _DQNRun:
+    """What the DQN figures need from a run folder (steps of 0.5 s, m)."""
+
+    root: Path
+    metrics: dict[str, Any]
+    episodes: dict[str, NDArray[Any]]
+    test_laps: list[_Lap]
+    step_s = 0.5
+
+    @property
+    def label(self) -> str:
+        """Short run description for figure titles."""
+        m = self.metrics
+        return f"DQN ({m['preset'] or 'custom'}), {m['scenario']}, seed {m['seed']}"
+
 
 def make_figures(run_dir: str | Path) -> list[Path]:
     """Draw the figures of an R-STDP run folder into ``RUN/figures/``.
@@ -118,6 +137,37 @@ def make_figures(run_dir: str | Path) -> list[Path]:
     return paths
 
 
+def make_dqn_figures(run_dir: str | Path) -> list[Path]:
+    """Draw the figures of a DQN run folder into ``RUN/figures/``.
+
+    ``episodes.png`` (steps and return of every training episode, coloured by how it ended),
+    and with test laps ``test_distance.png`` and ``trajectory.png`` as for the R-STDP runs.
+
+    Raises
+    ------
+    FileNotFoundError
+        When ``metrics.json`` or ``episodes.csv`` is missing.
+    ImportError
+        When matplotlib is not installed.
+    """
+    if importlib.util.find_spec("matplotlib") is None:
+        raise ImportError('make_dqn_figures needs matplotlib: pip install "spikesim[plot]"')
+    root = Path(run_dir)
+    for name in ("metrics.json", "episodes.csv"):
+        if not (root / name).is_file():
+            raise FileNotFoundError(f"{root / name} is missing: figures need a DQN run folder")
+    metrics = json.loads((root / "metrics.json").read_text())
+    episodes = _read_episodes(root / "episodes.csv", {**EPISODE_COLUMNS, "return": np.float64})
+    run = _DQNRun(root, metrics, episodes, _read_test_laps(root, metrics))
+    out = root / "figures"
+    out.mkdir(exist_ok=True)
+    paths = [_plot_dqn_episodes(run, out / "episodes.png")]
+    if run.test_laps:
+        paths.append(_plot_test_distance(run, out / "test_distance.png"))
+        paths.append(_plot_trajectory(run, out / "trajectory.png"))
+    return paths
+
+
 # --- reading the run folder ------------------------------------------------------------------
 def _read_run(run_dir: str | Path) -> _Run:
     """Read the files of a run folder that the figures use."""
@@ -139,16 +189,18 @@ def _read_run(run_dir: str | Path) -> _Run:
                 weight_steps, weights, final, _read_test_laps(root, metrics))
 
 
-def _read_episodes(path: Path) -> dict[str, NDArray[Any]]:
-    """The columns of ``episodes.csv`` the figures use, as arrays (one entry per episode)."""
+def _read_episodes(path: Path, columns: dict[str, Any] | None = None,
+                   ) -> dict[str, NDArray[Any]]:
+    """Columns of ``episodes.csv`` (default those the R-STDP figures use), as arrays."""
+    columns = EPISODE_COLUMNS if columns is None else columns
     with path.open(newline="") as fh:
         reader = csv.DictReader(fh)
-        missing = [k for k in EPISODE_COLUMNS if k not in (reader.fieldnames or [])]
+        missing = [k for k in columns if k not in (reader.fieldnames or [])]
         if missing:
             raise ValueError(f"{path} lacks the column(s) {', '.join(missing)}")
         rows = list(reader)
     return {k: np.array([r[k] for r in rows], dtype=np.str_).astype(kind)
-            for k, kind in EPISODE_COLUMNS.items()}
+            for k, kind in columns.items()}
 
 
 def _read_test_laps(root: Path, metrics: dict[str, Any]) -> list[_Lap]:
@@ -276,12 +328,32 @@ def _plot_episode_steps(run: _Run, path: Path) -> Path:
     return _save(fig, path)
 
 
-def _plot_test_distance(run: _Run, path: Path) -> Path:
+def _plot_dqn_episodes(run: _DQNRun, path: Path) -> Path:
+    """Steps (0.5 s) and return of every training episode, coloured by how it ended."""
+    from matplotlib.patches import Patch
+
+    fig = _new_figure(9.0, 6.0)
+    top, bottom = fig.subplots(2, 1, sharex=True)
+    ep = run.episodes
+    colours = [END_STYLES[end][0] for end in ep["end"]]
+    top.bar(ep["episode"], ep["steps"], width=1.0, color=colours)
+    top.set_ylabel("steps (0.5 s)")
+    top.legend(handles=[Patch(color=colour, label=text)
+                        for end, (colour, _, text) in END_STYLES.items()
+                        if (ep["end"] == end).any()], fontsize=8, loc="upper left")
+    bottom.scatter(ep["episode"], ep["return"], s=6, c=colours)
+    bottom.set_ylabel("return (sum of rewards)")
+    bottom.set_xlabel("episode")
+    top.set_title(f"Training episodes, {run.label}")
+    return _save(fig, path)
+
+
+def _plot_test_distance(run: _Run | _DQNRun, path: Path) -> Path:
     """Signed distance to the lane centre (m, positive right) over time (s) of each test lap."""
     fig = _new_figure(9.0, 4.0)
     ax = fig.subplots()
     for lap in run.test_laps:
-        time_s = STEP_S * np.arange(1, len(lap.d) + 1)
+        time_s = run.step_s * np.arange(1, len(lap.d) + 1)
         ax.plot(time_s, lap.d, lw=1.0, label=f"direction {lap.direction:+d} ({lap.end})")
     ax.axhline(0.0, color="0.3", lw=0.8)
     ax.set_xlabel("time (s)")
@@ -293,7 +365,7 @@ def _plot_test_distance(run: _Run, path: Path) -> Path:
     return _save(fig, path)
 
 
-def _plot_trajectory(run: _Run, path: Path) -> Path:
+def _plot_trajectory(run: _Run | _DQNRun, path: Path) -> Path:
     """Top view of each test lap, coloured by |distance to the lane centre| (m, one scale)."""
     from robotics.world.render import plot_top_view
     from robotics.world.tracks import make_track
