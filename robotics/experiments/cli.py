@@ -10,6 +10,7 @@
     python -m robotics test runs/s1-height               # one test lap per direction
     python -m robotics figures runs/s1-height            # (re)draw the run's figures
     python -m robotics table --seeds 5 --out runs/table  # the thesis's Table 5.1
+    python -m robotics compare --seeds 3 --out runs/compare  # R-STDP against DQN, scenario 1
     python -m robotics calibrate --perception fcn_grid   # n_events_max for our sensor
     python -m robotics presets                           # list the presets
 """
@@ -66,6 +67,17 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--report", action="store_true",
                    help="only write the table from the finished runs in --out")
+    p = sub.add_parser("compare", help="R-STDP against DQN on scenario 1 over seeds")
+    p.add_argument("--seeds", type=int, default=3, help="seeds per row (0..N-1)")
+    p.add_argument("--out", default="runs/compare", help="folder for the runs and report "
+                   "(may be a table's folder: its finished R-STDP runs are reused)")
+    p.add_argument("--rows", nargs="*", help="rows (default: s1_height s1_fcn_grid "
+                   "dqn_thesis; also dqn_original)")
+    p.add_argument("--rstdp-steps", type=int, help="R-STDP training steps (default: preset's)")
+    p.add_argument("--dqn-steps", type=int, help="DQN training steps (default: 170 000)")
+    p.add_argument("--jobs", type=int, help="parallel processes (default: all cores)")
+    p.add_argument("--report", action="store_true",
+                   help="only write the report from the finished runs in --out")
     p = sub.add_parser("calibrate", help="n_events_max for our sensor (see config docs)")
     p.add_argument("--scenario", default="scenario1")
     p.add_argument("--perception", default="height_band")
@@ -224,6 +236,13 @@ def main(argv: list[str] | None = None) -> int:
 
             run_table(Path(args.out), seeds=args.seeds, rows=args.rows, steps=args.steps,
                       jobs=args.jobs, overrides=args.overrides, report_only=args.report)
+            return 0
+        if args.command == "compare":
+            from robotics.experiments.compare import run_comparison
+
+            run_comparison(Path(args.out), seeds=args.seeds, rows=args.rows,
+                           rstdp_steps=args.rstdp_steps, dqn_steps=args.dqn_steps,
+                           jobs=args.jobs, report_only=args.report)
             return 0
         if args.command == "calibrate":
             from robotics.experiments.calibrate import calibrate_command
