@@ -93,8 +93,8 @@ def test_original_dqn_uses_the_double_dqn_target_and_mse_without_clipping():
     model.train(1, 16)
     assert model.logger.name_to_value["train/loss"] == pytest.approx(expected_loss, rel=1e-6)
     # max_grad_norm is tiny: SB3's clipping would freeze the weights; the original does not clip
-    moved = max(float((p - q).abs().max()) for p, q in zip(model.q_net.parameters(), before,
-                                                            strict=True))
+    after = [p.detach() for p in model.q_net.parameters()]
+    moved = max(float((p - q).abs().max()) for p, q in zip(after, before, strict=True))
     assert moved > 1e-6
     assert model.learning_time_s > 0
 
@@ -156,3 +156,25 @@ def test_a_capped_episode_is_not_stored_as_a_failure(tmp_path):
     assert buf.pos == 160
     assert int(timeouts.sum()) == finished.count("cap") > 10
     assert int(((1 - timeouts) * dones).sum()) == len(finished) - finished.count("cap")
+
+
+def test_cli_trains_tests_and_resumes_a_dqn_run(tmp_path, capsys):
+    from robotics.experiments.cli import main
+
+    run = tmp_path / "run"
+    args = ["train", "dqn", "--preset", "original", "--steps", "80", "--seed", "4", "--out",
+            str(run), "--no-progress", "--set", "test_episode_steps=10",
+            "--set", "checkpoint_every=40", "--set", "learning_starts=20"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "Training DQN (original preset, original algorithm) on scenario1" in out
+    assert "Test: laps completed: False" in out and "Figures in" in out
+    metrics = json.loads((run / "metrics.json").read_text())
+    assert metrics["controller"] == "dqn" and metrics["preset"] == "original"
+    assert metrics["train"]["steps"] == 80 and metrics["test"]["steps"] <= 20
+    assert (run / "figures" / "episodes.png").exists()
+    assert main(["test", str(run), "--no-progress"]) == 0
+    assert main(["train", "--resume", str(run), "--no-progress", "--no-test"]) == 0
+    assert "Resuming the DQN run" in capsys.readouterr().out
+    assert main(["train", "dqn", "--preset", "fast", "--out", str(tmp_path / "x")]) == 2
+    assert "preset 'fast' is not allowed" in capsys.readouterr().err
