@@ -23,7 +23,6 @@ import itertools
 import json
 import math
 import os
-import shutil
 import statistics
 import time
 from collections.abc import Sequence
@@ -53,31 +52,14 @@ _PROBE_DECISIONS = 400
 def _dqn_job(preset: str, seed: int, run_dir: str, steps: int | None) -> dict[str, Any]:
     """Train and test one DQN run in this (fresh) process; return its metrics."""
     from robotics.experiments.dqn_run import evaluate_dqn, train_dqn
-    from robotics.experiments.rstdp_run import RunFolder
+    from robotics.experiments.figures import make_dqn_figures
+    from robotics.experiments.run_folder import run_job
 
-    run = RunFolder(Path(run_dir))
-    if run.config.exists() and not list(run.checkpoints.glob("step_*")):
-        shutil.rmtree(run.root)  # killed before its first checkpoint: start it again
-    if run.config.exists():
-        metrics = run.read_metrics()
-        if metrics.get("test"):
-            return metrics
-        train = metrics.get("train", {})
-        if train.get("steps") != train.get("target_steps"):
-            train_dqn(None, run.root, seed, resume=True, progress=False, log=lambda _: None)
-    else:
+    def make_config() -> Any:
         config = dqn_preset_config(preset)
-        if steps is not None:
-            config = config.replace(steps=steps)
-        train_dqn(config, run.root, seed, progress=False, log=lambda _: None)
-    evaluate_dqn(run.root, progress=False, log=lambda _: None)
-    try:
-        from robotics.experiments.figures import make_dqn_figures
+        return config if steps is None else config.replace(steps=steps)
 
-        make_dqn_figures(run.root)
-    except ImportError:
-        pass
-    return run.read_metrics()
+    return run_job(run_dir, seed, make_config, train_dqn, evaluate_dqn, make_dqn_figures)
 
 
 def _run_job(row: str, seed: int, run_dir: str, rstdp_steps: int | None,

@@ -21,7 +21,7 @@ episodes and metrics as the run uninterrupted (``tests/robotics/test_dqn.py``).
 
 Episodes end as in the R-STDP runs (``lap``, ``off_track``, ``cap`` at ``episode_steps``,
 ``budget``), and ``first_lap_step`` and ``stable_step`` have the same definitions
-(:func:`robotics.experiments.rstdp_run.stable_step`), counted in 0.5 s env steps;
+(:func:`robotics.experiments.run_folder.stable_step`), counted in 0.5 s env steps;
 ``train.env_time_s`` is the simulated time. SB3 stores a truncated (capped) step with
 ``done = 0``, so the step cap is not learned as a failure.
 """
@@ -29,8 +29,6 @@ Episodes end as in the R-STDP runs (``lap``, ``off_track``, ``cap`` at ``episode
 from __future__ import annotations
 
 import csv
-import json
-import math
 import pickle
 import shutil
 import time
@@ -46,15 +44,19 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from robotics.experiments.config import load_config, save_config
 from robotics.experiments.dqn_config import DECISION_S, DQNConfig
-from robotics.experiments.rstdp_run import (
+from robotics.experiments.run_folder import (
     CheckpointError,
     RunFolder,
-    _digest_bytes,
+    digest_bytes,
+    drive_test_lap,
     first_lap_step,
+    read_checkpoint,
     stable_step,
+    summarize_test_laps,
+    write_checkpoint,
 )
 
-__all__ = ["EpisodeLog", "evaluate_dqn", "train_dqn"]
+__all__ = ["EpisodeLog", "evaluate_dqn", "restore_checkpoint", "train_dqn"]
 
 CHECKPOINT_FORMAT = "spikesim-robotics-dqn-checkpoint"
 CHECKPOINT_VERSION = 1
@@ -222,10 +224,11 @@ def train_dqn(
     if not resume:
         run.root.mkdir(parents=True, exist_ok=True)
         save_config(config, run.config)
-    config_digest = _digest_bytes(run.config.read_bytes())
+    config_digest = digest_bytes(run.config.read_bytes())
     try:
         if resume:
-            model, state = _restore_latest(run, config, config_digest, env, vec_env)
+            model, state = restore_checkpoint(run.latest_checkpoint(), config, config_digest,
+                                              env, vec_env)
             log(f"resuming {run.root} at step {model.num_timesteps} of {config.steps}")
         else:
             state = DQNTrainingState(seed=int(seed))
@@ -260,7 +263,7 @@ def _train_loop(config: DQNConfig, run: RunFolder, config_digest: str,
             _add_timings(state, env.unwrapped.timings, model.learning_time_s,
                          time.perf_counter() - t0)
             checkpoint = _write_checkpoint(run, config_digest, state, model, env)
-            shutil.copyfile(checkpoint / "model.zip", run.root / "model.zip")
+            shutil.copyfile(checkpoint / "model.zip", run.model)
             final = model.num_timesteps >= config.steps
             _write_episodes(run, env, final=final)
             run.write_metrics(_metrics(config, state, env, model,
@@ -366,46 +369,24 @@ def _metrics(config: DQNConfig, state: DQNTrainingState, env: EpisodeLog, model:
 # --- checkpoints -----------------------------------------------------------------------------
 def _write_checkpoint(run: RunFolder, config_digest: str, state: DQNTrainingState,
                       model: Any, env: EpisodeLog) -> Path:
-    """Write ``checkpoints/step_N`` atomically (model, replay buffer, state); keep the last two."""
+    """Write ``checkpoints/step_N``: model, replay buffer, env and random generators."""
     import torch
 
-    step = int(model.num_timesteps)
-    run.checkpoints.mkdir(exist_ok=True)
-    final = run.checkpoints / f"step_{step:08d}"
-    tmp = run.checkpoints / f".tmp_step_{step:08d}"
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir()
-    model.save(tmp / "model.zip")
-    model.save_replay_buffer(tmp / "replay_buffer.pkl")
+    def write_files(folder: Path) -> list[str]:
+        model.save(folder / "model.zip")
+        model.save_replay_buffer(folder / "replay_buffer.pkl")
+        return ["model.zip", "replay_buffer.pkl"]
+
     np_state = np.random.get_state()  # noqa: NPY002 (SB3 draws from the legacy global)
     payload = {
-        "format": CHECKPOINT_FORMAT,
-        "version": CHECKPOINT_VERSION,
-        "config_sha256": config_digest,
         "training": asdict(state),
         "env": env.get_state(),
         "numpy_global": [np_state[0], np_state[1].tolist(), *np_state[2:]],
         "torch": torch.get_rng_state().tolist(),
         "action_space": model.action_space.np_random.bit_generator.state,
     }
-    (tmp / "state.json").write_text(json.dumps(payload))
-    names = ("model.zip", "replay_buffer.pkl", "state.json")
-    manifest = {name: _digest_bytes((tmp / name).read_bytes()) for name in names}
-    (tmp / "manifest.json").write_text(json.dumps({"format": CHECKPOINT_FORMAT,
-                                                   "files": manifest}))
-    shutil.rmtree(final, ignore_errors=True)
-    tmp.replace(final)
-    for old in sorted(run.checkpoints.glob("step_*"))[:-2]:
-        shutil.rmtree(old, ignore_errors=True)
-    return final
-
-
-def _restore_latest(run: RunFolder, config: DQNConfig, config_digest: str, env: EpisodeLog,
-                    vec_env: Any) -> tuple[Any, DQNTrainingState]:
-    candidates = sorted(run.checkpoints.glob("step_*")) if run.checkpoints.exists() else []
-    if not candidates:
-        raise CheckpointError(f"{run.root} has no checkpoint to resume from ({run.checkpoints})")
-    return restore_checkpoint(candidates[-1], config, config_digest, env, vec_env)
+    return write_checkpoint(run, int(model.num_timesteps), CHECKPOINT_FORMAT,
+                            CHECKPOINT_VERSION, config_digest, payload, write_files)
 
 
 def restore_checkpoint(path: Path, config: DQNConfig, config_digest: str, env: EpisodeLog,
@@ -415,32 +396,13 @@ def restore_checkpoint(path: Path, config: DQNConfig, config_digest: str, env: E
     Raises
     ------
     CheckpointError
-        When a file is missing or corrupted, the folder is not a DQN checkpoint of this
-        format, or it belongs to another configuration.
+        When the checkpoint is corrupted, foreign or of another configuration
+        (:func:`robotics.experiments.run_folder.read_checkpoint`).
     """
     import torch
 
-    try:
-        manifest = json.loads((path / "manifest.json").read_text())
-    except (OSError, ValueError) as exc:
-        raise CheckpointError(f"{path}: no readable manifest.json ({exc})") from None
-    if not isinstance(manifest, dict) or manifest.get("format") != CHECKPOINT_FORMAT:
-        raise CheckpointError(f"{path} is not a DQN checkpoint (format "
-                              f"{manifest.get('format') if isinstance(manifest, dict) else '?'})")
-    for name, digest in manifest.get("files", {}).items():
-        file = path / name
-        if not file.exists():
-            raise CheckpointError(f"{path}: {name} is missing")
-        if _digest_bytes(file.read_bytes()) != digest:
-            raise CheckpointError(f"{path}: {name} is corrupted (its SHA-256 does not match "
-                                  "the manifest)")
-    payload = json.loads((path / "state.json").read_text())
-    if payload.get("version") != CHECKPOINT_VERSION:
-        raise CheckpointError(f"{path}: checkpoint version {payload.get('version')!r}, this "
-                              f"code reads version {CHECKPOINT_VERSION}")
-    if payload.get("config_sha256") != config_digest:
-        raise CheckpointError(f"{path} belongs to another configuration (config.toml changed "
-                              "since it was written)")
+    payload = read_checkpoint(path, CHECKPOINT_FORMAT, CHECKPOINT_VERSION, config_digest,
+                              "a DQN")
     model = _model_class(config).load(path / "model.zip", env=vec_env, device="cpu",
                                       force_reset=False)  # keep the saved last observation
     try:
@@ -467,7 +429,7 @@ def evaluate_dqn(run_dir: str | Path, *, progress: bool = True,
     import torch
 
     run = RunFolder(Path(run_dir))
-    model_path = run.root / "model.zip"
+    model_path = run.model
     if not model_path.exists():
         raise FileNotFoundError(
             f"{run.root} has no trained model (model.zip); train it first with "
@@ -480,70 +442,21 @@ def evaluate_dqn(run_dir: str | Path, *, progress: bool = True,
     model = _model_class(config).load(model_path, device="cpu")
     env = _make_env(config, test=True)
     laps: dict[str, NDArray[np.float64]] = {}
-    summary = []
-    all_d = []
+    driven = []
     try:
         for direction in env.track.directions:
-            d, xy, end = _drive_test_lap(model, env, direction, seed, progress)
+            d, xy, end = drive_test_lap(
+                env, direction, seed, lambda obs, _: int(model.predict(obs, deterministic=True)[0]),
+                progress=progress, refresh_every=10)
             laps[f"d_{direction:+d}"] = d
             laps[f"xy_{direction:+d}"] = xy
-            all_d.append(d)
-            summary.append({"direction": direction, "steps": len(d), "end": end,
-                            "mean_abs_error_m": float(np.mean(np.abs(d))) if len(d) else None,
-                            "rms_error_m": float(np.sqrt(np.mean(d**2))) if len(d) else None})
+            driven.append((direction, d, end))
             log(f"test lap, direction {direction:+d}: {end} after {len(d)} steps, "
-                f"e = {summary[-1]['mean_abs_error_m']:.4f} m")
+                f"e = {float(np.mean(np.abs(d))) if len(d) else float('nan'):.4f} m")
     finally:
         env.close()
     np.savez(run.test_laps, **laps)
-    d_all = np.concatenate(all_d)
-    test = {
-        "lap_completed": all(s["end"] == "lap" for s in summary),
-        "mean_abs_error_m": float(np.mean(np.abs(d_all))),
-        "rms_error_m": float(np.sqrt(np.mean(d_all**2))),
-        "max_abs_error_m": float(np.max(np.abs(d_all))),
-        "steps": len(d_all),
-        "step_s": DECISION_S,
-        "plastic": False,
-        "laps": summary,
-    }
+    test = {**summarize_test_laps(driven), "step_s": DECISION_S, "plastic": False}
     metrics["test"] = test
     run.write_metrics(metrics)
     return test
-
-
-def _drive_test_lap(model: Any, env: Any, direction: int, seed: int, progress: bool,
-                    ) -> tuple[NDArray[np.float64], NDArray[np.float64], str]:
-    obs, info = env.reset(seed=seed, options={"direction": direction})
-    lap_length = env.track.lap_length(direction)
-    d: list[float] = []
-    xy: list[tuple[float, float]] = []
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=round(lap_length, 2), unit="m", desc=f"test lap {direction:+d}",
-                   dynamic_ncols=True, mininterval=0.5, bar_format="{l_bar}{bar}| {n:.1f}/"
-                   "{total:.1f} m {postfix}")
-    end = "cap"
-    try:
-        while True:
-            action, _ = model.predict(obs, deterministic=True)
-            obs, _, terminated, truncated, info = env.step(int(action))
-            d.append(float(info["distance"]))
-            xy.append(info["pose"][:2])
-            if bar is not None and len(d) % 10 == 0:
-                bar.n = min(max(info["progress"], 0.0), lap_length)
-                bar.set_postfix_str(f"d={d[-1]:+.3f} m")
-                bar.refresh()
-            if terminated or truncated:
-                end = ("off_track" if info["off_track"] else "lap" if info["lap_completed"]
-                       else "cap")
-                break
-    finally:
-        if bar is not None:
-            bar.n = min(max(info["progress"], 0.0), lap_length)
-            bar.close()
-    if not math.isfinite(sum(d)):
-        raise RuntimeError("the test lap produced a non-finite distance")
-    return np.asarray(d), np.asarray(xy, dtype=np.float64).reshape(-1, 2), end

@@ -40,9 +40,6 @@ Definitions used in ``metrics.json``:
 from __future__ import annotations
 
 import csv
-import hashlib
-import json
-import math
 import shutil
 import time
 from collections.abc import Callable
@@ -56,67 +53,23 @@ from numpy.typing import NDArray
 from robotics.control.rstdp import RSTDPNetwork
 from robotics.control.steering import SteeringWheel
 from robotics.experiments.config import RSTDPConfig, load_config, save_config
+from robotics.experiments.run_folder import (
+    CheckpointError,
+    RunFolder,
+    digest_bytes,
+    drive_test_lap,
+    first_lap_step,
+    read_checkpoint,
+    stable_step,
+    summarize_test_laps,
+    write_checkpoint,
+)
 
-__all__ = ["RunFolder", "TrainingState", "evaluate_rstdp", "train_rstdp"]
+__all__ = ["TrainingState", "evaluate_rstdp", "restore_checkpoint", "train_rstdp"]
 
 CHECKPOINT_FORMAT = "spikesim-robotics-rstdp-checkpoint"
 CHECKPOINT_VERSION = 1
 _TIMING_KEYS = ("physics", "lidar", "perception", "snn", "other")
-
-
-class CheckpointError(ValueError):
-    """A checkpoint that cannot be used: missing, corrupted, foreign or of another run."""
-
-
-@dataclass
-class RunFolder:
-    """Paths of a run folder (see the module docstring)."""
-
-    root: Path
-
-    def __post_init__(self) -> None:
-        self.root = Path(self.root)
-
-    @property
-    def config(self) -> Path:
-        return self.root / "config.toml"
-
-    @property
-    def metrics(self) -> Path:
-        return self.root / "metrics.json"
-
-    @property
-    def episodes(self) -> Path:
-        return self.root / "episodes.csv"
-
-    @property
-    def weights(self) -> Path:
-        return self.root / "weights.npz"
-
-    @property
-    def network(self) -> Path:
-        return self.root / "network.npz"
-
-    @property
-    def test_laps(self) -> Path:
-        return self.root / "test_laps.npz"
-
-    @property
-    def checkpoints(self) -> Path:
-        return self.root / "checkpoints"
-
-    @property
-    def figures(self) -> Path:
-        return self.root / "figures"
-
-    def read_metrics(self) -> dict[str, Any]:
-        """``metrics.json`` as a dict (empty when absent)."""
-        if not self.metrics.exists():
-            return {}
-        return json.loads(self.metrics.read_text())
-
-    def write_metrics(self, metrics: dict[str, Any]) -> None:
-        _write_atomic(self.metrics, json.dumps(metrics, indent=2) + "\n")
 
 
 @dataclass
@@ -203,10 +156,11 @@ def train_rstdp(
     if not resume:
         run.root.mkdir(parents=True, exist_ok=True)
         save_config(config, run.config)
-    config_digest = _digest_bytes(run.config.read_bytes())
+    config_digest = digest_bytes(run.config.read_bytes())
     try:
         if resume:
-            state = _restore_latest(run, config_digest, network, steering, env)
+            state = restore_checkpoint(run.latest_checkpoint(), config_digest, network,
+                                       steering, env)
             log(f"resuming {run.root} at step {state.step} of {config.steps}")
         else:
             state = TrainingState(seed=int(seed))
@@ -343,20 +297,6 @@ def _progress_bar(total: int, initial: int) -> Any:
 
 
 # --- metrics and outputs ---------------------------------------------------------------------
-def first_lap_step(episodes: list[dict[str, Any]]) -> int | None:
-    """End step of the first episode that completed its lap, or None."""
-    return next((e["end_step"] for e in episodes if e["end"] == "lap"), None)
-
-
-def stable_step(episodes: list[dict[str, Any]]) -> int | None:
-    """Start step of the episode after the last failure (module docstring), or None."""
-    last_fail = max((i for i, e in enumerate(episodes) if e["end"] == "off_track"), default=-1)
-    after = episodes[last_fail + 1:]
-    if not any(e["end"] in ("lap", "cap") for e in after):
-        return None
-    return int(after[0]["start_step"])
-
-
 def _metrics(config: RSTDPConfig, state: TrainingState, env: Any,
              test: dict[str, Any] | None) -> dict[str, Any]:
     steps = max(state.step, 1)
@@ -408,51 +348,17 @@ def _write_outputs(config: RSTDPConfig, run: RunFolder, state: TrainingState,
 
 
 # --- checkpoints -----------------------------------------------------------------------------
-def _digest_bytes(data: bytes) -> str:
-    return hashlib.sha256(data).hexdigest()
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
-
-
 def _write_checkpoint(run: RunFolder, config_digest: str, state: TrainingState,
                       network: RSTDPNetwork, steering: SteeringWheel, env: Any) -> Path:
-    """Write ``checkpoints/step_N`` (network, state, manifest) atomically; keep the last two."""
-    run.checkpoints.mkdir(exist_ok=True)
-    final = run.checkpoints / f"step_{state.step:08d}"
-    tmp = run.checkpoints / f".tmp_step_{state.step:08d}"
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir()
-    network.save(tmp / "network.npz")
-    payload = {
-        "format": CHECKPOINT_FORMAT,
-        "version": CHECKPOINT_VERSION,
-        "config_sha256": config_digest,
-        "training": asdict(state),
-        "steering": steering.state_dict(),
-        "env": env.get_state(),
-    }
-    (tmp / "state.json").write_text(json.dumps(payload))
-    manifest = {name: _digest_bytes((tmp / name).read_bytes())
-                for name in ("network.npz", "state.json")}
-    (tmp / "manifest.json").write_text(json.dumps({"format": CHECKPOINT_FORMAT,
-                                                   "files": manifest}))
-    shutil.rmtree(final, ignore_errors=True)
-    tmp.replace(final)
-    for old in sorted(run.checkpoints.glob("step_*"))[:-2]:
-        shutil.rmtree(old, ignore_errors=True)
-    return final
+    """Write ``checkpoints/step_N``: the network snapshot and the rest of the state."""
+    def write_files(folder: Path) -> list[str]:
+        network.save(folder / "network.npz")
+        return ["network.npz"]
 
-
-def _restore_latest(run: RunFolder, config_digest: str, network: RSTDPNetwork,
-                    steering: SteeringWheel, env: Any) -> TrainingState:
-    candidates = sorted(run.checkpoints.glob("step_*")) if run.checkpoints.exists() else []
-    if not candidates:
-        raise CheckpointError(f"{run.root} has no checkpoint to resume from ({run.checkpoints})")
-    return restore_checkpoint(candidates[-1], config_digest, network, steering, env)
+    payload = {"training": asdict(state), "steering": steering.state_dict(),
+               "env": env.get_state()}
+    return write_checkpoint(run, state.step, CHECKPOINT_FORMAT, CHECKPOINT_VERSION,
+                            config_digest, payload, write_files)
 
 
 def restore_checkpoint(path: Path, config_digest: str, network: RSTDPNetwork,
@@ -462,31 +368,11 @@ def restore_checkpoint(path: Path, config_digest: str, network: RSTDPNetwork,
     Raises
     ------
     CheckpointError
-        When a file is missing or its digest does not match the manifest (corrupted), when
-        the folder is not an R-STDP checkpoint of this format (foreign), or when it belongs
-        to another configuration.
+        When the checkpoint is corrupted, foreign or of another configuration
+        (:func:`robotics.experiments.run_folder.read_checkpoint`).
     """
-    try:
-        manifest = json.loads((path / "manifest.json").read_text())
-    except (OSError, ValueError) as exc:
-        raise CheckpointError(f"{path}: no readable manifest.json ({exc})") from None
-    if not isinstance(manifest, dict) or manifest.get("format") != CHECKPOINT_FORMAT:
-        raise CheckpointError(f"{path} is not an R-STDP checkpoint (format "
-                              f"{manifest.get('format') if isinstance(manifest, dict) else '?'})")
-    for name, digest in manifest.get("files", {}).items():
-        file = path / name
-        if not file.exists():
-            raise CheckpointError(f"{path}: {name} is missing")
-        if _digest_bytes(file.read_bytes()) != digest:
-            raise CheckpointError(f"{path}: {name} is corrupted (its SHA-256 does not match "
-                                  "the manifest)")
-    payload = json.loads((path / "state.json").read_text())
-    if payload.get("version") != CHECKPOINT_VERSION:
-        raise CheckpointError(f"{path}: checkpoint version {payload.get('version')!r}, this "
-                              f"code reads version {CHECKPOINT_VERSION}")
-    if payload.get("config_sha256") != config_digest:
-        raise CheckpointError(f"{path} belongs to another configuration (config.toml changed "
-                              "since it was written)")
+    payload = read_checkpoint(path, CHECKPOINT_FORMAT, CHECKPOINT_VERSION, config_digest,
+                              "an R-STDP")
     network.load(path / "network.npz")
     steering.load_state_dict(payload["steering"])
     env.set_state(payload["env"])
@@ -515,75 +401,26 @@ def evaluate_rstdp(run_dir: str | Path, *, progress: bool = True,
     steering = SteeringWheel(config.steering_config())
     env = _make_env(config, test=True)
     laps: dict[str, NDArray[np.float64]] = {}
-    summary = []
-    all_d: list[NDArray[np.float64]] = []
+    driven = []
     try:
         for direction in env.track.directions:
             network.load(run.network)
             network.plastic = config.test_plastic
             steering.reset()
-            d, xy, end = _drive_test_lap(config, network, steering, env, direction, seed,
-                                         progress)
+            def act(obs: Any, info: dict[str, Any]) -> NDArray[np.float32]:
+                # the network gets the previous step's reward: the distance after it
+                return np.asarray(steering(*network.step(obs, info["distance"])), np.float32)
+
+            d, xy, end = drive_test_lap(env, direction, seed, act, progress=progress)
             laps[f"d_{direction:+d}"] = d
             laps[f"xy_{direction:+d}"] = xy
-            all_d.append(d)
-            summary.append({"direction": direction, "steps": len(d), "end": end,
-                            "mean_abs_error_m": float(np.mean(np.abs(d))) if len(d) else None,
-                            "rms_error_m": float(np.sqrt(np.mean(d**2))) if len(d) else None})
+            driven.append((direction, d, end))
             log(f"test lap, direction {direction:+d}: {end} after {len(d)} steps, "
-                f"e = {summary[-1]['mean_abs_error_m']:.4f} m")
+                f"e = {float(np.mean(np.abs(d))) if len(d) else float('nan'):.4f} m")
     finally:
         env.close()
     np.savez(run.test_laps, **laps)
-    d_all = np.concatenate(all_d)
-    test = {
-        "lap_completed": all(s["end"] == "lap" for s in summary),
-        "mean_abs_error_m": float(np.mean(np.abs(d_all))),
-        "rms_error_m": float(np.sqrt(np.mean(d_all**2))),
-        "max_abs_error_m": float(np.max(np.abs(d_all))),
-        "steps": len(d_all),
-        "plastic": bool(config.test_plastic),
-        "laps": summary,
-    }
+    test = {**summarize_test_laps(driven), "plastic": bool(config.test_plastic)}
     metrics["test"] = test
     run.write_metrics(metrics)
     return test
-
-
-def _drive_test_lap(config: RSTDPConfig, network: RSTDPNetwork, steering: SteeringWheel,
-                    env: Any, direction: int, seed: int, progress: bool,
-                    ) -> tuple[NDArray[np.float64], NDArray[np.float64], str]:
-    obs, info = env.reset(seed=seed, options={"direction": direction})
-    reward = float(info["distance"])
-    lap_length = env.track.lap_length(direction)
-    d: list[float] = []
-    xy: list[tuple[float, float]] = []
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=round(lap_length, 2), unit="m", desc=f"test lap {direction:+d}",
-                   dynamic_ncols=True, mininterval=0.5, bar_format="{l_bar}{bar}| {n:.1f}/"
-                   "{total:.1f} m {postfix}")
-    end = "cap"
-    try:
-        while True:
-            omega = steering(*network.step(obs, reward))
-            obs, reward, terminated, truncated, info = env.step(np.asarray(omega, np.float32))
-            d.append(float(reward))
-            xy.append(info["pose"][:2])
-            if bar is not None and len(d) % 50 == 0:
-                bar.n = min(max(info["progress"], 0.0), lap_length)
-                bar.set_postfix_str(f"d={reward:+.3f} m")
-                bar.refresh()
-            if terminated or truncated:
-                end = ("off_track" if info["off_track"] else "lap" if info["lap_completed"]
-                       else "cap")
-                break
-    finally:
-        if bar is not None:
-            bar.n = min(max(info["progress"], 0.0), lap_length)
-            bar.close()
-    if not math.isfinite(sum(d)):
-        raise RuntimeError("the test lap produced a non-finite distance")
-    return np.asarray(d), np.asarray(xy, dtype=np.float64).reshape(-1, 2), end

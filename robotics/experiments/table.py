@@ -14,7 +14,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import shutil
 import statistics
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -48,32 +47,17 @@ THESIS_TABLE_5_1: dict[str, dict[str, Any]] = {
 def _job(preset: str, seed: int, run_dir: str, steps: int | None,
          overrides: Sequence[str]) -> dict[str, Any]:
     """Train and test one run in this (fresh) process; return its metrics."""
-    from robotics.experiments.rstdp_run import RunFolder, evaluate_rstdp, train_rstdp
+    from robotics.experiments.figures import make_figures
+    from robotics.experiments.rstdp_run import evaluate_rstdp, train_rstdp
+    from robotics.experiments.run_folder import run_job
 
-    run = RunFolder(Path(run_dir))
-    if run.config.exists() and not list(run.checkpoints.glob("step_*")):
-        shutil.rmtree(run.root)  # killed before its first checkpoint: start it again
-    if run.config.exists():
-        metrics = run.read_metrics()
-        if metrics.get("test"):
-            return metrics
-        train = metrics.get("train", {})
-        if train.get("steps") != train.get("target_steps"):
-            train_rstdp(None, run.root, seed, resume=True, progress=False, log=lambda _: None)
-    else:
+    def make_config() -> Any:
         config = preset_config(preset)
         if steps is not None:
             config = config.replace(steps=steps)
-        config = config.with_overrides(list(overrides))
-        train_rstdp(config, run.root, seed, progress=False, log=lambda _: None)
-    evaluate_rstdp(run.root, progress=False, log=lambda _: None)
-    try:
-        from robotics.experiments.figures import make_figures
+        return config.with_overrides(list(overrides))
 
-        make_figures(run.root)
-    except ImportError:
-        pass
-    return run.read_metrics()
+    return run_job(run_dir, seed, make_config, train_rstdp, evaluate_rstdp, make_figures)
 
 
 def run_table(out: Path, *, seeds: int = 5, rows: Sequence[str] | None = None,

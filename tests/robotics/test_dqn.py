@@ -14,7 +14,7 @@ pytest.importorskip("stable_baselines3")
 from robotics.control.dqn import LaneDQN, OriginalDQN  # noqa: E402
 from robotics.experiments.dqn_config import DQNConfig, dqn_preset_config  # noqa: E402
 from robotics.experiments.dqn_run import evaluate_dqn, train_dqn  # noqa: E402
-from robotics.experiments.rstdp_run import CheckpointError  # noqa: E402
+from robotics.experiments.run_folder import CheckpointError  # noqa: E402
 
 pytestmark = [pytest.mark.robotics, pytest.mark.torch]
 
@@ -89,7 +89,7 @@ def test_original_dqn_uses_the_double_dqn_target_and_mse_without_clipping():
             model.q_net_target(data.next_observations), 1, best)
         current = torch.gather(model.q_net(data.observations), 1, data.actions.long())
         expected_loss = float(((current - target) ** 2).mean())
-    before = [p.clone() for p in model.q_net.parameters()]
+    before = [p.detach().clone() for p in model.q_net.parameters()]
     model.train(1, 16)
     assert model.logger.name_to_value["train/loss"] == pytest.approx(expected_loss, rel=1e-6)
     # max_grad_norm is tiny: SB3's clipping would freeze the weights; the original does not clip

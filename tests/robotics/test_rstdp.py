@@ -20,12 +20,8 @@ from robotics.experiments.config import (
     preset_for,
     save_config,
 )
-from robotics.experiments.rstdp_run import (
-    CheckpointError,
-    evaluate_rstdp,
-    stable_step,
-    train_rstdp,
-)
+from robotics.experiments.rstdp_run import evaluate_rstdp, train_rstdp
+from robotics.experiments.run_folder import CheckpointError, stable_step
 
 pytestmark = pytest.mark.robotics
 
