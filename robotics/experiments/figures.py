@@ -1,4 +1,4 @@
-"""Figures of an R-STDP run folder, after the thesis's chapter 5.
+"""Figures of a run folder, after the thesis's chapter 5.
 
 :func:`make_figures` reads a run folder written by :mod:`robotics.experiments.rstdp_run`
 and draws into ``RUN/figures/``:
@@ -13,6 +13,9 @@ and draws into ``RUN/figures/``:
     Distance to the lane centre along each test lap (only with test laps).
 ``trajectory.png``
     The test laps on the track's top view, coloured by |distance| (only with test laps).
+
+:func:`make_dqn_figures` draws a DQN run folder (:mod:`robotics.experiments.dqn_run`):
+``episodes.png`` (steps and return of every training episode) and the two test-lap figures.
 
 The figures are built on :class:`matplotlib.figure.Figure`, which renders PNGs with the
 Agg canvas, so drawing them neither switches the pyplot backend nor leaves figures open.
