@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from robotics.experiments.dqn_config import DQN_PRESETS, dqn_preset_config
-from robotics.experiments.table import _job as _rstdp_job
+from robotics.experiments.table import rstdp_job
 
 __all__ = ["ROWS", "format_comparison", "run_comparison"]
 
@@ -67,7 +67,7 @@ def _run_job(row: str, seed: int, run_dir: str, rstdp_steps: int | None,
     controller, preset = ROWS[row]
     if controller == "dqn":
         return _dqn_job(preset, seed, run_dir, dqn_steps)
-    return _rstdp_job(preset, seed, run_dir, rstdp_steps, ())
+    return rstdp_job(preset, seed, run_dir, rstdp_steps, ())
 
 
 def run_comparison(out: Path, *, seeds: int = 3, rows: Sequence[str] | None = None,

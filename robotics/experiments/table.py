@@ -23,7 +23,7 @@ from typing import Any
 
 from robotics.experiments.config import PRESETS, preset_config
 
-__all__ = ["THESIS_TABLE_5_1", "format_table", "run_table"]
+__all__ = ["THESIS_TABLE_5_1", "format_table", "rstdp_job", "run_table"]
 
 #: The thesis's Table 5.1 and chapter 5: e and "MSE" (m), the learning milestones.
 THESIS_TABLE_5_1: dict[str, dict[str, Any]] = {
@@ -44,9 +44,9 @@ THESIS_TABLE_5_1: dict[str, dict[str, Any]] = {
 }
 
 
-def _job(preset: str, seed: int, run_dir: str, steps: int | None,
-         overrides: Sequence[str]) -> dict[str, Any]:
-    """Train and test one run in this (fresh) process; return its metrics."""
+def rstdp_job(preset: str, seed: int, run_dir: str, steps: int | None,
+              overrides: Sequence[str]) -> dict[str, Any]:
+    """Train and test one R-STDP run of a preset in this (fresh) process; return its metrics."""
     from robotics.experiments.figures import make_figures
     from robotics.experiments.rstdp_run import evaluate_rstdp, train_rstdp
     from robotics.experiments.run_folder import run_job
@@ -102,7 +102,7 @@ def _run_jobs(out: Path, pending: list[tuple[str, int]],
               overrides: Sequence[str]) -> None:
     ctx = get_context("spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, max_tasks_per_child=1) as pool:
-        futures = {pool.submit(_job, name, seed, str(out / name / f"seed{seed}"), steps,
+        futures = {pool.submit(rstdp_job, name, seed, str(out / name / f"seed{seed}"), steps,
                                tuple(overrides)): (name, seed) for name, seed in pending}
         for done, future in enumerate(as_completed(futures), start=1):
             name, seed = futures[future]
