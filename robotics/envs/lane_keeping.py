@@ -7,7 +7,7 @@ Two environments share one implementation (:class:`LaneKeepingBase`):
     reward = signed distance to the lane centre (for the R-STDP controller, spec §5).
 ``spikesim/LaneKeepingDQN-v0`` → :class:`LaneKeepingDQNEnv`
     0.5 s steps, ``Discrete(3)`` left/straight/right, Gaussian reward of the distance,
-    binarised 32×16 count grid of the crop (the DQN baseline, spec §6).
+    binarised 32×16 count grid of the crop's lane points (the DQN baseline, spec §6).
 """
 
 from __future__ import annotations
@@ -437,9 +437,11 @@ class LaneKeepingDQNEnv(LaneKeepingBase):
     for 10 control steps of 50 ms.
 
     ## Observation Space
-    ``Box(0, 1, (512,), float32)``: the crop binned into a 32×16 count grid and binarised
-    (rows far → near, columns left → right), flattened row by row (``flatten=False`` keeps
-    the (32, 16) grid).
+    ``Box(0, 1, (512,), float32)``: the crop's lane points (those in the curb height band)
+    binned into a 32×16 count grid and binarised (rows far → near, columns left → right),
+    flattened row by row (``flatten=False`` keeps the (32, 16) grid;
+    ``perception_kwargs={"z_band": None}`` counts every crop point,
+    :class:`~robotics.perception.occupancy.OccupancyGrid`).
 
     ## Rewards
     ``exp(-d² / (2 reward_sigma²))`` of the signed distance d (m), reward_sigma = 0.15 m.
