@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from robotics.experiments.dqn_config import DQN_PRESETS, dqn_preset_config
-from robotics.experiments.table import rstdp_job
+from robotics.experiments.table import median_range, rstdp_job
 
 __all__ = ["ROWS", "format_comparison", "run_comparison"]
 
@@ -200,15 +200,8 @@ def _dqn_cost(run: Path) -> dict[str, Any]:
 
 # --- report -----------------------------------------------------------------------------------
 def _median_range(values: list[float | None], fmt: str) -> str:
-    present = [v for v in values if v is not None and math.isfinite(v)]
-    if not present:
-        return f"— (0/{len(values)})"
-    text = format(statistics.median(present), fmt)
-    if len(present) > 1:
-        text += f" [{format(min(present), fmt)}–{format(max(present), fmt)}]"
-    if len(present) < len(values):
-        text += f" ({len(present)}/{len(values)})"
-    return text
+    """:func:`~robotics.experiments.table.median_range`, shown while any seed has a value."""
+    return median_range(values, fmt, need_majority=False)
 
 
 def _env_time(metrics: dict[str, Any], key: str) -> float | None:

@@ -199,22 +199,8 @@ def train_dqn(
     from stable_baselines3.common.vec_env import DummyVecEnv
 
     run = RunFolder(Path(out))
-    if resume:
-        if not run.config.exists():
-            raise CheckpointError(f"{run.root} holds no run to resume (no config.toml)")
-        config = load_config(run.config, DQNConfig)
-        seed = int(run.read_metrics().get("seed", seed))
-    elif config is None:
-        raise ValueError("train_dqn needs a config unless it resumes a run")
-    elif run.config.exists() and overwrite:
-        shutil.rmtree(run.root)
-    elif run.config.exists():
-        raise FileExistsError(
-            f"{run.root} already holds a run; pick another --out or resume it with "
-            f"`python -m robotics train --resume {run.root}`"
-        )
-    if not (isinstance(seed, int) and seed >= 0):
-        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    config, seed = run.start(config, seed, resume=resume, overwrite=overwrite,
+                             config_cls=DQNConfig, controller="dqn")
     if config.steps % config.train_freq:
         raise ValueError(f"steps ({config.steps}) must be a multiple of train_freq "
                          f"({config.train_freq})")

@@ -54,7 +54,6 @@ from robotics.control.rstdp import RSTDPNetwork
 from robotics.control.steering import SteeringWheel
 from robotics.experiments.config import RSTDPConfig, load_config, save_config
 from robotics.experiments.run_folder import (
-    CheckpointError,
     RunFolder,
     digest_bytes,
     drive_test_lap,
@@ -134,22 +133,8 @@ def train_rstdp(
         Receives one-line status messages.
     """
     run = RunFolder(Path(out))
-    if resume:
-        if not run.config.exists():
-            raise CheckpointError(f"{run.root} holds no run to resume (no config.toml)")
-        config = load_config(run.config)
-        seed = int(run.read_metrics().get("seed", seed))
-    elif config is None:
-        raise ValueError("train_rstdp needs a config unless it resumes a run")
-    elif run.config.exists() and overwrite:
-        shutil.rmtree(run.root)
-    elif run.config.exists():
-        raise FileExistsError(
-            f"{run.root} already holds a run; pick another --out or resume it with "
-            f"`python -m robotics train --resume {run.root}`"
-        )
-    if not (isinstance(seed, int) and seed >= 0):
-        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    config, seed = run.start(config, seed, resume=resume, overwrite=overwrite,
+                             config_cls=RSTDPConfig, controller="rstdp")
     network = RSTDPNetwork(config.network_config(), seed=seed)
     steering = SteeringWheel(config.steering_config())
     env = _make_env(config)

@@ -23,6 +23,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from robotics.experiments.config import load_config
+
 __all__ = [
     "CheckpointError",
     "RunFolder",
@@ -93,6 +95,31 @@ class RunFolder:
 
     def write_metrics(self, metrics: dict[str, Any]) -> None:
         write_atomic(self.metrics, json.dumps(metrics, indent=2) + "\n")
+
+    def start(self, config: Any, seed: int, *, resume: bool, overwrite: bool,
+              config_cls: type, controller: str) -> tuple[Any, int]:
+        """Check the folder for a new run or a resume; return the run's (config, seed).
+
+        On resume both come from the folder (``config.toml``, ``metrics.json``); a new run
+        needs ``config`` and may replace a run already there only with ``overwrite``.
+        """
+        if resume:
+            if not self.config.exists():
+                raise CheckpointError(f"{self.root} holds no run to resume (no config.toml)")
+            config = load_config(self.config, config_cls)
+            seed = int(self.read_metrics().get("seed", seed))
+        elif config is None:
+            raise ValueError(f"train_{controller} needs a config unless it resumes a run")
+        elif self.config.exists() and overwrite:
+            shutil.rmtree(self.root)
+        elif self.config.exists():
+            raise FileExistsError(
+                f"{self.root} already holds a run; pick another --out or resume it with "
+                f"`python -m robotics train --resume {self.root}`"
+            )
+        if not (isinstance(seed, int) and seed >= 0):
+            raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+        return config, seed
 
     def latest_checkpoint(self) -> Path:
         """The newest checkpoint folder; :class:`CheckpointError` when there is none."""

@@ -23,7 +23,7 @@ from typing import Any
 
 from robotics.experiments.config import PRESETS, preset_config
 
-__all__ = ["THESIS_TABLE_5_1", "format_table", "rstdp_job", "run_table"]
+__all__ = ["THESIS_TABLE_5_1", "format_table", "median_range", "rstdp_job", "run_table"]
 
 #: The thesis's Table 5.1 and chapter 5: e and "MSE" (m), the learning milestones.
 THESIS_TABLE_5_1: dict[str, dict[str, Any]] = {
@@ -114,10 +114,11 @@ def _run_jobs(out: Path, pending: list[tuple[str, int]],
                   f"first lap at step {metrics['train']['first_lap_step']}", flush=True)
 
 
-def _stat(values: list[float | None], fmt: str) -> str:
-    """Median [min–max] of the non-null values; '—' when most are null."""
+def median_range(values: list[float | None], fmt: str, *, need_majority: bool = True) -> str:
+    """Median [min–max] of the non-null values, with (k/N) when some are null; '—' when
+    most are null (``need_majority``) or all are."""
     present = [v for v in values if v is not None and math.isfinite(v)]
-    if len(present) * 2 <= len(values):
+    if not present or (need_majority and len(present) * 2 <= len(values)):
         return f"— ({len(present)}/{len(values)})"
     text = format(statistics.median(present), fmt)
     if len(present) > 1:
@@ -146,10 +147,10 @@ def format_table(results: dict[str, list[dict[str, Any]]]) -> str:
         episodes = [r["train"]["episodes"] for r in runs]
         laps = sum(bool(r["test"]["lap_completed"]) for r in runs)
         lines.append(
-            f"| {thesis['label']} | {len(runs)} | {_stat(e, '.3f')} | {thesis['e']} | "
-            f"{_stat(rms, '.3f')} | {thesis['rms']} | {_stat(first, '.0f')} | "
-            f"{_stat(stable, '.0f')} | {_stat(episodes, '.0f')} | {laps}/{len(runs)} | "
-            f"{thesis['learning']} |")
+            f"| {thesis['label']} | {len(runs)} | {median_range(e, '.3f')} | {thesis['e']} | "
+            f"{median_range(rms, '.3f')} | {thesis['rms']} | {median_range(first, '.0f')} | "
+            f"{median_range(stable, '.0f')} | {median_range(episodes, '.0f')} | "
+            f"{laps}/{len(runs)} | {thesis['learning']} |")
     lines += [
         "",
         "e is the mean |d| over one test lap per driving direction with plasticity frozen, "
