@@ -52,6 +52,9 @@ class LaneKeepingBase(gym.Env):
         Gaussian range noise (m), drawn from ``self.np_random``.
     dropout : float
         Probability of losing a return, drawn from ``self.np_random``.
+    lidar_backend : {"numba", "pybullet"}
+        Ray caster of the LiDAR (see :mod:`robotics.sensors.lidar`): the Numba kernel, or
+        PyBullet's ``rayTestBatch`` where bodies are added to the world.
     fast_path : bool
         Cast only the rays that can land in the crop (same observation, ~5× faster).
     curb_height : float
@@ -84,6 +87,7 @@ class LaneKeepingBase(gym.Env):
         horizontal_resolution: float = 0.2,
         range_noise: float = 0.0,
         dropout: float = 0.0,
+        lidar_backend: str = "numba",
         fast_path: bool = True,
         curb_height: float = 0.06,
         reset_distance: float | None = None,
@@ -135,6 +139,7 @@ class LaneKeepingBase(gym.Env):
                     horizontal_resolution=horizontal_resolution,
                     range_noise=range_noise,
                     dropout=dropout,
+                    backend=lidar_backend,
                 )
             )
         except Exception:
@@ -172,7 +177,7 @@ class LaneKeepingBase(gym.Env):
         origin, rot = self.robot.sensor_pose()
         tilt = 0.0 if self.robot.mode == "kinematic" else math.radians(3.0)
         self.last_points = self.lidar.scan_crop(
-            self.world.client,
+            self.world,
             origin,
             rot,
             max_obstacle_height=self.world.max_obstacle_height,

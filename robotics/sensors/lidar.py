@@ -1,9 +1,14 @@
-"""Velodyne VLP-16 model cast with PyBullet's batched ray test.
+"""Velodyne VLP-16 model: rays cast into the study's world, returned as sensor-frame points.
 
 Points are returned in the **sensor frame**: x forward, y left, z up, metres; with the 0.30 m
-top mount the ground lies at z ≈ -0.30. Rays are cast in chunks of at most 16 383
-(``p.rayTestBatch`` returns at most that many results per call) and ignore the robot's own
-body (collision mask, see :mod:`robotics.world.scene`).
+top mount the ground lies at z ≈ -0.30. Rays hit the ground and the curbs, never the robot's
+own body. Two backends cast them and agree to rounding (a test checks every ray):
+
+- ``"numba"`` (default): :class:`robotics.sensors.raycast.RayMesh`, one Numba kernel over the
+  world's ground plane and curb mesh, about ten times faster than PyBullet for a full scan;
+- ``"pybullet"``: PyBullet's ``p.rayTestBatch`` in chunks of at most 16 383 rays (its limit
+  per call), with the collision mask of :mod:`robotics.world.scene`. Use it when bodies other
+  than the ground and the curbs are added to the PyBullet world.
 
 The **fast path** casts only the rays that can land in the crop: a ray can only hit something
 at a height between the ground and the tallest obstacle, which bounds its range from below;
@@ -34,6 +39,7 @@ from numpy.typing import NDArray
 from robotics.world.scene import RAY_MASK, World
 
 __all__ = [
+    "BACKENDS",
     "CROP",
     "MAX_RAYS_PER_BATCH",
     "MAX_RAYS_PER_SCAN",
@@ -43,6 +49,7 @@ __all__ = [
     "crop_points",
 ]
 
+BACKENDS = ("numba", "pybullet")  # ray casters, see the module docstring
 MAX_RAYS_PER_BATCH = 16_383  # pybullet's limit on results of one rayTestBatch call
 MAX_RAYS_PER_SCAN = 500_000  # guard against absurd resolutions (0.01° × 16 ch = 576 000)
 CROP = (0.0, 4.0, -1.0, 1.0)  # m: x_min, x_max (forward), y_min, y_max (lateral, left +)
@@ -68,10 +75,13 @@ class LidarConfig:
         Standard deviation of Gaussian range noise (m), 0 for none.
     dropout : float
         Probability that a return is lost, in [0, 1).
+    backend : {"numba", "pybullet"}
+        Ray caster (see the module docstring); both give the same points to rounding.
     chunk_size : int
-        Rays per ``rayTestBatch`` call, 1..16383.
+        Rays per ``rayTestBatch`` call, 1..16383 (``"pybullet"`` backend).
     num_threads : int
-        Threads for ``rayTestBatch`` (1 = single core, 0 = let Bullet decide).
+        Threads for ``rayTestBatch`` (1 = single core, 0 = let Bullet decide; ``"pybullet"``
+        backend).
     """
 
     channels: int = 16
@@ -80,6 +90,7 @@ class LidarConfig:
     max_range: float = 5.0
     range_noise: float = 0.0
     dropout: float = 0.0
+    backend: str = "numba"
     chunk_size: int = MAX_RAYS_PER_BATCH
     num_threads: int = 1
 
@@ -97,6 +108,10 @@ class LidarConfig:
         for name, value, lo, hi in checks:
             if not (math.isfinite(value) and lo <= value <= hi):
                 raise ValueError(f"LidarConfig.{name} must be in [{lo}, {hi}], got {value!r}")
+        if self.backend not in BACKENDS:
+            raise ValueError(
+                f"LidarConfig.backend must be one of {', '.join(BACKENDS)}, got {self.backend!r}"
+            )
         if not 1 <= self.chunk_size <= MAX_RAYS_PER_BATCH:
             raise ValueError(
                 f"LidarConfig.chunk_size {self.chunk_size!r} exceeds pybullet's ray limit: "
@@ -268,7 +283,7 @@ class Lidar:
 
     def cast(
         self,
-        client: int,
+        world: World,
         origin: NDArray[np.float64],
         rotation: NDArray[np.float64],
         indices: NDArray[np.int64] | None = None,
@@ -278,8 +293,8 @@ class Lidar:
 
         Parameters
         ----------
-        client : int
-            PyBullet client id.
+        world : World
+            The world whose ground and curbs the rays hit.
         origin : ndarray, shape (3,)
             Sensor origin in the world (m).
         rotation : ndarray, shape (3, 3)
@@ -313,24 +328,10 @@ class Lidar:
         to[:, 0] = ox + rng_m * (rot[0, 0] * dx + rot[0, 1] * dy + rot[0, 2] * dz)
         to[:, 1] = oy + rng_m * (rot[1, 0] * dx + rot[1, 1] * dy + rot[1, 2] * dz)
         to[:, 2] = oz + rng_m * (rot[2, 0] * dx + rot[2, 1] * dy + rot[2, 2] * dz)
-        frm = np.empty((n, 3))
-        frm[:] = (ox, oy, oz)
-        fraction = np.empty(n)
-        hit = np.empty(n, dtype=bool)
-        chunk = cfg.chunk_size
-        for start in range(0, n, chunk):
-            res = p.rayTestBatch(
-                frm[start : start + chunk],
-                to[start : start + chunk],
-                numThreads=cfg.num_threads,
-                collisionFilterMask=RAY_MASK,
-                physicsClientId=client,
-            )
-            if len(res) != min(chunk, n - start):
-                raise RuntimeError(f"rayTestBatch returned {len(res)} results for a chunk")
-            stop = start + len(res)
-            fraction[start:stop] = [r[2] for r in res]
-            hit[start:stop] = [r[0] >= 0 for r in res]
+        if cfg.backend == "numba":
+            fraction, hit = world.ray_mesh.cast(np.array([ox, oy, oz]), to)
+        else:
+            fraction, hit = self._cast_pybullet(world.client, (ox, oy, oz), to)
         r = fraction * rng_m
         if cfg.range_noise > 0:
             assert rng is not None
@@ -346,19 +347,44 @@ class Lidar:
         pts[:, 2] = r * dz[hit]
         return pts
 
+    def _cast_pybullet(
+        self, client: int, origin: tuple[float, float, float], to: NDArray[np.float64]
+    ) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+        """Hit fractions and hit flags of rays origin→to from PyBullet's ``rayTestBatch``."""
+        n = len(to)
+        frm = np.empty((n, 3))
+        frm[:] = origin
+        fraction = np.empty(n)
+        hit = np.empty(n, dtype=bool)
+        chunk = self.config.chunk_size
+        for start in range(0, n, chunk):
+            res = p.rayTestBatch(
+                frm[start : start + chunk],
+                to[start : start + chunk],
+                numThreads=self.config.num_threads,
+                collisionFilterMask=RAY_MASK,
+                physicsClientId=client,
+            )
+            if len(res) != min(chunk, n - start):
+                raise RuntimeError(f"rayTestBatch returned {len(res)} results for a chunk")
+            stop = start + len(res)
+            fraction[start:stop] = [r[2] for r in res]
+            hit[start:stop] = [r[0] >= 0 for r in res]
+        return fraction, hit
+
     def scan(
         self,
-        client: int,
+        world: World,
         origin: NDArray[np.float64],
         rotation: NDArray[np.float64],
         rng: np.random.Generator | None = None,
     ) -> NDArray[np.float32]:
         """Full 360° scan: all returns, sensor frame (N, 3) float32 (m)."""
-        return self.cast(client, origin, rotation, None, rng)
+        return self.cast(world, origin, rotation, None, rng)
 
     def scan_crop(
         self,
-        client: int,
+        world: World,
         origin: NDArray[np.float64],
         rotation: NDArray[np.float64],
         *,
@@ -372,7 +398,7 @@ class Lidar:
 
         Parameters
         ----------
-        client, origin, rotation, rng
+        world, origin, rotation, rng
             As for :meth:`cast`.
         max_obstacle_height : float
             Height of the tallest object in the world (m), e.g. ``world.max_obstacle_height``.
@@ -387,7 +413,7 @@ class Lidar:
         if fast:
             h = float(origin[2]) if sensor_height is None else sensor_height
             indices = self.fast_ray_indices(h, max_obstacle_height, tilt_margin)
-        return crop_points(self.cast(client, origin, rotation, indices, rng), self.crop)
+        return crop_points(self.cast(world, origin, rotation, indices, rng), self.crop)
 
 
 class PoseScanner:
@@ -454,7 +480,7 @@ class PoseScanner:
         """Cropped sensor-frame points (M, 3) float32 for a robot at ``(x, y, yaw)``."""
         origin, rot = self.sensor_pose(x, y, yaw)
         return self.lidar.scan_crop(
-            self.world.client,
+            self.world,
             origin,
             rot,
             max_obstacle_height=self.world.max_obstacle_height,

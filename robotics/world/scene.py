@@ -22,6 +22,7 @@ import numpy as np
 import pybullet as p
 from numpy.typing import NDArray
 
+from robotics.sensors.raycast import RayMesh
 from robotics.world.tracks import Track, TrackPath
 
 __all__ = [
@@ -250,6 +251,9 @@ class World:
         PyBullet physics client id; pass it as ``physicsClientId`` to PyBullet calls.
     ground_id, curb_id : int
         Body ids.
+    ray_mesh : RayMesh
+        The ground plane and the curb mesh for the LiDAR's Numba ray caster; rebuilt with the
+        curbs.
     """
 
     def __init__(
@@ -338,6 +342,7 @@ class World:
             physicsClientId=c,
         )
         p.setCollisionFilterGroupMask(self.curb_id, -1, GROUP_CURB, GROUP_GROUND, physicsClientId=c)
+        self.ray_mesh = RayMesh(verts, idx)
         self.curb_height = float(height)
 
     def close(self) -> None:

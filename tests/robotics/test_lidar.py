@@ -79,9 +79,9 @@ def test_fast_path_equals_crop_of_full_scan(scenario, fov, mount, curb_height) -
             x, y = x + off * math.sin(yaw), y - off * math.cos(yaw)
             yaw += rng.uniform(-0.6, 0.6)
             origin, rot = sc.sensor_pose(x, y, yaw)
-            c = sc.world.client
-            full = crop_points(sc.lidar.scan(c, origin, rot))
-            fast = sc.lidar.scan_crop(c, origin, rot, max_obstacle_height=curb_height, fast=True)
+            w = sc.world
+            full = crop_points(sc.lidar.scan(w, origin, rot))
+            fast = sc.lidar.scan_crop(w, origin, rot, max_obstacle_height=curb_height, fast=True)
             assert len(full) > 100
             np.testing.assert_array_equal(fast, full)
 
@@ -97,9 +97,9 @@ def test_fast_path_ray_count_15deg() -> None:
 
 def test_chunking_gives_same_points(scanner15: PoseScanner) -> None:
     origin, rot = scanner15.sensor_pose(3.0, 0.5, 0.1)
-    c = scanner15.world.client
-    big = Lidar(LidarConfig()).scan(c, origin, rot)
-    small = Lidar(LidarConfig(chunk_size=1000)).scan(c, origin, rot)
+    w = scanner15.world
+    big = Lidar(LidarConfig(backend="pybullet")).scan(w, origin, rot)
+    small = Lidar(LidarConfig(backend="pybullet", chunk_size=1000)).scan(w, origin, rot)
     np.testing.assert_array_equal(big, small)
     assert Lidar().n_rays > MAX_RAYS_PER_BATCH  # the default scan needs two chunks
 
@@ -169,12 +169,52 @@ def test_fast_path_exact_on_tilting_dynamic_robot() -> None:
             robot.step(2.5, 1.0 if k < 10 else 3.0)  # hard accelerations rock the chassis
             if k % 10 == 9:
                 origin, rot = robot.sensor_pose()
-                full = crop_points(lidar.scan(world.client, origin, rot))
+                full = crop_points(lidar.scan(world, origin, rot))
                 fast = lidar.scan_crop(
-                    world.client,
+                    world,
                     origin,
                     rot,
                     max_obstacle_height=0.06,
                     tilt_margin=math.radians(3.0),
                 )
                 np.testing.assert_array_equal(fast, full)
+
+
+@pytest.mark.parametrize(
+    ("scenario", "fov", "curb_height"),
+    [("scenario1", 15.0, 0.06), ("scenario2", 30.0, 0.10), ("right_lane", 30.0, 0.06)],
+)
+def test_numba_backend_matches_pybullet(scenario, fov, curb_height) -> None:
+    """Full 360° scans at random poses: the same rays hit, at the same range to rounding."""
+    rng = np.random.default_rng(3)
+    numba_lidar = Lidar(LidarConfig(vertical_fov=fov))
+    bullet_lidar = Lidar(LidarConfig(vertical_fov=fov, backend="pybullet"))
+    with PoseScanner(scenario, curb_height=curb_height) as sc:
+        path = sc.track.path(1)
+        for _ in range(4):
+            x, y, yaw = path.pose_at(rng.uniform(0.0, path.length))
+            off = rng.uniform(-0.4, 0.4)
+            origin, rot = sc.sensor_pose(x + off * math.sin(yaw), y - off * math.cos(yaw), yaw)
+            tilt = rng.uniform(-0.05, 0.05)  # a rocking chassis: roll about the x axis
+            c, s = math.cos(tilt), math.sin(tilt)
+            rot = rot @ np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+            fast = numba_lidar.scan(sc.world, origin, rot)
+            ref = bullet_lidar.scan(sc.world, origin, rot)
+            assert len(fast) == len(ref) > 10_000
+            z_world = origin[2] + ref.astype(np.float64) @ rot[2]
+            assert (z_world > 1e-3).sum() > 100  # the comparison covers curb hits too
+            np.testing.assert_allclose(fast, ref, rtol=0, atol=1e-6)
+
+
+def test_world_ray_mesh_follows_the_curb_height() -> None:
+    with PoseScanner("scenario1", LidarConfig(vertical_fov=15.0)) as sc:
+        low = sc.crop_at(3.0, 0.5, 0.0)
+        sc.set_curb_height(0.10)
+        high = sc.crop_at(3.0, 0.5, 0.0)
+    assert low[:, 2].max() == pytest.approx(-0.24, abs=1e-4)
+    assert high[:, 2].max() == pytest.approx(-0.20, abs=1e-4)
+
+
+def test_bad_backend() -> None:
+    with pytest.raises(ValueError, match=r"LidarConfig.backend must be one of numba, pybullet"):
+        LidarConfig(backend="embree")
