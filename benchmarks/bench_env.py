@@ -3,7 +3,7 @@
 Runs the scripted geometric controller (so the robot stays on the lane) in
 
 * the SNN env: kinematic robot, fast-path scan, ±15° (the training configuration), and for
-  comparison the full 360° scan and ±30°;
+  comparison PyBullet's ray caster instead of the Numba one, the full 360° scan and ±30°;
 * the DQN env (one step = 10 control steps of 50 ms, one scan).
 
 and prints steps/s, the real-time factor and the per-phase times the env accumulates
@@ -96,17 +96,31 @@ def main(argv: list[str] | None = None) -> int:
     snn, dqn = "spikesim/LaneKeepingSNN-v0", "spikesim/LaneKeepingDQN-v0"
     print(f"steps per configuration: {args.steps} (scenario 1, scripted controller, one core)")
     head = bench(snn, args.steps, "SNN kinematic fast path ±15° (target)", info_points=False)
+    bullet = bench(
+        snn,
+        args.steps,
+        "SNN same, PyBullet rayTestBatch",
+        lidar_backend="pybullet",
+        info_points=False,
+    )
+    print(
+        f"Numba ray caster against PyBullet's in the same run: LiDAR "
+        f"{bullet['lidar'] / head['lidar']:.1f}x faster, whole step "
+        f"{head['steps_per_s'] / bullet['steps_per_s']:.1f}x"
+    )
     bench(dqn, max(1, args.steps // 10), "DQN kinematic fast path ±15° (0.5 s steps)")
     if not args.quick:
         bench(snn, args.steps, "SNN kinematic fast path ±15°, info points", info_points=True)
         bench(snn, args.steps, "SNN kinematic fast path ±30°", vertical_fov=30.0, info_points=False)
-        bench(
-            snn,
-            max(1, args.steps // 5),
-            "SNN kinematic full 360° scan ±15°",
-            fast_path=False,
-            info_points=False,
-        )
+        for backend in ("numba", "pybullet"):
+            bench(
+                snn,
+                max(1, args.steps // 5),
+                f"SNN kinematic full 360° scan ±15°, {backend}",
+                fast_path=False,
+                lidar_backend=backend,
+                info_points=False,
+            )
         bench(
             snn,
             max(1, args.steps // 5),

@@ -18,9 +18,13 @@ import time
 from typing import Any
 
 import numpy as np
-import torch
-from stable_baselines3 import DQN
-from torch.nn import functional as F
+
+from robotics._extras import needs_extra
+
+with needs_extra(__name__):
+    import torch
+    from stable_baselines3 import DQN
+    from torch.nn import functional as F
 
 __all__ = ["LaneDQN", "OriginalDQN"]
 

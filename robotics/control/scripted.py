@@ -16,8 +16,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pybullet as p
 from numpy.typing import NDArray
+
+from robotics._extras import needs_extra
+
+with needs_extra(__name__):
+    import pybullet as p
 
 from robotics.world.robot import WHEEL_RADIUS, WHEEL_TRACK, DiffDriveRobot
 from robotics.world.scene import World

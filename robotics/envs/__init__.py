@@ -16,7 +16,10 @@ from __future__ import annotations
 
 from typing import Any
 
-import gymnasium as gym
+from robotics._extras import needs_extra
+
+with needs_extra(__name__):
+    import gymnasium as gym
 
 __all__ = ["ENV_IDS", "LaneKeepingDQNEnv", "LaneKeepingSNNEnv"]
 

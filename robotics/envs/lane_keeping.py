@@ -17,10 +17,14 @@ import math
 import time
 from typing import Any, ClassVar
 
-import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 from numpy.typing import NDArray
+
+from robotics._extras import needs_extra
+
+with needs_extra(__name__):
+    import gymnasium as gym
+    from gymnasium import spaces
 
 from robotics.perception.registry import PerceptionContext, PerceptionLike, make_perception
 from robotics.sensors.lidar import Lidar, LidarConfig

@@ -23,6 +23,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from robotics._extras import EXTRA_OF
+
 __all__ = ["main"]
 
 
@@ -260,5 +262,10 @@ def main(argv: list[str] | None = None) -> int:
             return 0
     except (ValueError, FileNotFoundError, FileExistsError) as exc:
         print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except ModuleNotFoundError as exc:
+        if exc.name is None or exc.name.split(".")[0] not in EXTRA_OF:
+            raise
+        print(f"error: {exc}", file=sys.stderr)  # names the extra to install
         return 2
     return 2

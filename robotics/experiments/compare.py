@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from robotics._extras import needs_extra
 from robotics.experiments.dqn_config import DQN_PRESETS, dqn_preset_config
 from robotics.experiments.table import median_range, rstdp_job
 
@@ -174,7 +175,8 @@ def _snn_cost(run: Path) -> dict[str, Any]:
 
 def _dqn_cost(run: Path) -> dict[str, Any]:
     """DQN: mean wall time of a greedy ``predict`` and the forward pass's MACs."""
-    import torch
+    with needs_extra(__name__):
+        import torch
 
     from robotics.control.dqn import LaneDQN
     from robotics.experiments.config import load_config

@@ -37,10 +37,14 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
-from stable_baselines3.common.callbacks import BaseCallback
+
+from robotics._extras import needs_extra
+
+with needs_extra(__name__):
+    import gymnasium as gym
+    from stable_baselines3.common.callbacks import BaseCallback
 
 from robotics.experiments.config import load_config, save_config
 from robotics.experiments.dqn_config import DECISION_S, DQNConfig

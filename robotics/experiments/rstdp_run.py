@@ -50,6 +50,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from robotics._extras import needs_extra
 from robotics.control.rstdp import RSTDPNetwork
 from robotics.control.steering import SteeringWheel
 from robotics.experiments.config import RSTDPConfig, load_config, save_config
@@ -275,7 +276,8 @@ def _add_timings(state: TrainingState, env: Any, snn_s: float, wall_s: float,
 
 
 def _progress_bar(total: int, initial: int) -> Any:
-    from tqdm.auto import tqdm
+    with needs_extra(__name__):
+        from tqdm.auto import tqdm
 
     return tqdm(total=total, initial=initial, unit="step", desc="train R-STDP",
                 dynamic_ncols=True, mininterval=0.5)

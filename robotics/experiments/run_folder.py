@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from robotics._extras import needs_extra
 from robotics.experiments.config import load_config
 
 __all__ = [
@@ -235,7 +236,8 @@ def drive_test_lap(env: Any, direction: int, seed: int, act: Callable[[Any, dict
     xy: list[tuple[float, float]] = []
     bar = None
     if progress:
-        from tqdm.auto import tqdm
+        with needs_extra(__name__):
+            from tqdm.auto import tqdm
 
         bar = tqdm(total=round(lap_length, 2), unit="m", desc=f"test lap {direction:+d}",
                    dynamic_ncols=True, mininterval=0.5, bar_format="{l_bar}{bar}| {n:.1f}/"

@@ -24,6 +24,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from robotics._extras import EXTRA_OF
+
 DEFAULT_DATA = Path("out/perception/dataset-v2")
 
 
@@ -153,6 +155,21 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", type=Path, default=Path("out/perception/figure.png"))
 
     args = ap.parse_args(argv)
+    try:
+        _run(args)
+    except (ValueError, FileNotFoundError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except ModuleNotFoundError as exc:
+        if exc.name is None or exc.name.split(".")[0] not in EXTRA_OF:
+            raise
+        print(f"error: {exc}", file=sys.stderr)  # names the extra to install
+        return 2
+    return 0
+
+
+def _run(args: argparse.Namespace) -> None:
+    """Run the chosen subcommand."""
     if args.cmd == "dataset":
         _dataset(args, args.out)
     elif args.cmd == "train":
@@ -197,7 +214,6 @@ def main(argv: list[str] | None = None) -> int:
             path=args.out,
         )
         print(f"wrote {args.out}")
-    return 0
 
 
 if __name__ == "__main__":

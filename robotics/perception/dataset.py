@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from robotics._extras import needs_extra
 from robotics.perception.base import REFERENCE_MOUNT_HEIGHT, clean_points, crop
 from robotics.perception.birdseye import BirdsEyeConfig, birdseye_image, pixel_centres, to_uint8
 from robotics.perception.errors import PerceptionConfigError
@@ -247,7 +248,8 @@ def _write(ds: PerceptionDataset, out: Path, png: bool) -> None:
     tmp.replace(out / "data.npz")
     (out / "manifest.json").write_text(json.dumps(ds.manifest, indent=2) + "\n")
     if png:
-        from PIL import Image
+        with needs_extra(__name__):
+            from PIL import Image
 
         pdir = out / "png"
         pdir.mkdir(exist_ok=True)
@@ -317,7 +319,8 @@ def generate_dataset(
     meta: dict[str, list[Any]] = {k: [] for k in _META_KEYS}
     bar = None
     if progress:
-        from tqdm.auto import tqdm
+        with needs_extra(__name__):
+            from tqdm.auto import tqdm
 
         bar = tqdm(total=total, desc="perception data set", unit="img")
     t0 = time.perf_counter()

@@ -24,18 +24,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from robotics.perception.birdseye import BirdsEyeConfig
-from robotics.perception.errors import ModelFileError, ModelNotFoundError, PerceptionConfigError
+from robotics._extras import needs_extra
 
-try:  # torch is an optional dependency of the robotics extra
+with needs_extra(__name__):
     import torch
     from torch import nn
     from torch.nn import functional as F
-except ImportError as exc:  # pragma: no cover - exercised only without torch
-    raise ImportError(
-        'robotics.perception.fcn needs torch; run pip install "spikesim[robotics]" '
-        "(torch==2.13.0, CPU build)."
-    ) from exc
+
+from robotics.perception.birdseye import BirdsEyeConfig
+from robotics.perception.errors import ModelFileError, ModelNotFoundError, PerceptionConfigError
 
 __all__ = [
     "FORMAT",

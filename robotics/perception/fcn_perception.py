@@ -13,6 +13,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
+from robotics._extras import needs_extra
 from robotics.perception.base import (
     REFERENCE_MOUNT_HEIGHT,
     Perception,
@@ -87,7 +88,8 @@ class FCNPerception(Perception):
         num_threads: int | None = 1,
         optimize: bool = True,
     ) -> None:
-        import torch
+        with needs_extra(__name__):
+            import torch
 
         from robotics.perception.fcn import InferenceModel, load_model, predict_probability
 

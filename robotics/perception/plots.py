@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotics._extras import needs_extra
 from robotics.perception.base import CROP_X, CROP_Y, Perception, clean_points, crop
 
 __all__ = ["mask_overlay", "plot_perception_figure", "plot_state"]
@@ -45,7 +46,8 @@ def mask_overlay(pred: NDArray[Any], truth: NDArray[Any] | None) -> NDArray[np.f
 
 def plot_state(state: NDArray[Any], ax: Any = None, title: str | None = None) -> Any:
     """Draw a state grid with its cell values; returns the ``Axes``."""
-    import matplotlib.pyplot as plt
+    with needs_extra(__name__):
+        import matplotlib.pyplot as plt
 
     if ax is None:
         _, ax = plt.subplots()
@@ -98,7 +100,8 @@ def plot_perception_figure(
     -------
     matplotlib.figure.Figure
     """
-    import matplotlib
+    with needs_extra(__name__):
+        import matplotlib
 
     if path is not None:
         matplotlib.use("Agg", force=False)

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from robotics._extras import needs_extra
 from robotics.perception.dataset import PerceptionDataset
 from robotics.perception.errors import PerceptionConfigError
 from robotics.perception.metrics import grid_edge_error, near_returns_mask, segmentation_metrics
@@ -53,13 +54,15 @@ class TrainResult:
 
 
 def _to_tensor_batch(images: NDArray[np.uint8]) -> Any:
-    import torch
+    with needs_extra(__name__):
+        import torch
 
     return torch.from_numpy(images.astype(np.float32) / 255.0)
 
 
 def _predict(model: Any, images: NDArray[np.uint8], batch_size: int = 64) -> NDArray[np.float32]:
-    import torch
+    with needs_extra(__name__):
+        import torch
 
     model.eval()
     out = []
@@ -130,8 +133,9 @@ def train_fcn(
     PerceptionConfigError
         When the data set leaves no training or validation samples.
     """
-    import torch
-    from torch import nn
+    with needs_extra(__name__):
+        import torch
+        from torch import nn
 
     from robotics.perception.fcn import FCN8s, save_model
 
@@ -175,7 +179,8 @@ def train_fcn(
     }
     bar = None
     if progress:
-        from tqdm.auto import tqdm
+        with needs_extra(__name__):
+            from tqdm.auto import tqdm
 
         bar = tqdm(total=epochs, desc="train FCN", unit="epoch")
     best_iou, best_epoch, bad = -1.0, 0, 0

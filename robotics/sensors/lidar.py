@@ -33,8 +33,12 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-import pybullet as p
 from numpy.typing import NDArray
+
+from robotics._extras import needs_extra
+
+with needs_extra(__name__):
+    import pybullet as p
 
 from robotics.world.scene import RAY_MASK, World
 

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robotics._extras import needs_extra
 from robotics.world.tracks import Track
 
 if TYPE_CHECKING:
@@ -59,8 +60,9 @@ def plot_top_view(
     -------
     matplotlib.axes.Axes
     """
-    import matplotlib.pyplot as plt
-    from matplotlib.collections import LineCollection
+    with needs_extra(__name__):
+        import matplotlib.pyplot as plt
+        from matplotlib.collections import LineCollection
 
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 6))
@@ -102,7 +104,8 @@ def plot_top_view(
 
 def save_top_view(path: str, track: Track, xy: ArrayLike, errors: ArrayLike, **kwargs: Any) -> str:
     """Draw :func:`plot_top_view` into a new figure and save it (PNG, PDF, ...); return path."""
-    import matplotlib.pyplot as plt
+    with needs_extra(__name__):
+        import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6.5, 6))
     plot_top_view(track, xy, errors, ax=ax, **kwargs)
@@ -136,7 +139,8 @@ def overhead_camera_image(
     -------
     ndarray of uint8, shape (size, size, 3)
     """
-    import pybullet as p
+    with needs_extra(__name__):
+        import pybullet as p
 
     x, y, yaw = (float(v) for v in pose)
     cx, cy = x + 1.5 * math.cos(yaw), y + 1.5 * math.sin(yaw)
@@ -157,7 +161,8 @@ def overhead_camera_image(
 
 def save_gif(frames: Sequence[NDArray[np.uint8]], path: str, fps: float = 10.0) -> str:
     """Write RGB frames (H, W, 3) uint8 to an animated GIF (pillow); return the path."""
-    from PIL import Image
+    with needs_extra(__name__):
+        from PIL import Image
 
     if not frames:
         raise ValueError("save_gif needs at least one frame")

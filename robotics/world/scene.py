@@ -19,8 +19,12 @@ import math
 import os
 
 import numpy as np
-import pybullet as p
 from numpy.typing import NDArray
+
+from robotics._extras import needs_extra
+
+with needs_extra(__name__):
+    import pybullet as p
 
 from robotics.sensors.raycast import RayMesh
 from robotics.world.tracks import Track, TrackPath
