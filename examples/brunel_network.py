@@ -111,7 +111,9 @@ def main() -> None:
     print(f"Excitatory rate   : {rate_ex:.2f} Hz")
     print(f"Inhibitory rate   : {rate_in:.2f} Hz")
     print(f"Building time     : {build_time:.2f} s")
-    print(f"Simulation time   : {sim_time:.2f} s (includes Numba compilation on a cold cache)")
+    compiled = nest.compilations()
+    note = f" (includes compiling {compiled} Numba kernels)" if compiled else ""
+    print(f"Simulation time   : {sim_time:.2f} s{note}")
 
     if args.plot:
         import matplotlib

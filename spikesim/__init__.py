@@ -11,9 +11,11 @@ import sys
 import types
 from typing import Any
 
-from spikesim import _numba_cache
+from spikesim import _compile_notice, _numba_cache
 
 _numba_cache.configure()
+_compile_notice.install()
+compilations = _compile_notice.compilations
 
 from spikesim import random  # noqa: E402
 from spikesim.api.connections import (  # noqa: E402
@@ -100,6 +102,7 @@ __all__ = [
     "Simulate",
     "SynapseCollection",
     "VerbosityLevel",
+    "compilations",
     "get",
     "get_verbosity",
     "load",

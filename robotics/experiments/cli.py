@@ -101,7 +101,6 @@ def _train(args: argparse.Namespace) -> int:
         else:
             from robotics.experiments.rstdp_run import train_rstdp
 
-            _compile_notice()
             metrics = train_rstdp(None, run, 0, resume=True, progress=progress)
     else:
         if args.controller is None:
@@ -140,7 +139,6 @@ def _train_rstdp(args: argparse.Namespace, run: Path, progress: bool) -> dict[st
     from robotics.experiments.config import preset_config, preset_for
     from robotics.experiments.rstdp_run import train_rstdp
 
-    _compile_notice()
     config = (preset_config(args.preset) if args.preset
               else preset_for(args.scenario, args.perception))
     if args.steps is not None:
@@ -176,17 +174,6 @@ def _evaluate(run: Path, progress: bool) -> dict[str, Any]:
     from robotics.experiments.rstdp_run import evaluate_rstdp
 
     return evaluate_rstdp(run, progress=progress)
-
-
-def _compile_notice() -> None:
-    """Say so when spikesim's kernels are not compiled yet (the first run waits ~1 min)."""
-    import numba
-
-    import spikesim  # noqa: F401  (sets numba's cache folder)
-
-    if not any(Path(numba.config.CACHE_DIR).rglob("*.nbi")):
-        print("First run on this machine: compiling spikesim's Numba kernels (about a "
-              "minute, once; later runs load them from the cache)", flush=True)
 
 
 def _print_train(metrics: dict[str, Any]) -> None:

@@ -35,16 +35,39 @@ def Prepare() -> None:
 
 
 def Run(t: float) -> None:
-    """Advance the prepared network by ``t`` ms."""
+    """Advance the prepared network by ``t`` ms.
+
+    With ``print_time = True`` a progress line on stderr shows the model time, the wall time
+    and the real-time factor while the run goes on (rewritten in place at most four times a
+    second on a terminal, a new line every 10 s otherwise), then one line for the whole run.
+    """
     if not kernel.print_time:
         kernel.run(t)
         return
+    tty = sys.stderr.isatty()
     start = time.perf_counter()
     t0 = kernel.biological_time
-    kernel.run(t)
+    dt = kernel.grid.resolution
+    shown = {"at": start, "width": 0}
+
+    def progress(done: int, total: int) -> None:
+        now = time.perf_counter()
+        if done == total or now - shown["at"] < (0.25 if tty else 10.0):
+            return
+        shown["at"] = now
+        factor = done * dt / (1e3 * (now - start))
+        line = (f"[spikesim] [{100 * done // total:3d} %] model time {t0 + done * dt:.1f} of "
+                f"{t0 + total * dt:.1f} ms, {now - start:.1f} s, real-time factor {factor:.3g}")
+        if tty:
+            print("\r" + line, end="", file=sys.stderr, flush=True)
+            shown["width"] = len(line)
+        else:
+            print(line, file=sys.stderr, flush=True)
+
+    kernel.run(t, progress=progress)
     wall = time.perf_counter() - start
-    print(f"[spikesim] simulated {t0:.1f} → {kernel.biological_time:.1f} ms "
-          f"in {wall:.3f} s", file=sys.stderr)
+    line = f"[spikesim] simulated {t0:.1f} → {kernel.biological_time:.1f} ms in {wall:.3f} s"
+    print(("\r" if shown["width"] else "") + line.ljust(shown["width"]), file=sys.stderr)
 
 
 def Cleanup() -> None:

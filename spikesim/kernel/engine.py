@@ -10,6 +10,7 @@ from __future__ import annotations
 import copy
 import math
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -938,8 +939,12 @@ class Kernel:
             tau_minus[impl.gids] = impl.cols["tau_minus"]
         return vt, conns, stdp, dopa, wr, hist
 
-    def run(self, t_ms: float) -> None:
-        """Advance by ``t_ms`` (NEST ``Run``); Prepare must have been called."""
+    def run(self, t_ms: float, progress: Callable[[int, int], None] | None = None) -> None:
+        """Advance by ``t_ms`` (NEST ``Run``); Prepare must have been called.
+
+        ``progress(done, total)`` (steps), if given, is called after each hundredth of the
+        run; the run is then advanced in those slices, which gives the same result.
+        """
         if not self.prepared:
             raise KernelStateError("Run() called without Prepare(); use Simulate() or RunManager.")
         n_steps = self.steps_of_run(t_ms)
@@ -952,15 +957,18 @@ class Kernel:
             # only rates changed: λ is updated in the arrays the arguments already hold
             self._new_rates_restart_streams(self._derived(kinds.POISSON_GENERATOR)["lam"])
         self.simulated = True
-        end = int(self.ks[scheduler.K_STEP]) + n_steps
-        while True:
+        start = int(self.ks[scheduler.K_STEP])
+        end = start + n_steps
+        slice_steps = n_steps if progress is None else max(1, -(-n_steps // 100))
+        while (step := int(self.ks[scheduler.K_STEP])) < end:
             self._compiled_run()(
                 self.ks, self.grid.ms_per_tic, self.node_kind, self.node_local, *self.args,
-                self.ev_int, self.ev_float, end - int(self.ks[scheduler.K_STEP]),
+                self.ev_int, self.ev_float, min(slice_steps, end - step),
             )
-            if not self.ks[scheduler.K_HIST_FULL]:
-                break
-            self._grow_history()
+            if self.ks[scheduler.K_HIST_FULL]:
+                self._grow_history()
+            elif progress is not None:
+                progress(int(self.ks[scheduler.K_STEP]) - start, n_steps)
         self._check_finite()
 
     def _compiled_run(self) -> Any:

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import itertools
+
+import numpy as np
 import pytest
 
 import spikesim as nest
@@ -45,7 +48,47 @@ def test_nest_set_kwargs() -> None:
 def test_print_time_reports(capsys) -> None:
     nest.print_time = True
     nest.Simulate(1.0)
-    assert "simulated" in capsys.readouterr().err
+    assert "[spikesim] simulated 0.0 → 1.0 ms in" in capsys.readouterr().err
+
+
+def _recorded_network(print_time: bool) -> tuple[dict, dict]:
+    nest.ResetKernel()
+    nest.set(rng_seed=5, print_time=print_time)
+    pg = nest.Create("poisson_generator", params={"rate": 8000.0})
+    neurons = nest.Create("iaf_psc_alpha", 20)
+    sr = nest.Create("spike_recorder")
+    mm = nest.Create("multimeter", params={"record_from": ["V_m"]})
+    nest.Connect(pg, neurons, syn_spec={"weight": 30.0, "delay": 1.5})
+    nest.Connect(neurons, neurons, {"rule": "fixed_indegree", "indegree": 5},
+                 {"weight": 20.0, "delay": 2.0})
+    nest.Connect(neurons, sr)
+    nest.Connect(mm, neurons)
+    nest.Simulate(1000.3)  # 10 003 steps: slices of 101 steps, the last one shorter
+    return sr.get("events"), mm.get("events")
+
+
+def test_print_time_runs_in_slices_with_the_same_result(capsys) -> None:
+    plain_spikes, plain_vm = _recorded_network(False)
+    sliced_spikes, sliced_vm = _recorded_network(True)
+    assert len(plain_spikes["times"]) > 1000
+    for events, reference in ((sliced_spikes, plain_spikes), (sliced_vm, plain_vm)):
+        for key, values in reference.items():
+            assert np.array_equal(events[key], values), key
+    assert "simulated 0.0 → 1000.3 ms" in capsys.readouterr().err
+
+
+def test_run_reports_progress_per_hundredth() -> None:
+    from spikesim.api.state import kernel
+
+    nest.ResetKernel()
+    nest.Create("iaf_psc_alpha")
+    calls: list[tuple[int, int]] = []
+    nest.Prepare()
+    kernel.run(25.1, progress=lambda done, total: calls.append((done, total)))
+    nest.Cleanup()
+    assert len(calls) == 84 and calls[-1] == (251, 251)  # 251 steps in slices of 3
+    assert all(b[0] - a[0] == 3 for a, b in itertools.pairwise(calls[:-1]))
+    assert nest.biological_time == pytest.approx(25.1)
 
 
 def test_set_unknown_kernel_key() -> None:

@@ -1,0 +1,60 @@
+"""Say once, when it starts, that Numba is compiling spikesim's kernels.
+
+The first run on a machine compiles the simulation loop for a minute or two; later runs load
+it from Numba's on-disk cache in well under a second. So that a first run is not a silent
+wait, a listener on Numba's ``numba:compile`` event (Numba triggers it only for a real
+compilation, never for a load from the cache) prints one line to stderr when the first
+kernel of spikesim starts compiling.
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+from numba.core import event
+
+__all__ = ["NOTICE", "compilations", "install"]
+
+NOTICE = (
+    "[spikesim] compiling the Numba kernels for this machine (about 1-2 minutes, once; later "
+    "runs load them from the cache)"
+)
+
+
+class _Notice(event.Listener):
+    """Print :data:`NOTICE` when the first watched kernel starts compiling."""
+
+    def __init__(self) -> None:
+        self.shown = False
+        self.registered = False
+        self.count = 0
+
+    def on_start(self, ev: event.Event) -> None:
+        dispatcher: Any = (ev.data or {}).get("dispatcher")
+        module = getattr(getattr(dispatcher, "py_func", None), "__module__", "") or ""
+        if not module.startswith("spikesim."):
+            return
+        self.count += 1
+        if not self.shown:
+            self.shown = True
+            print(NOTICE, file=sys.stderr, flush=True)
+
+    def on_end(self, ev: event.Event) -> None:
+        pass
+
+
+_listener = _Notice()
+
+
+def install() -> None:
+    """Register the listener with Numba (idempotent)."""
+    if not _listener.registered:
+        event.register("numba:compile", _listener)
+        _listener.registered = True
+
+
+
+def compilations() -> int:
+    """Kernels of spikesim that Numba compiled in this process (0: all came from the cache)."""
+    return _listener.count
