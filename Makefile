@@ -1,26 +1,43 @@
 # Quick start (fresh machine):  make main   |   make test
+# Outside a workplace that provides torch's CPU wheel, add its index for the small CPU build
+# (the default torch wheel on PyPI is a multi-GB CUDA build):
+#   make main TORCH_INDEX=https://download.pytorch.org/whl/cpu
 PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
-STAMP := $(VENV)/.installed
+PIP := $(VENV)/bin/pip
+TORCH_INDEX ?=
+MAIN_EXTRAS := robotics
+TEST_EXTRAS := robotics,dqn,plot,progress,test,nest,dev
+MAIN_STAMP := $(VENV)/.installed-main
+TEST_STAMP := $(VENV)/.installed-test
 
-.PHONY: setup main test bench
+.PHONY: setup setup-test main test bench
 
-setup: $(STAMP)
+setup: $(MAIN_STAMP)
 
-$(STAMP): pyproject.toml
+setup-test: $(TEST_STAMP)
+
+$(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
-	$(VENV)/bin/pip install --quiet --upgrade pip
-	$(VENV)/bin/pip install --quiet -e '.[robotics,plot,progress,test,nest,dev]'
-	touch $(STAMP)
+	$(PIP) install --quiet --upgrade pip
+
+$(MAIN_STAMP): pyproject.toml | $(VENV)/bin/python
+	$(if $(TORCH_INDEX),$(PIP) install --quiet torch==2.13.0 --index-url $(TORCH_INDEX))
+	$(PIP) install --quiet -e '.[$(MAIN_EXTRAS)]'
+	touch $@
+
+$(TEST_STAMP): pyproject.toml $(MAIN_STAMP)
+	$(PIP) install --quiet -e '.[$(TEST_EXTRAS)]'
+	touch $@
 
 main: setup
 	$(PY) -m robotics train rstdp --scenario scenario1 --perception height_band --seed 0 \
 		--out runs/quickstart --force
 
-test: setup
+test: setup-test
 	$(VENV)/bin/ruff check .
 	$(PY) -m pytest -q
 
-bench: setup
+bench: setup-test
 	$(PY) benchmarks/run_all.py

@@ -1,8 +1,8 @@
 """Import guard for the optional packages: a missing one names the extra that installs it.
 
 The base install (``pip install spikesim``) has numpy, numba and scipy; the lane-keeping study
-needs PyBullet, Gymnasium, torch and stable-baselines3 (the ``robotics`` extra), plots need
-matplotlib (``plot``). A module that needs one imports it inside :func:`needs_extra`::
+needs PyBullet, Gymnasium and torch (the ``robotics`` extra), its DQN baseline also
+stable-baselines3 (``dqn``), plots need matplotlib (``plot``). A module that needs one imports it inside :func:`needs_extra`::
 
     with needs_extra(__name__):
         import pybullet as p
@@ -22,7 +22,7 @@ EXTRA_OF = {
     "pybullet": "robotics",
     "gymnasium": "robotics",
     "torch": "robotics",
-    "stable_baselines3": "robotics",
+    "stable_baselines3": "dqn",
     "PIL": "robotics",
     "tqdm": "progress",
     "matplotlib": "plot",

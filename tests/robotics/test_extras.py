@@ -19,7 +19,7 @@ HIDE_EXTRAS = textwrap.dedent(
     import sys
     from importlib.machinery import PathFinder
 
-    HIDDEN = {"pybullet", "gymnasium", "torch", "stable_baselines3", "PIL", "tqdm", "matplotlib"}
+    HIDDEN = set(sys.argv[1].split(","))
 
     class WithoutExtras(PathFinder):
         @classmethod
@@ -50,9 +50,13 @@ IMPORT_ALL = textwrap.dedent(
 )
 
 
-def _run(code: str, *args: str) -> subprocess.CompletedProcess[str]:
+EVERY_EXTRA = "pybullet,gymnasium,torch,stable_baselines3,PIL,tqdm,matplotlib"
+
+
+def _run(code: str, *args: str, hidden: str = EVERY_EXTRA) -> subprocess.CompletedProcess[str]:
+    """Run ``code`` in a fresh interpreter that cannot find the ``hidden`` packages."""
     return subprocess.run(
-        [sys.executable, "-c", HIDE_EXTRAS + code, *args],
+        [sys.executable, "-c", HIDE_EXTRAS + "sys.argv[1:2] = []\n" + code, hidden, *args],
         cwd=ROOT,
         capture_output=True,
         text=True,
@@ -89,6 +93,20 @@ def test_every_module_imports_or_names_its_extra() -> None:
     assert "--index-url https://download.pytorch.org/whl/cpu" in result["robotics.control.dqn"][1]
     raw = {m: r for m, r in result.items() if r is not None and "spikesim[" not in r[1]}
     assert raw == {}  # no module fails with Python's bare "No module named ..."
+
+
+def test_the_dqn_baseline_names_its_own_extra() -> None:
+    proc = _run(IMPORT_ALL, hidden="stable_baselines3")
+    assert proc.returncode == 0, proc.stderr
+    result = json.loads(proc.stdout.splitlines()[-1])
+    assert result["robotics.envs"] is None and result["robotics.world.scene"] is None
+    for module in ("robotics.control.dqn", "robotics.experiments.dqn_run"):
+        name, message = result[module]
+        assert name.startswith("stable_baselines3")
+        assert message == (
+            f"{module} needs stable_baselines3, which is not installed: "
+            'pip install "spikesim[dqn]"'
+        )
 
 
 def test_command_line_names_the_extra() -> None:
