@@ -1,14 +1,15 @@
 # Quick start (fresh machine):  make main   |   make test
+# make main installs the robotics extra (no torch); make test every extra, torch included.
 # Outside a workplace that provides torch's CPU wheel, add its index for the small CPU build
 # (the default torch wheel on PyPI is a multi-GB CUDA build):
-#   make main TORCH_INDEX=https://download.pytorch.org/whl/cpu
+#   make test TORCH_INDEX=https://download.pytorch.org/whl/cpu
 PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
 PIP := $(VENV)/bin/pip
 TORCH_INDEX ?=
 MAIN_EXTRAS := robotics
-TEST_EXTRAS := robotics,dqn,plot,progress,test,nest,dev
+TEST_EXTRAS := robotics,fcn,dqn,plot,progress,test,nest,dev
 MAIN_STAMP := $(VENV)/.installed-main
 TEST_STAMP := $(VENV)/.installed-test
 
@@ -23,11 +24,11 @@ $(VENV)/bin/python:
 	$(PIP) install --quiet --upgrade pip
 
 $(MAIN_STAMP): pyproject.toml | $(VENV)/bin/python
-	$(if $(TORCH_INDEX),$(PIP) install --quiet torch==2.13.0 --index-url $(TORCH_INDEX))
 	$(PIP) install --quiet -e '.[$(MAIN_EXTRAS)]'
 	touch $@
 
 $(TEST_STAMP): pyproject.toml $(MAIN_STAMP)
+	$(if $(TORCH_INDEX),$(PIP) install --quiet torch==2.13.0 --index-url $(TORCH_INDEX))
 	$(PIP) install --quiet -e '.[$(TEST_EXTRAS)]'
 	touch $@
 

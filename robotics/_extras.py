@@ -1,8 +1,9 @@
 """Import guard for the optional packages: a missing one names the extra that installs it.
 
 The base install (``pip install spikesim``) has numpy, numba and scipy; the lane-keeping study
-needs PyBullet, Gymnasium and torch (the ``robotics`` extra), its DQN baseline also
-stable-baselines3 (``dqn``), plots need matplotlib (``plot``). A module that needs one imports it inside :func:`needs_extra`::
+needs PyBullet and Gymnasium (the ``robotics`` extra), its FCN perceptions also torch
+(``fcn``), its DQN baseline also stable-baselines3 (``dqn``), plots matplotlib (``plot``).
+A module that needs one imports it inside :func:`needs_extra`::
 
     with needs_extra(__name__):
         import pybullet as p
@@ -21,7 +22,7 @@ __all__ = ["EXTRA_OF", "TORCH_CPU", "needs_extra"]
 EXTRA_OF = {
     "pybullet": "robotics",
     "gymnasium": "robotics",
-    "torch": "robotics",
+    "torch": "fcn",
     "stable_baselines3": "dqn",
     "PIL": "robotics",
     "tqdm": "progress",

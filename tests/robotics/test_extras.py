@@ -79,17 +79,18 @@ def test_every_module_imports_or_names_its_extra() -> None:
     ):
         assert result[module] is None, (module, result[module])  # needs no extra
     expected = {
-        "robotics.world.scene": "pybullet",
-        "robotics.sensors.lidar": "pybullet",
-        "robotics.envs": "gymnasium",
-        "robotics.control.dqn": "torch",
-        "robotics.perception.fcn": "torch",
+        "robotics.world.scene": ("pybullet", "robotics"),
+        "robotics.sensors.lidar": ("pybullet", "robotics"),
+        "robotics.envs": ("gymnasium", "robotics"),
+        "robotics.control.dqn": ("torch", "fcn"),
+        "robotics.perception.fcn": ("torch", "fcn"),
     }
-    for module, package in expected.items():
+    for module, (package, extra) in expected.items():
         name, message = result[module]
         assert name == package
-        assert message.startswith(f"{module} needs {package}, which is not installed")
-        assert 'pip install "spikesim[robotics]"' in message
+        assert message.startswith(
+            f'{module} needs {package}, which is not installed: pip install "spikesim[{extra}]"'
+        )
     assert "--index-url https://download.pytorch.org/whl/cpu" in result["robotics.control.dqn"][1]
     raw = {m: r for m, r in result.items() if r is not None and "spikesim[" not in r[1]}
     assert raw == {}  # no module fails with Python's bare "No module named ..."
