@@ -29,7 +29,8 @@ def _time(fn, frames, repeat: int) -> np.ndarray:
 def main() -> None:
     """Run the benchmark and print a table."""
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--quick", action="store_true", default=bool(os.environ.get("SPIKESIM_QUICK")))
+    ap.add_argument("--quick", action="store_true", default=bool(os.environ.get("SPIKESIM_QUICK")),
+                    help="fewer frames (also set by SPIKESIM_QUICK=1)")
     args = ap.parse_args()
     import torch
 

@@ -157,8 +157,9 @@ def main() -> None:
     """Command line."""
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--steps", type=int, default=2000)
-    ap.add_argument("--only", choices=["both", "nest", "spikesim"], default="both")
+    ap.add_argument("--steps", type=int, default=2000, help="closed-loop steps of 50 ms")
+    ap.add_argument("--only", choices=["both", "nest", "spikesim"], default="both",
+                    help="which simulators to time (default both)")
     ap.add_argument("--no-plastic", action="store_true", help="skip the plastic variant")
     args = ap.parse_args()
     run(args.steps, args.only, plastic=False if args.no_plastic else None)

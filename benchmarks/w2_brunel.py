@@ -171,7 +171,8 @@ def main() -> None:
     ap.add_argument("--small", action="store_true", help="only N = 2500")
     ap.add_argument("--n", type=int, nargs="*", help="network sizes (default 2500 12500)")
     ap.add_argument("--time", type=float, default=1000.0, help="simulated time (ms)")
-    ap.add_argument("--only", choices=["both", "nest", "spikesim"], default="both")
+    ap.add_argument("--only", choices=["both", "nest", "spikesim"], default="both",
+                    help="which simulators to time (default both)")
     args = ap.parse_args()
     sizes = args.n or ([2500] if args.small else [2500, 12500])
     run(sizes, args.time, args.only)

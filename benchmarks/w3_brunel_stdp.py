@@ -44,9 +44,11 @@ def main() -> None:
     """Command line."""
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--n", type=int, nargs="*", default=[12500])
-    ap.add_argument("--time", type=float, default=1000.0)
-    ap.add_argument("--only", choices=["both", "nest", "spikesim"], default="both")
+    ap.add_argument("--n", type=int, nargs="*", default=[12500],
+                    help="network sizes (neurons) to run (default 12500)")
+    ap.add_argument("--time", type=float, default=1000.0, help="simulated time (ms)")
+    ap.add_argument("--only", choices=["both", "nest", "spikesim"], default="both",
+                    help="which simulators to time (default both)")
     args = ap.parse_args()
     run(args.n, args.time, args.only)
 

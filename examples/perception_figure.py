@@ -18,9 +18,12 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 
 def main() -> None:
     """Write the pictures."""
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--quick", action="store_true", default=bool(os.environ.get("SPIKESIM_QUICK")))
-    ap.add_argument("--out", type=Path, default=Path("out/perception"))
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--quick", action="store_true", default=bool(os.environ.get("SPIKESIM_QUICK")),
+                    help="one pose instead of four (also set by SPIKESIM_QUICK=1)")
+    ap.add_argument("--out", type=Path, default=Path("out/perception"),
+                    help="folder for the PNGs (default out/perception)")
     args = ap.parse_args()
     import matplotlib.pyplot as plt
 

@@ -26,7 +26,7 @@ from robotics.experiments.config import preset_config
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--steps", type=int, default=8000)
+    ap.add_argument("--steps", type=int, default=8000, help="training steps of 50 ms")
     ap.add_argument("--quick", action="store_true", help="300 steps")
     args = ap.parse_args()
     steps = 300 if args.quick else args.steps

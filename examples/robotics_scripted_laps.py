@@ -32,9 +32,13 @@ def main(argv: list[str] | None = None) -> int:
         "--quick",
         action="store_true",
         default=os.environ.get("SPIKESIM_QUICK") == "1",
-        help="kinematic mode only",
+        help="kinematic mode only (also set by SPIKESIM_QUICK=1)",
     )
-    parser.add_argument("--out", default=os.path.join("out", "robotics", "laps"))
+    parser.add_argument(
+        "--out",
+        default=os.path.join("out", "robotics", "laps"),
+        help="folder for the top-view pictures (default out/robotics/laps)",
+    )
     args = parser.parse_args(argv)
     os.makedirs(args.out, exist_ok=True)
     modes = ["kinematic"] if args.quick else ["kinematic", "dynamic"]

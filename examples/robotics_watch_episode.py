@@ -34,14 +34,23 @@ from robotics.world.render import save_gif, save_top_view
 def main(argv: list[str] | None = None) -> int:
     """Run one episode and write the pictures."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--scenario", default="scenario1")
+    parser.add_argument(
+        "--scenario",
+        default="scenario1",
+        help="scenario1 (default), scenario2, scenario3 or right_lane",
+    )
     parser.add_argument("--steps", type=int, default=1200, help="control steps (50 ms each)")
     parser.add_argument("--every", type=int, default=20, help="render every N steps")
     parser.add_argument("--gui", action="store_true", help="open the PyBullet GUI")
     parser.add_argument(
-        "--quick", action="store_true", default=os.environ.get("SPIKESIM_QUICK") == "1"
+        "--quick",
+        action="store_true",
+        default=os.environ.get("SPIKESIM_QUICK") == "1",
+        help="60 steps (also set by SPIKESIM_QUICK=1)",
     )
-    parser.add_argument("--out", default=os.path.join("out", "robotics"))
+    parser.add_argument(
+        "--out", default=os.path.join("out", "robotics"), help="folder for the GIF and top view"
+    )
     args = parser.parse_args(argv)
     if args.quick:
         args.steps, args.every = 60, 20

@@ -57,7 +57,7 @@ def _parser() -> argparse.ArgumentParser:
     _add_train(sub)
     p = sub.add_parser("test", help="drive the test laps of a trained run")
     p.add_argument("run", help="run folder")
-    p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p = sub.add_parser("figures", help="draw a run's figures into RUN/figures")
     p.add_argument("run", help="run folder")
     p = sub.add_parser("table", help="Table 5.1: the seven R-STDP rows over seeds")
@@ -66,7 +66,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--rows", nargs="*", help="preset names (default: all seven)")
     p.add_argument("--steps", type=int, help="training steps per run (default: the preset's)")
     p.add_argument("--jobs", type=int, help="parallel processes (default: all cores)")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a config value in every run (repeatable)")
     p.add_argument("--report", action="store_true",
                    help="only write the table from the finished runs in --out")
     p = sub.add_parser("compare", help="R-STDP against DQN on scenario 1 over seeds")
@@ -81,9 +82,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--report", action="store_true",
                    help="only write the report from the finished runs in --out")
     p = sub.add_parser("calibrate", help="n_events_max for our sensor (see config docs)")
-    p.add_argument("--scenario", default="scenario1")
-    p.add_argument("--perception", default="height_band")
-    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--scenario", default="scenario1",
+                   help="scenario1, scenario2, scenario3 or right_lane (default scenario1)")
+    p.add_argument("--perception", default="height_band",
+                   help="height_band (default), grid_gradient, fcn_grid or fcn_laplacian")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a config value (repeatable)")
     sub.add_parser("presets", help="list the presets")
     return ap
 

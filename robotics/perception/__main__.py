@@ -44,12 +44,15 @@ def _add_dataset_args(p: argparse.ArgumentParser) -> None:
 
 def _add_train_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--holdout", default="scenario3", help="scenario left out (default scenario3)")
-    p.add_argument("--epochs", type=int, default=60)
-    p.add_argument("--batch-size", type=int, default=16)
-    p.add_argument("--lr", type=float, default=3e-3)
-    p.add_argument("--patience", type=int, default=10)
-    p.add_argument("--dice-weight", type=float, default=0.5)
-    p.add_argument("--train-seed", type=int, default=0)
+    p.add_argument("--epochs", type=int, default=60, help="most training epochs (default 60)")
+    p.add_argument("--batch-size", type=int, default=16, help="images per batch (default 16)")
+    p.add_argument("--lr", type=float, default=3e-3, help="Adam learning rate (default 3e-3)")
+    p.add_argument("--patience", type=int, default=10,
+                   help="stop after this many epochs without a better validation IoU")
+    p.add_argument("--dice-weight", type=float, default=0.5,
+                   help="weight of the Dice term in the loss, beside cross-entropy (default 0.5)")
+    p.add_argument("--train-seed", type=int, default=0,
+                   help="seed of the weight init and batch order (default 0)")
     p.add_argument("--threads", type=int, default=None, help="torch threads for training")
     p.add_argument("--max-seconds", type=float, default=None, help="stop after this long (s)")
 
@@ -105,12 +108,16 @@ def _evaluate(ds: Any, model: Path | None, scenario: str | None) -> dict[str, An
 
     r = evaluate_fcn(ds, model, scenario=scenario)
     o, n, lo = r["overall"], r["near_returns"], r["lower_half"]
+    edge = r["grid_edge_error_lower_half"]
+    if edge["mean_px"] is None:
+        edge_text = "no row of the lower half has an edge in both masks, so no Grid edge error"
+    else:
+        edge_text = (f"Grid edge error (lower half, {edge['scored_rows']} rows) "
+                     f"{edge['mean_px']:.2f} px mean, {edge['p95_px']:.1f} px p95")
     print(
         f"{r['scenario'] or 'all'} ({r['samples']} images): IoU {o['iou']:.4f}, pixel accuracy "
         f"{o['pixel_accuracy']:.4f}; near returns IoU {n['iou']:.4f}, accuracy "
-        f"{n['pixel_accuracy']:.4f}; lower half IoU {lo['iou']:.4f}; Grid edge error "
-        f"(lower half) {r['grid_edge_error_lower_half']['mean_px']:.2f} px mean, "
-        f"{r['grid_edge_error_lower_half']['p95_px']:.1f} px p95"
+        f"{n['pixel_accuracy']:.4f}; lower half IoU {lo['iou']:.4f}; {edge_text}"
     )
     return r
 
@@ -125,34 +132,41 @@ def main(argv: list[str] | None = None) -> int:
     sub = ap.add_subparsers(dest="cmd", required=True)
 
     p = sub.add_parser("dataset", help="generate a bird's-eye image / mask data set")
-    p.add_argument("--out", type=Path, default=DEFAULT_DATA)
+    p.add_argument("--out", type=Path, default=DEFAULT_DATA,
+                   help=f"folder to write the data set to (default {DEFAULT_DATA})")
     _add_dataset_args(p)
 
     p = sub.add_parser("train", help="train the FCN on a data set")
-    p.add_argument("--data", type=Path, default=DEFAULT_DATA)
-    p.add_argument("--out", type=Path, default=Path("out/perception/fcn8s_80x40.pt"))
+    p.add_argument("--data", type=Path, default=DEFAULT_DATA,
+                   help=f"data set folder (default {DEFAULT_DATA})")
+    p.add_argument("--out", type=Path, default=Path("out/perception/fcn8s_80x40.pt"),
+                   help="model file to write (default out/perception/fcn8s_80x40.pt)")
     _add_train_args(p)
 
     p = sub.add_parser("evaluate", help="IoU / pixel accuracy on the held-out scenario")
-    p.add_argument("--data", type=Path, default=DEFAULT_DATA)
+    p.add_argument("--data", type=Path, default=DEFAULT_DATA,
+                   help=f"data set folder (default {DEFAULT_DATA})")
     p.add_argument("--model", type=Path, default=None, help="default: the shipped model")
     p.add_argument("--scenario", default="scenario3", help="'all' scores every sample")
     p.add_argument("--json", type=Path, default=None, help="also write the metrics as JSON")
 
     p = sub.add_parser("build-model", help="dataset + train + evaluate, store the metrics")
-    p.add_argument("--data", type=Path, default=DEFAULT_DATA)
+    p.add_argument("--data", type=Path, default=DEFAULT_DATA,
+                   help=f"data set folder (default {DEFAULT_DATA})")
     p.add_argument("--out", type=Path, default=None, help="default: the packaged model path")
     _add_dataset_args(p)
     _add_train_args(p)
 
     p = sub.add_parser("figure", help="Fig. 3.9-style picture for one pose")
-    p.add_argument("--scenario", default="scenario1")
+    p.add_argument("--scenario", default="scenario1",
+                   help="scenario1 (default), scenario2, scenario3 or right_lane")
     p.add_argument("--s", type=float, default=3.0, help="arc length along the lane (m)")
     p.add_argument("--lateral", type=float, default=0.05, help="offset, + right (m)")
     p.add_argument("--heading", type=float, default=5.0, help="heading error (deg)")
-    p.add_argument("--direction", type=int, default=1)
+    p.add_argument("--direction", type=int, default=1, help="driving direction, 1 or -1")
     p.add_argument("--fov", type=float, default=15.0, help="vertical half FOV (deg)")
-    p.add_argument("--out", type=Path, default=Path("out/perception/figure.png"))
+    p.add_argument("--out", type=Path, default=Path("out/perception/figure.png"),
+                   help="PNG to write (default out/perception/figure.png)")
 
     args = ap.parse_args(argv)
     try:

@@ -88,7 +88,7 @@ def segmentation_metrics(
 
 def grid_edge_error(
     pred: NDArray[np.generic], truth: NDArray[np.generic], lower_fraction: float = 0.5
-) -> dict[str, float]:
+) -> dict[str, float | int | None]:
     """Column error of the Grid edges (first / last drivable pixel per row) in the lower rows.
 
     This is the error that reaches the ``fcn_grid`` state.
@@ -104,8 +104,9 @@ def grid_edge_error(
     -------
     dict
         ``"mean_px"`` and ``"p95_px"``: mean and 95th percentile of ``|column error|`` over
-        both edges of every row where both masks have a drivable pixel; ``"missed_rows"``:
-        share of scored rows where exactly one of the two has none.
+        both edges of every row where both masks have a drivable pixel, ``None`` when no row
+        has (there is no edge to score); ``"scored_rows"``: the number of such rows;
+        ``"missed_rows"``: share of the lower rows where exactly one of the two has none.
     """
     p = np.asarray(pred) > 0
     t = np.asarray(truth) > 0
@@ -119,7 +120,8 @@ def grid_edge_error(
     last_t = w - 1 - t[:, :, ::-1].argmax(axis=2)
     err = np.concatenate([np.abs(first_p - first_t)[both], np.abs(last_p - last_t)[both]])
     return {
-        "mean_px": float(err.mean()) if err.size else 0.0,
-        "p95_px": float(np.percentile(err, 95)) if err.size else 0.0,
+        "mean_px": float(err.mean()) if err.size else None,
+        "p95_px": float(np.percentile(err, 95)) if err.size else None,
+        "scored_rows": int(both.sum()),
         "missed_rows": float((pa ^ ta).mean()),
     }

@@ -258,3 +258,17 @@ def test_context_sets_the_mount_height():
     p = make_perception("grid_gradient", ctx, state_shape=(4, 4))
     assert isinstance(p, GridGradientPerception) and p.mount_height == 0.12
     assert make_perception("grid_gradient", state_shape=(4, 4)).mount_height == 0.30
+
+
+def test_grid_edge_error_scores_rows_with_an_edge_and_says_when_none_has() -> None:
+    from robotics.perception.metrics import grid_edge_error
+
+    truth = np.zeros((1, 8, 10), dtype=np.uint8)
+    truth[0, 4:, 3:7] = 1  # edges at columns 3 and 6 in the four lower rows
+    pred = truth.copy()
+    pred[0, 4:, 2] = 1  # left edge one column off
+    r = grid_edge_error(pred, truth)
+    assert r == {"mean_px": 0.5, "p95_px": 1.0, "scored_rows": 4, "missed_rows": 0.0}
+    empty = grid_edge_error(np.zeros_like(truth), truth)
+    assert empty["mean_px"] is None and empty["p95_px"] is None
+    assert empty["scored_rows"] == 0 and empty["missed_rows"] == 1.0
