@@ -9,11 +9,11 @@ PY := $(VENV)/bin/python
 PIP := $(VENV)/bin/pip
 TORCH_INDEX ?=
 MAIN_EXTRAS := robotics
-TEST_EXTRAS := robotics,fcn,dqn,plot,progress,test,nest,dev
+TEST_EXTRAS := robotics,fcn,dqn,plot,progress,test,nest,dev,docs
 MAIN_STAMP := $(VENV)/.installed-main
 TEST_STAMP := $(VENV)/.installed-test
 
-.PHONY: setup setup-test main test bench
+.PHONY: setup setup-test main test docs bench
 
 setup: $(MAIN_STAMP)
 
@@ -39,6 +39,11 @@ main: setup
 test: setup-test
 	$(VENV)/bin/ruff check .
 	$(PY) -m pytest -q
+
+docs: setup-test
+	rm -rf docs/_build docs/_autosummary docs/auto_examples docs/sg_execution_times.rst
+	$(PY) -m sphinx -b html -W --keep-going -q docs docs/_build/html
+	@echo "documentation in docs/_build/html/index.html"
 
 bench: setup-test
 	$(PY) benchmarks/run_all.py

@@ -1,4 +1,5 @@
-"""The Brunel (2000) balanced random network (PyNEST's ``brunel_alpha_nest.py``).
+"""The Brunel (2000) balanced random network (PyNEST's ``brunel_alpha_nest.py``)
+=============================================================================
 
 ``NE = 4 NI`` excitatory and inhibitory ``iaf_psc_alpha`` neurons; each neuron receives
 ``CE = 0.1 NE`` excitatory and ``CI = 0.1 NI`` inhibitory connections (``fixed_indegree``),

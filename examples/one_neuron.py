@@ -1,4 +1,5 @@
-"""One neuron with a constant input current (PyNEST's ``one_neuron.py``).
+"""One neuron with a constant input current (PyNEST's ``one_neuron.py``)
+=====================================================================
 
 An ``iaf_psc_alpha`` neuron receives ``I_e = 376 pA``, enough to make it fire regularly; a
 voltmeter records its membrane potential. This is an ordinary PyNEST script: replace

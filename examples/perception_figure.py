@@ -1,4 +1,5 @@
-"""Draw the Fig. 3.9-style perception picture for a few poses (thesis §3.1.2).
+"""Draw the perception picture of the thesis's Fig. 3.9 for a few poses
+====================================================================
 
 For each pose: the LiDAR crop, the bird's-eye image, the FCN mask against the ground truth,
 the Grid and Laplacian edges and the state grid of all four perceptions.

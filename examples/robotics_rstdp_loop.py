@@ -1,4 +1,5 @@
-"""The R-STDP lane keeper's control loop, written out with the package's building blocks.
+"""The R-STDP lane keeper's control loop, written out with the package's building blocks
+=====================================================================================
 
 ``python -m robotics train rstdp`` runs this loop with checkpoints, metrics and figures; here
 it is in a few lines: a Gymnasium env, the spiking network (spikesim) and the steering-wheel

@@ -1,4 +1,5 @@
-"""Drive one lap of every scenario in both directions with the scripted geometric controller.
+"""Scripted laps of every scenario, in each of its driving directions
+==================================================================
 
 Runs the kinematic and the dynamic robot (PyBullet velocity motors), prints the largest,
 mean and RMS distance to the lane centre of every lap, and writes a top-view picture of each

@@ -1,4 +1,5 @@
-"""Watch an episode of the SNN lane-keeping env: bird's-eye GIF and a top-view picture.
+"""Watch an episode of the SNN lane-keeping env: bird's-eye GIF and a top-view picture
+===================================================================================
 
 A scripted geometric controller drives ``spikesim/LaneKeepingSNN-v0``; every few steps the
 env renders a bird's-eye frame (PyBullet's TinyRenderer, works headless). The script writes

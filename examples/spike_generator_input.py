@@ -1,4 +1,5 @@
-"""A neuron driven by excitatory and inhibitory spike generators.
+"""A neuron driven by excitatory and inhibitory spike generators
+=============================================================
 
 Two ``spike_generator`` nodes fire at given times into one ``iaf_psc_alpha`` neuron: the
 excitatory one through a positive weight (routed to ``I_syn_ex``), the inhibitory one through

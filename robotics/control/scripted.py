@@ -78,7 +78,7 @@ class LapResult:
     steps : int
         Control steps driven.
     off_track : bool
-        Whether the drive stopped because |distance| exceeded ``stop_distance``.
+        Whether the drive stopped because ``|distance|`` exceeded ``stop_distance``.
     """
 
     xy: NDArray[np.float64]
@@ -89,12 +89,12 @@ class LapResult:
 
     @property
     def max_abs_error(self) -> float:
-        """Largest |distance| (m)."""
+        """Largest ``|distance|`` (m)."""
         return float(np.max(np.abs(self.distance)))
 
     @property
     def mean_abs_error(self) -> float:
-        """Mean |distance| (m), the thesis's "e"."""
+        """Mean ``|distance|`` (m), the thesis's "e"."""
         return float(np.mean(np.abs(self.distance)))
 
     @property
@@ -131,7 +131,7 @@ def drive_lap(
         Reuse a world (its track must be ``scenario``); a private one is made and closed
         otherwise.
     stop_distance : float
-        Stop early when |distance| exceeds this (m).
+        Stop early when ``|distance|`` exceeds this (m).
     """
     track = scenario if isinstance(scenario, Track) else make_track(scenario)
     controller = controller or GeometricController()

@@ -4,10 +4,12 @@ Two environments share one implementation (:class:`LaneKeepingBase`):
 
 ``spikesim/LaneKeepingSNN-v0`` → :class:`LaneKeepingSNNEnv`
     50 ms steps, continuous wheel commands, observation from a pluggable perception,
-    reward = signed distance to the lane centre (for the R-STDP controller, spec §5).
+    reward = signed distance to the lane centre (for the R-STDP controller; docs/study.md,
+    "The R-STDP controller").
 ``spikesim/LaneKeepingDQN-v0`` → :class:`LaneKeepingDQNEnv`
     0.5 s steps, ``Discrete(3)`` left/straight/right, Gaussian reward of the distance,
-    binarised 32×16 count grid of the crop's lane points (the DQN baseline, spec §6).
+    binarised 32×16 count grid of the crop's lane points (the DQN baseline; docs/study.md,
+    "The DQN baseline").
 """
 
 from __future__ import annotations
@@ -64,7 +66,7 @@ class LaneKeepingBase(gym.Env):
     curb_height : float
         Curb height (m).
     reset_distance : float, optional
-        |distance| to the lane centre that ends an episode (m); default from the scenario
+        ``|distance|`` to the lane centre that ends an episode (m); default from the scenario
         (0.25, right lane 0.15).
     episode_steps : int, optional
         Step cap (truncation); default per env and scenario.
@@ -373,10 +375,10 @@ class LaneKeepingSNNEnv(LaneKeepingBase):
 
     ## Rewards
     The signed distance d of the robot to the lane centre (m), positive right of the driving
-    direction (spec §5).
+    direction (docs/study.md, "The R-STDP controller").
 
     ## Episode End
-    Terminated when |d| > ``reset_distance`` (``info["off_track"]``) or the lap is complete
+    Terminated when ``|d|`` > ``reset_distance`` (``info["off_track"]``) or the lap is complete
     (``info["lap_completed"]``); truncated at ``episode_steps`` (10 000; scenario 2 and
     right lane 2 000).
 
@@ -456,7 +458,7 @@ class LaneKeepingDQNEnv(LaneKeepingBase):
     ``exp(-d² / (2 reward_sigma²))`` of the signed distance d (m), reward_sigma = 0.15 m.
 
     ## Episode End
-    Terminated when |d| > ``reset_distance`` (0.25 m) or the lap is complete; truncated at
+    Terminated when ``|d|`` > ``reset_distance`` (0.25 m) or the lap is complete; truncated at
     ``episode_steps`` (1 000).
 
     ## Arguments

@@ -12,7 +12,7 @@ and draws into ``RUN/figures/``:
 ``test_distance.png``
     Distance to the lane centre along each test lap (only with test laps).
 ``trajectory.png``
-    The test laps on the track's top view, coloured by |distance| (only with test laps).
+    The test laps on the track's top view, coloured by ``|distance|`` (only with test laps).
 
 :func:`make_dqn_figures` draws a DQN run folder (:mod:`robotics.experiments.dqn_run`):
 ``episodes.png`` (steps and return of every training episode) and the two test-lap figures.

@@ -22,7 +22,7 @@ reset pose's distance, and the network keeps its weights and traces.
 Definitions used in ``metrics.json``:
 
 * an episode *completes its lap* when the robot drives one full lap; it *fails* when it
-  leaves the lane (|d| > reset distance); it is *capped* at ``episode_steps``; the last
+  leaves the lane (``|d|`` > reset distance); it is *capped* at ``episode_steps``; the last
   episode is *cut* by the training budget;
 * ``first_lap_step``: the training step (1-based count of env steps) at which the first
   episode completed its lap, or null;
@@ -33,7 +33,7 @@ Definitions used in ``metrics.json``:
   of it spent in the first control step of each session (spikesim loads its compiled
   kernels there, and compiles them on a machine's first run), which ``per_step_ms`` leaves
   out;
-* ``test.mean_abs_error_m`` is the thesis's e (mean |d| over every step of the test laps),
+* ``test.mean_abs_error_m`` is the thesis's e (mean ``|d|`` over every step of the test laps),
   ``test.rms_error_m`` its "MSE" column (the root of the mean of d²).
 """
 

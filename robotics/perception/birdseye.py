@@ -1,4 +1,4 @@
-"""Bird's-eye images of the LiDAR crop (thesis §3.1.2 "Data Processing", spec §4).
+"""Bird's-eye images of the LiDAR crop (thesis §3.1.2 "Data Processing").
 
 Two channels per pixel:
 

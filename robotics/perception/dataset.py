@@ -1,7 +1,8 @@
 """Training data for the FCN: bird's-eye LiDAR images with drivable-area masks from the tracks.
 
-The generator drives poses along every scenario (spec §4): for each sample it picks a scenario,
-a driving direction, a point along the lane, a lateral offset (default ±0.2 m) and a heading
+The generator drives poses along every scenario (docs/study.md, "Perceptions"): for each
+sample it picks a scenario, a driving direction, a point along the lane, a lateral offset
+(default ±0.2 m) and a heading
 error (default ±25°), a curb height (default 0.04–0.08 m), a vertical field of view (±15° or
 ±30°), range noise and dropout; it scans the PyBullet world with the simulated VLP-16 and
 rasterises the crop (:func:`robotics.perception.birdseye.birdseye_image`). The mask marks the

@@ -1,4 +1,4 @@
-"""Grid-gradient perception (thesis §3.1.2 "Gradient Thresholding", spec §4).
+"""Grid-gradient perception (thesis §3.1.2 "Gradient Thresholding"; docs/study.md, "Perceptions").
 
 The crop is cut into fine cells (default 0.1 m forward × 0.2 m lateral, 40 × 10 cells); a cell
 is an edge when the height spread ``max z − min z`` of its returns is at least a threshold

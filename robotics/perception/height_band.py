@@ -1,4 +1,4 @@
-"""Height-band perception (thesis §3.1.2 "Height Thresholding", spec §4).
+"""Height-band perception (thesis §3.1.2 "Height Thresholding"; docs/study.md, "Perceptions").
 
 Points whose height lies in a band just above the ground (default ``z ∈ [-0.26, -0.22] m`` in
 the sensor frame of the 0.30 m mount, i.e. 0.04–0.08 m above the ground) are curb hits; the

@@ -36,7 +36,7 @@ def plot_top_view(
     vmax: float | None = None,
     title: str | None = None,
 ) -> Axes:
-    """Top view of a track with an optional trajectory coloured by |error|.
+    """Top view of a track with an optional trajectory coloured by ``|error|``.
 
     Parameters
     ----------
@@ -52,7 +52,7 @@ def plot_top_view(
     ax : matplotlib Axes, optional
         Where to draw; a new figure when omitted.
     vmax : float, optional
-        Upper end of the colour scale (m); default the largest |error|.
+        Upper end of the colour scale (m); default the largest ``|error|``.
     title : str, optional
         Axes title.
 

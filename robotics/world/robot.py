@@ -1,6 +1,7 @@
 """A Pioneer P3-DX-sized differential-drive robot in a :class:`~robotics.world.scene.World`.
 
-Wheel commands are wheel **angular velocities in rad/s** (as in the original code, spec §2):
+Wheel commands are wheel **angular velocities in rad/s** (as in the original code; see
+docs/study.md, "World"):
 1.5 rad/s on both wheels drives at 0.146 m/s. One :meth:`DiffDriveRobot.step` is one 50 ms
 control step, in one of two modes:
 
@@ -82,9 +83,9 @@ class Mount:
     Parameters
     ----------
     x : float
-        Forward offset from the wheel axle (m), |x| <= 0.5.
+        Forward offset from the wheel axle (m), ``|x|`` <= 0.5.
     y : float
-        Left offset (m), |y| <= 0.5.
+        Left offset (m), ``|y|`` <= 0.5.
     z : float
         Height of the sensor origin above the ground (m), 0.02 <= z <= 2.
     """

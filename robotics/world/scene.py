@@ -1,7 +1,7 @@
 """PyBullet world of a scenario: a ground plane and one static curb triangle mesh.
 
 Collision groups keep the robot off the curbs (a 0.38 m wide robot in a 0.5 m lane would hit
-them after 6 cm, spec §1) while LiDAR rays still hit them:
+them after 6 cm; docs/study.md, "World") while LiDAR rays still hit them:
 
 =========  =====  =====================  ====================
 body       group  collides with          hit by LiDAR rays

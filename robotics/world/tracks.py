@@ -9,10 +9,10 @@ Conventions
 * World frame: x east, y north, z up, metres; headings in radians, counter-clockwise from +x.
 * A :class:`TrackPath` is a closed centre curve traversed in one driving direction. Its signed
   lateral distance is **positive to the right** of the driving direction (the reward sign of the
-  spec, §5).
+  R-STDP controller).
 * Curvature is positive for left (counter-clockwise) turns.
 
-Scenarios (spec §1)
+Scenarios (docs/study.md, "World")
 -------------------
 ``"scenario1"``
     Standard loop, one 0.5 m lane, lap 10 + 6.5π ≈ 30.42 m, both directions.
@@ -475,7 +475,7 @@ class Track:
         Axis-aligned boxes ``(xmin, xmax, ymin, ymax)`` (m) where curbs are removed (the
         figure-eight crossing).
     reset_distance : float
-        Default |lateral| at which an episode ends (m).
+        Default ``|lateral|`` at which an episode ends (m).
     episode_steps : int
         Default step cap of a 50 ms-step episode.
     """

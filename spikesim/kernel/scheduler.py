@@ -1,6 +1,6 @@
 """The compiled run loop: slices of min_delay steps, device and neuron updates, spike delivery.
 
-Invariants (NEST 3.10, spec §1):
+Invariants (NEST 3.10; docs/engine.md, "Time", "Slices and runs", "Delivery"):
 
 * time is an integer step counter; the update of step k takes the state from k·h to (k+1)·h
   and every event it creates carries the stamp k+1;

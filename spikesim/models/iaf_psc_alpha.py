@@ -55,7 +55,7 @@ def propagators(
     P11 = P22 = exp(−h/τ_s), P21 = h·exp(−h/τ_s). P32 (V ← I) and P31 (V ← dI) use the
     regular formulas unless they are singular; then the limits for τ_m = τ_s are used
     (P32: when the regular value is not a normal positive double; P31: when
-    h ≤ 1e−7·τ_m²/|τ_m − τ_s|).
+    h ≤ 1e−7·τ_m²/``|τ_m − τ_s|``).
     """
     n = len(tau_m)
     p11 = np.exp(-h / tau_s)
@@ -189,7 +189,7 @@ def update(
 
     ``s`` is the packed state (n, 11), ``p`` the propagators (n, 14), ``buf`` the input ring
     buffer (ring, 3, n). Writes the local indices of the neurons that spiked into
-    ``spiked`` and returns their number. Order of operations as NEST (spec §2.5).
+    ``spiked`` and returns their number. Order of operations as NEST's ``iaf_psc_alpha::update``.
     """
     n_spiked = 0
     for i in range(s.shape[0]):

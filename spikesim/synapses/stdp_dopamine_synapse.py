@@ -5,9 +5,10 @@ Eligibility c, dopamine trace n and pre trace K+ decay with τc, τn, τ+; the w
 dw/dt = c(t)·(n(t) − b), clipped to [Wmin, Wmax] at the end of every integrated piece.
 Post spikes arriving at the synapse add A_plus·K+ to c, pre spikes subtract
 A_minus·K−(t − d) from c and add 1 to K+, each dopamine spike of the volume transmitter adds
-1/τn to n. NEST's schedule is reproduced exactly (spec §6.5): pre spikes are processed at the
-start of the slice after their emission (so a trigger at the slice end may already have
-moved the synapse past them: the integration then runs backwards), and every
+1/τn to n. NEST's schedule is reproduced exactly (docs/engine.md, "Plastic synapses and
+NEST's schedule"): pre spikes are processed at the start of the slice after their emission
+(so a trigger at the slice end may already have moved the synapse past them: the
+integration then runs backwards), and every
 deliver_interval·min_delay the volume transmitter triggers all its synapses, even without
 dopamine. Stored values: weight, c and K+ at ``t_last_update``; n at the time of the last
 processed dopamine entry (the trigger time right after a trigger), so ``n`` set between runs
