@@ -41,6 +41,7 @@ from spikesim.api.simulation import (  # noqa: E402
     get,
     set,
 )
+from spikesim.api.simulation import build_info as _build_info  # noqa: E402
 from spikesim.api.verbosity import VerbosityLevel, get_verbosity, set_verbosity  # noqa: E402
 from spikesim.errors import NESTError, NESTErrors  # noqa: E402
 from spikesim.io.snapshot import load, save  # noqa: E402
@@ -68,6 +69,8 @@ class _SpikesimModule(types.ModuleType):
             return _synapse_models()
         if name == "verbosity":
             return get_verbosity()
+        if name == "build_info":
+            return _build_info()
         raise AttributeError(f"module 'spikesim' has no attribute '{name}'")
 
     def __setattr__(self, name: str, value: Any) -> None:

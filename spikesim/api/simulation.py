@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import platform
 import sys
 import time
 from collections.abc import Iterator
@@ -88,6 +89,36 @@ def RunManager() -> Iterator[None]:
 def ResetKernel() -> None:
     """Delete every node, connection and setting; restore all defaults."""
     kernel.reset()
+
+
+def build_info() -> dict[str, Any]:
+    """What this build supports, with the keys of NEST's ``nest.build_info``.
+
+    spikesim runs in one thread (``have_threads`` False, so scripts and tests that check it
+    skip their multi-threaded parts), without MPI and without the libraries NEST can link
+    (GSL, Boost, HDF5, MUSIC, libneurosim, SIONlib).
+    """
+    from spikesim import __version__
+
+    machine = platform.machine() or "unknown"
+    return {
+        "version": f"spikesim {__version__} (the PyNEST 3.10 interface)",
+        "built": "",
+        "exitcode": 0,
+        "have_boost": False,
+        "have_gsl": False,
+        "have_hdf5": False,
+        "have_libneurosim": False,
+        "have_mpi": False,
+        "have_music": False,
+        "have_sionlib": False,
+        "have_threads": False,
+        "host": f"{machine}-{sys.platform}",
+        "hostcpu": machine,
+        "hostos": sys.platform,
+        "ndebug": True,
+        "threads_model": "none",
+    }
 
 
 def GetKernelStatus(keys: str | list[str] | None = None) -> Any:

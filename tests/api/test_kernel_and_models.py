@@ -232,3 +232,11 @@ def test_key_error_message_is_readable() -> None:
     with pytest.raises(KeyError) as info:
         nest.Create("iaf_psc_alfa")
     assert str(info.value).startswith("'iaf_psc_alfa' is not a known node model.")
+
+
+def test_build_info_has_nests_keys() -> None:
+    info = nest.build_info
+    for key in ("version", "have_threads", "have_mpi", "have_gsl", "have_music", "exitcode"):
+        assert key in info
+    assert info["have_threads"] is False and info["have_mpi"] is False
+    assert info["version"].startswith("spikesim ")

@@ -1,0 +1,246 @@
+"""Run NEST 3.10's own pytests under NEST and under spikesim, and count how many pass.
+
+The yardstick of spikesim's NEST parity: NEST's ``testsuite/pytests``, unchanged, run twice,
+once with the real ``nest`` and once with a ``nest`` that is spikesim (a shim package put
+first on ``sys.path``; nothing named ``nest`` is installed). A test *counts* when it passes
+under NEST and uses only what spikesim implements: tests that create a model spikesim does not
+have (``UnknownModelName``), or that live in the MPI, spatial and structural-plasticity
+folders, or need external libraries (SONATA, conngen), are not counted. The figure is
+
+    passed under spikesim / counted
+
+per file and in total, printed and written to ``OUT/summary.md`` and ``OUT/summary.json``.
+It is a measurement, not a test of the project's CI: it needs a NEST source checkout (for
+its test files), the ``nest`` extra (``pip install "spikesim[nest]"``) and about half an hour.
+
+Usage::
+
+    git clone --branch v3.10 https://github.com/nest/nest-simulator /tmp/nest-simulator
+    python tests/nest_suite/run.py --nest-source /tmp/nest-simulator --out out/nest_suite
+    python tests/nest_suite/run.py --nest-source ... --only connect/test_connect_one_to_one.py
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tarfile
+import textwrap
+import time
+from collections import defaultdict
+from pathlib import Path
+
+SUITE = "testsuite/pytests"
+NOT_COUNTED_DIRS = ("mpi_direct", "mpi_indirect", "spatial", "structural_plasticity")
+NOT_COUNTED_FILES = (
+    "connect/test_connect_conngen.py",  # the external conngen library
+    "connect/test_sonata.py",  # SONATA files and HDF5
+)
+
+SHIM = '''\
+"""``import nest`` gives spikesim (written by tests/nest_suite/run.py)."""
+import sys
+
+import spikesim
+
+sys.modules[__name__] = spikesim
+'''
+
+PLUGIN = '''\
+"""Write every test's outcome to $NEST_SUITE_REPORT (written by tests/nest_suite/run.py)."""
+import json
+import os
+
+_results = {}
+
+
+def pytest_runtest_logreport(report):
+    entry = _results.setdefault(report.nodeid, {"outcome": "passed", "unsupported": False})
+    if report.failed:
+        entry["outcome"] = "error" if report.when != "call" else "failed"
+        text = report.longreprtext
+        errors = [line[1:].strip() for line in text.splitlines() if line.startswith("E ")]
+        entry["message"] = (errors[-1] if errors else text.strip()[-300:])[:300]
+        if "UnknownModelName" in text:
+            entry["unsupported"] = True
+    elif report.skipped and entry["outcome"] == "passed":
+        entry["outcome"] = "skipped"
+
+
+def pytest_collectreport(report):
+    if report.failed:
+        _results.setdefault("collection_errors", []).append(report.nodeid)
+
+
+def pytest_sessionfinish(session, exitstatus):
+    with open(os.environ["NEST_SUITE_REPORT"], "w") as f:
+        json.dump(_results, f, indent=1)
+'''
+
+
+def extract_suite(source: Path, tag: str, dest: Path) -> Path:
+    """Copy NEST's ``testsuite/pytests`` at ``tag`` (or the working tree) into ``dest``."""
+    if dest.exists():
+        shutil.rmtree(dest)
+    dest.mkdir(parents=True)
+    if (source / ".git").exists() or source.suffix == ".git" or (source / "HEAD").exists():
+        archive = dest / "suite.tar"
+        with archive.open("wb") as f:
+            subprocess.run(
+                ["git", f"--git-dir={_git_dir(source)}", "archive", tag, SUITE],
+                stdout=f,
+                check=True,
+            )
+        with tarfile.open(archive) as tar:
+            tar.extractall(dest, filter="data")
+        archive.unlink()
+    else:
+        shutil.copytree(source / SUITE, dest / SUITE)
+    return dest / SUITE
+
+
+def _git_dir(source: Path) -> Path:
+    return source / ".git" if (source / ".git").exists() else source
+
+
+def select_files(suite: Path, only: list[str] | None) -> list[str]:
+    """Test files (relative to the suite) whose tests can count."""
+    files = []
+    for path in sorted(suite.rglob("test_*.py")):
+        rel = path.relative_to(suite).as_posix()
+        if rel.split("/")[0] in NOT_COUNTED_DIRS or rel in NOT_COUNTED_FILES:
+            continue
+        if only and rel not in only:
+            continue
+        files.append(rel)
+    return files
+
+
+def run_pytest(
+    simulator: str, suite: Path, files: list[str], out: Path, timeout: int
+) -> dict[str, dict]:
+    """Run the files under one simulator; return nodeid → outcome."""
+    work = out / simulator
+    work.mkdir(parents=True, exist_ok=True)
+    (work / "nest_suite_report.py").write_text(PLUGIN)
+    paths = [str(work)]
+    if simulator == "spikesim":
+        shim = work / "shim" / "nest"
+        shim.mkdir(parents=True, exist_ok=True)
+        (shim / "__init__.py").write_text(SHIM)
+        paths.insert(0, str(shim.parent))
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([*paths, env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    env["NEST_SUITE_REPORT"] = str(work / "report.json")
+    env.setdefault("OMP_NUM_THREADS", "1")
+    cmd = [
+        sys.executable, "-m", "pytest", "-q", "-p", "nest_suite_report", "-p", "no:cacheprovider",
+        f"--rootdir={suite}", "-c", os.devnull, f"--timeout={timeout}", "-o", "addopts=",
+        "--continue-on-collection-errors",
+        *files,
+    ]
+    t0 = time.perf_counter()
+    with (work / "pytest.log").open("w") as log:
+        subprocess.run(cmd, cwd=suite, env=env, stdout=log, stderr=subprocess.STDOUT, check=False)
+    print(f"{simulator}: {len(files)} files in {time.perf_counter() - t0:.0f} s "
+          f"(log: {work / 'pytest.log'})", flush=True)
+    report = work / "report.json"
+    return json.loads(report.read_text()) if report.exists() else {}
+
+
+def summarize(nest: dict[str, dict], ours: dict[str, dict]) -> dict:
+    """Per-file and total counts of the tests that count and of those spikesim passes."""
+    per_file: dict[str, dict[str, int]] = defaultdict(
+        lambda: {"nest_passed": 0, "counted": 0, "passed": 0, "unsupported": 0}
+    )
+    failing = []
+    broken_files = set(ours.get("collection_errors", []))
+    for nodeid, result in nest.items():
+        if nodeid == "collection_errors" or result["outcome"] != "passed":
+            continue
+        file = nodeid.split("::")[0]
+        row = per_file[file]
+        row["nest_passed"] += 1
+        # a test that spikesim's run did not generate, in a file it collected, is one
+        # parametrised over NEST's model list: a model spikesim does not have
+        missing = {"outcome": "missing", "unsupported": file not in broken_files}
+        mine = ours.get(nodeid, missing)
+        if mine["unsupported"]:
+            row["unsupported"] += 1
+            continue
+        row["counted"] += 1
+        if mine["outcome"] == "passed":
+            row["passed"] += 1
+        else:
+            failing.append({"test": nodeid, "outcome": mine["outcome"],
+                            "message": mine.get("message", "")})
+    counted = sum(r["counted"] for r in per_file.values())
+    passed = sum(r["passed"] for r in per_file.values())
+    return {
+        "counted": counted,
+        "passed": passed,
+        "percent": round(100.0 * passed / counted, 1) if counted else None,
+        "per_file": dict(sorted(per_file.items())),
+        "failing": failing,
+    }
+
+
+def write_report(summary: dict, out: Path) -> None:
+    """summary.json and a markdown table, per directory and per file."""
+    (out / "summary.json").write_text(json.dumps(summary, indent=1) + "\n")
+    per_dir: dict[str, list[int]] = defaultdict(lambda: [0, 0])
+    for name, row in summary["per_file"].items():
+        d = per_dir[name.split("/")[0]]
+        d[0] += row["counted"]
+        d[1] += row["passed"]
+    lines = [
+        f"NEST 3.10 pytests under spikesim: **{summary['passed']} of {summary['counted']} "
+        f"counted tests pass ({summary['percent']} %)**",
+        "",
+        "| directory | counted | pass under spikesim |",
+        "|---|---|---|",
+        *(f"| {d} | {c} | {p} |" for d, (c, p) in sorted(per_dir.items())),
+        "",
+        "| file | passed under NEST | not counted (model missing) | counted | pass |",
+        "|---|---|---|---|---|",
+        *(f"| {n} | {r['nest_passed']} | {r['unsupported']} | {r['counted']} | {r['passed']} |"
+          for n, r in summary["per_file"].items()),
+    ]
+    (out / "summary.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines[: 5 + len(per_dir)]))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Command line; returns 0 (a measurement, it fails only when it cannot run)."""
+    ap = argparse.ArgumentParser(description=textwrap.dedent(__doc__ or "").split("\n")[0])
+    ap.add_argument("--nest-source", type=Path, required=True,
+                    help="a NEST source checkout (git work tree or bare repository)")
+    ap.add_argument("--tag", default="v3.10", help="git tag of the suite (default v3.10)")
+    ap.add_argument("--out", type=Path, default=Path("out/nest_suite"),
+                    help="folder for the suite copy, logs and summary")
+    ap.add_argument("--only", nargs="*", default=None,
+                    help="run only these files (relative to testsuite/pytests)")
+    ap.add_argument("--timeout", type=int, default=300, help="seconds per test (default 300)")
+    args = ap.parse_args(argv)
+    try:
+        import nest  # noqa: F401
+    except ImportError:
+        print('error: the real NEST is needed beside spikesim: pip install "spikesim[nest]"',
+              file=sys.stderr)
+        return 2
+    out = args.out.resolve()
+    suite = extract_suite(args.nest_source.resolve(), args.tag, out / "suite")
+    files = select_files(suite, args.only)
+    print(f"{len(files)} test files of NEST {args.tag} -> {out}", flush=True)
+    nest_results = run_pytest("nest", suite, files, out, args.timeout)
+    ours = run_pytest("spikesim", suite, files, out, args.timeout)
+    write_report(summarize(nest_results, ours), out)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
