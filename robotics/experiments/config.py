@@ -29,6 +29,12 @@ other presets keep the original's unclipped model. The right lane trains 25 000 
 instead of the FCN runs' 17 000: its seeds reached stable lane keeping only at steps
 12 400–14 100, and one seed trained for 17 000 steps still left the lane on a test lap.
 
+Scenario 2's training episodes are capped at 4 000 steps, not the thesis's 2 000: at our
+speed 2 000 steps are 13.7 m, half of the one-way figure eight, so every training episode
+ended before the second loop, which turns the other way, and 2 of 5 seeds left the lane
+there on the test lap (``python -m robotics table --rows s2_fcn_grid --seeds 5``). A lap
+takes about 3 910 steps.
+
 Vertical field of view
 ----------------------
 ±15° (the real VLP-16) everywhere except the grid gradient, which uses ±30°: at ±15° its edge
@@ -329,8 +335,9 @@ def load_config(path: str | Path, cls: type[Any] | None = None) -> Any:
 
 # --- presets: the thesis's R-STDP runs (Table 5.1) -------------------------------------------
 # ``n_events_max`` follows the calibration rule (module docstring), ``n_events_max_thesis``
-# is the thesis's. Episode caps and reset distances are the thesis's (FCN runs: 1 300 steps, S2 and
-# right lane 2 000, otherwise 10 000; reset at 0.25 m, right lane 0.15 m).
+# is the thesis's. Episode caps and reset distances are the thesis's (FCN runs: 1 300 steps, right
+# lane 2 000, otherwise 10 000; reset at 0.25 m, right lane 0.15 m), except scenario 2's cap:
+# 4 000 steps instead of 2 000 (module docstring).
 _PERCEPTION_PRESETS: dict[str, dict[str, Any]] = {
     "height_band": {"state_shape": (4, 4), "vertical_fov": 15.0, "n_events_max": 130.0,
                     "n_events_max_thesis": 130.0, "episode_steps": 10_000, "steps": 20_000,
@@ -343,6 +350,8 @@ _PERCEPTION_PRESETS: dict[str, dict[str, Any]] = {
                       "n_events_max_thesis": 5.3, "episode_steps": 1_300, "steps": 17_000},
 }
 
+_EPISODE_CAPS = {"scenario2": 4_000, "right_lane": 2_000}  # training caps of these scenarios
+
 PRESETS: dict[str, dict[str, Any]] = {
     "s1_height": {"scenario": "scenario1", "perception": "height_band"},
     "s1_grid": {"scenario": "scenario1", "perception": "grid_gradient"},
@@ -351,7 +360,7 @@ PRESETS: dict[str, dict[str, Any]] = {
     "s1_right_lane": {"scenario": "right_lane", "perception": "fcn_grid", "f_max": 225.0,
                       "n_events_max": 30.0, "n_events_max_thesis": 5.5,
                       "reset_distance": 0.15, "episode_steps": 2_000, "steps": 25_000},
-    "s2_fcn_grid": {"scenario": "scenario2", "perception": "fcn_grid", "episode_steps": 2_000},
+    "s2_fcn_grid": {"scenario": "scenario2", "perception": "fcn_grid", "episode_steps": 4_000},
     "s3_fcn_grid": {"scenario": "scenario3", "perception": "fcn_grid"},
 }
 
@@ -369,8 +378,8 @@ def preset_for(scenario: str, perception: str) -> RSTDPConfig:
     """The preset of a (scenario, perception) pair, or the perception's settings there.
 
     A pair the thesis did not run (e.g. scenario 3 with the height band) gets the
-    perception's preset values with the scenario's reset distance and, for scenario 2 and
-    the right lane, the 2 000-step cap.
+    perception's preset values with the scenario's reset distance and cap: at most 4 000
+    steps on scenario 2, 2 000 on the right lane.
     """
     if scenario not in SCENARIOS:
         raise ValueError(_choice_message("scenario", scenario, SCENARIOS))
@@ -380,8 +389,8 @@ def preset_for(scenario: str, perception: str) -> RSTDPConfig:
         if values["scenario"] == scenario and values["perception"] == perception:
             return preset_config(name)
     values = {**_PERCEPTION_PRESETS[perception], "scenario": scenario, "perception": perception}
-    if scenario in ("scenario2", "right_lane"):
-        values["episode_steps"] = min(values["episode_steps"], 2_000)
+    if scenario in _EPISODE_CAPS:
+        values["episode_steps"] = min(values["episode_steps"], _EPISODE_CAPS[scenario])
     if scenario == "right_lane":
         values["reset_distance"] = 0.15
     return RSTDPConfig(**values)

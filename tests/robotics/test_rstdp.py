@@ -125,6 +125,22 @@ def test_presets_cover_table_5_1() -> None:
     assert other.preset == "" and other.state_shape == (4, 4)
 
 
+def test_one_way_training_episodes_can_reach_the_whole_lap() -> None:
+    """On a one-way track every training episode starts at the same place: a cap shorter
+    than a lap at full speed would never train on the rest of the track."""
+    from robotics.world.robot import WHEEL_RADIUS
+    from robotics.world.tracks import make_track
+
+    for name in PRESETS:
+        cfg = preset_config(name)
+        track = make_track(cfg.scenario)
+        if len(track.directions) > 1:
+            continue
+        reach = cfg.episode_steps * 0.05 * cfg.v_max * WHEEL_RADIUS  # m at full speed
+        assert reach > track.path(track.directions[0]).length, name
+    assert preset_for("scenario2", "height_band").episode_steps == 4_000
+
+
 def test_stable_step_definition() -> None:
     eps = [{"end": "off_track", "start_step": 0}, {"end": "lap", "start_step": 10},
            {"end": "off_track", "start_step": 50}, {"end": "cap", "start_step": 60},
