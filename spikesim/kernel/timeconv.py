@@ -109,9 +109,11 @@ class TimeGrid:
         return math.isinf(ms) or self.ms_to_tics(ms) % self.tics_per_step == 0
 
     def time_steps_array(self, ms: np.ndarray, name: str = "time") -> np.ndarray:
-        """Vectorised :meth:`time_steps` (±inf map to ±STEPS_INF)."""
+        """Vectorised :meth:`time_steps`; ±inf, and times too large for the tic counter
+        (such as NEST's "never", the largest double), map to ±STEPS_INF."""
         ms = np.asarray(ms, dtype=np.float64)
-        finite = np.isfinite(ms)
+        with np.errstate(over="ignore"):
+            finite = np.abs(ms) * self.tics_per_ms < float(STEPS_INF)
         tics = np.floor(np.where(finite, ms, 0.0) * self.tics_per_ms + 0.5).astype(np.int64)
         off = finite & (tics % self.tics_per_step != 0)
         if np.any(off):

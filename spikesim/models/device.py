@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import math
+import sys
 from typing import Any
 
 import numpy as np
@@ -10,10 +10,13 @@ import numpy as np
 from spikesim.errors import BadProperty
 from spikesim.params import Param, param
 
+#: "never" as NEST stores and reports it: the largest double (``stop = inf`` is stored as it)
+NEVER_MS = sys.float_info.max
+
 WINDOW_PARAMS: dict[str, Param] = {
     "origin": param(0.0, "ms", "Origin of the device's time axis"),
     "start": param(0.0, "ms", "Activation time, relative to origin"),
-    "stop": param(math.inf, "ms", "Deactivation time, relative to origin"),
+    "stop": param(NEVER_MS, "ms", "Deactivation time, relative to origin (default: never)"),
 }
 
 
@@ -25,6 +28,8 @@ def check_window(kind: Any, idx: np.ndarray, new: dict[str, Any], model: str) ->
     """
     if "start" not in new and "stop" not in new:
         return
+    if "stop" in new:
+        new["stop"] = np.minimum(new["stop"], NEVER_MS)
     start = np.broadcast_to(kind.current(idx, "start", new), idx.shape)
     stop = np.broadcast_to(kind.current(idx, "stop", new), idx.shape)
     bad = ~(start <= stop)

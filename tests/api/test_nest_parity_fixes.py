@@ -92,3 +92,29 @@ def test_verbosity_progress_level_exists() -> None:
     nest.verbosity = nest.VerbosityLevel.PROGRESS
     assert nest.verbosity == nest.VerbosityLevel.PROGRESS == 15
     nest.set_verbosity("M_WARNING")
+
+
+DEVICES = ("poisson_generator", "dc_generator", "spike_generator", "multimeter",
+           "spike_recorder", "weight_recorder")
+
+
+@pytest.mark.parametrize("model", DEVICES)
+def test_default_stop_is_nests_never(model: str) -> None:
+    """NEST 3.10 stores "never" as the largest double and reads ``stop = inf`` back as it."""
+    never = 1.7976931348623157e308
+    assert nest.GetDefaults(model)["stop"] == never
+    device = nest.Create(model)
+    assert device.get("stop") == never
+    device.set(stop=np.inf)
+    assert device.get("stop") == never
+
+
+def test_never_stopping_devices_stay_active() -> None:
+    pg = nest.Create("poisson_generator", params={"rate": 20000.0, "origin": 5.0})
+    sr = nest.Create("spike_recorder")
+    parrot = nest.Create("parrot_neuron")
+    nest.Connect(pg, parrot)
+    nest.Connect(parrot, sr)
+    nest.Simulate(50.0)
+    times = sr.get("events", "times")
+    assert len(times) > 500 and times.max() > 49.0

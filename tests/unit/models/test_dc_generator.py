@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 
@@ -29,7 +31,7 @@ def dc_neuron(h: float, dc_params: dict, delay: float, t_sim: float) -> dict[int
 def test_defaults() -> None:
     d = nest.GetDefaults("dc_generator")
     assert d["amplitude"] == 0.0 and d["start"] == 0.0 and d["origin"] == 0.0
-    assert d["stop"] == np.inf
+    assert d["stop"] == sys.float_info.max  # NEST's "never"
     assert d["recordables"] == ["I"]
 
 

@@ -8,6 +8,7 @@ does not change them. Distributional checks live in tests/statistical/test_poiss
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -31,7 +32,7 @@ def stamps(sr: nest.NodeCollection, delay_steps: int = 10) -> tuple[np.ndarray, 
 
 def test_defaults_and_bad_rate() -> None:
     d = nest.GetDefaults("poisson_generator")
-    assert d["rate"] == 0.0 and d["start"] == 0.0 and d["stop"] == math.inf
+    assert d["rate"] == 0.0 and d["start"] == 0.0 and d["stop"] == sys.float_info.max
     with pytest.raises(nest.NESTErrors.BadProperty,
                        match=r"poisson_generator: rate must be >= 0 Hz, got -1\.0"):
         nest.Create("poisson_generator", params={"rate": -1.0})
