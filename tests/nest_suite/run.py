@@ -3,9 +3,13 @@
 The yardstick of spikesim's NEST parity: NEST's ``testsuite/pytests``, unchanged, run twice,
 once with the real ``nest`` and once with a ``nest`` that is spikesim (a shim package put
 first on ``sys.path``; nothing named ``nest`` is installed). A test *counts* when it passes
-under NEST and uses only what spikesim implements: tests that create a model spikesim does not
-have (``UnknownModelName``), or that live in the MPI, spatial and structural-plasticity
-folders, or need external libraries (SONATA, conngen), are not counted. The figure is
+under NEST and uses only what spikesim implements. Not counted: tests that create a model
+spikesim does not have (``UnknownModelName``, also when a file fails to import for it, or a
+test parametrised over NEST's model list that spikesim's shorter list does not generate);
+tests that use ``nest.spatial`` or precise spike times; tests that skip themselves for a
+library spikesim does not link (GSL, MPI, MUSIC, HDF5, Boost); the MPI, spatial and
+structural-plasticity folders and the files that need external libraries (SONATA, conngen).
+Tests skipped for want of threads do count: NEST's scripts set them. The figure is
 
     passed under spikesim / counted
 
@@ -58,6 +62,11 @@ import os
 _results = {}
 
 
+# what spikesim does not implement, recognised in a failure message or a skip reason
+FAILS_UNSUPPORTED = ("UnknownModelName", "has no attribute 'spatial'", "precise_times")
+SKIPS_UNSUPPORTED = ("GSL", "MPI", "MUSIC", "HDF5", "Boost", "boost", "libneurosim")
+
+
 def pytest_runtest_logreport(report):
     entry = _results.setdefault(report.nodeid, {"outcome": "passed", "unsupported": False})
     if report.failed:
@@ -65,15 +74,20 @@ def pytest_runtest_logreport(report):
         text = report.longreprtext
         errors = [line[1:].strip() for line in text.splitlines() if line.startswith("E ")]
         entry["message"] = (errors[-1] if errors else text.strip()[-300:])[:300]
-        if "UnknownModelName" in text:
+        if any(marker in text for marker in FAILS_UNSUPPORTED):
             entry["unsupported"] = True
     elif report.skipped and entry["outcome"] == "passed":
         entry["outcome"] = "skipped"
+        text = report.longrepr[2] if isinstance(report.longrepr, tuple) else str(report.longrepr)
+        entry["message"] = str(text)[:300]
+        if any(marker in entry["message"] for marker in SKIPS_UNSUPPORTED):
+            entry["unsupported"] = True
 
 
 def pytest_collectreport(report):
     if report.failed:
-        _results.setdefault("collection_errors", []).append(report.nodeid)
+        key = "unsupported_files" if "UnknownModelName" in report.longreprtext else "broken_files"
+        _results.setdefault(key, []).append(report.nodeid)
 
 
 def pytest_sessionfinish(session, exitstatus):
@@ -158,15 +172,15 @@ def summarize(nest: dict[str, dict], ours: dict[str, dict]) -> dict:
         lambda: {"nest_passed": 0, "counted": 0, "passed": 0, "unsupported": 0}
     )
     failing = []
-    broken_files = set(ours.get("collection_errors", []))
+    broken_files = set(ours.get("broken_files", []))
     for nodeid, result in nest.items():
-        if nodeid == "collection_errors" or result["outcome"] != "passed":
+        if nodeid.endswith("_files") or result["outcome"] != "passed":
             continue
         file = nodeid.split("::")[0]
         row = per_file[file]
         row["nest_passed"] += 1
-        # a test that spikesim's run did not generate, in a file it collected, is one
-        # parametrised over NEST's model list: a model spikesim does not have
+        # a test spikesim's run did not generate, in a file that imported or failed to for
+        # a missing model, is one parametrised over NEST's model list or one of such a file
         missing = {"outcome": "missing", "unsupported": file not in broken_files}
         mine = ours.get(nodeid, missing)
         if mine["unsupported"]:
@@ -225,6 +239,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--only", nargs="*", default=None,
                     help="run only these files (relative to testsuite/pytests)")
     ap.add_argument("--timeout", type=int, default=300, help="seconds per test (default 300)")
+    ap.add_argument("--reuse-nest", action="store_true",
+                    help="reuse OUT/nest/report.json from an earlier run instead of running NEST")
     args = ap.parse_args(argv)
     try:
         import nest  # noqa: F401
@@ -233,10 +249,19 @@ def main(argv: list[str] | None = None) -> int:
               file=sys.stderr)
         return 2
     out = args.out.resolve()
-    suite = extract_suite(args.nest_source.resolve(), args.tag, out / "suite")
+    nest_report = out / "nest" / "report.json"
+    if args.reuse_nest and not nest_report.exists():
+        print(f"error: --reuse-nest but there is no {nest_report}", file=sys.stderr)
+        return 2
+    suite = out / "suite" / SUITE
+    if not (args.reuse_nest and suite.exists()):
+        suite = extract_suite(args.nest_source.resolve(), args.tag, out / "suite")
     files = select_files(suite, args.only)
     print(f"{len(files)} test files of NEST {args.tag} -> {out}", flush=True)
-    nest_results = run_pytest("nest", suite, files, out, args.timeout)
+    if args.reuse_nest:
+        nest_results = json.loads(nest_report.read_text())
+    else:
+        nest_results = run_pytest("nest", suite, files, out, args.timeout)
     ours = run_pytest("spikesim", suite, files, out, args.timeout)
     write_report(summarize(nest_results, ours), out)
     return 0
