@@ -15,6 +15,7 @@ from spikesim import _compile_notice, _numba_cache
 
 _numba_cache.configure()
 _compile_notice.install()
+_compile_notice.announce_if_cold(__import__("numba").config.CACHE_DIR)
 compilations = _compile_notice.compilations
 
 from spikesim import random  # noqa: E402

@@ -4,17 +4,20 @@ The first run on a machine compiles the simulation loop for a minute or two; lat
 it from Numba's on-disk cache in well under a second. So that a first run is not a silent
 wait, a listener on Numba's ``numba:compile`` event (Numba triggers it only for a real
 compilation, never for a load from the cache) prints one line to stderr when the first
-kernel of spikesim starts compiling.
+kernel of spikesim starts compiling, or at import already when the cache folder of this
+version of spikesim holds no compiled kernel at all (a first run: the notice then comes
+before the half second that building the kernel's typed containers takes).
 """
 
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 from typing import Any
 
 from numba.core import event
 
-__all__ = ["NOTICE", "compilations", "install"]
+__all__ = ["NOTICE", "announce_if_cold", "compilations", "install"]
 
 NOTICE = (
     "[spikesim] compiling the Numba kernels for this machine (about 1-2 minutes, once; later "
@@ -53,6 +56,14 @@ def install() -> None:
         event.register("numba:compile", _listener)
         _listener.registered = True
 
+
+
+def announce_if_cold(cache_dir: str | Path) -> None:
+    """Print the notice now if ``cache_dir`` holds no compiled kernel (a first run)."""
+    folder = Path(cache_dir)
+    if not _listener.shown and not (folder.is_dir() and any(folder.rglob("*.nbi"))):
+        _listener.shown = True
+        print(NOTICE, file=sys.stderr, flush=True)
 
 
 def compilations() -> int:

@@ -39,3 +39,15 @@ def test_no_notice_for_other_packages_or_compiled_kernels(fresh_notice, capsys) 
     capsys.readouterr()
     f(2)  # already compiled for this signature: no compilation, no notice
     assert capsys.readouterr().err == ""
+
+
+def test_notice_at_import_when_the_cache_is_empty(fresh_notice, capsys, tmp_path) -> None:
+    warm = tmp_path / "warm"
+    (warm / "kernel_abc").mkdir(parents=True)
+    (warm / "kernel_abc" / "scheduler.run-1.py311.nbi").write_bytes(b"")
+    _compile_notice.announce_if_cold(warm)
+    assert capsys.readouterr().err == ""
+    _compile_notice.announce_if_cold(tmp_path / "empty")
+    assert capsys.readouterr().err.startswith("[spikesim] compiling the Numba kernels")
+    _compile_notice.announce_if_cold(tmp_path / "empty")  # once per process
+    assert capsys.readouterr().err == ""
