@@ -1,4 +1,10 @@
-"""Sphinx configuration of the spikesim documentation (``make docs``)."""
+"""Sphinx configuration of the spikesim documentation (``make docs``).
+
+Sphinx rather than MkDocs: the docstrings are numpydoc-style reStructuredText (napoleon reads
+them as written, math and cross-references included), autosummary generates the whole API
+reference recursively, sphinx-gallery renders ``examples/`` as a gallery, and ``-W`` turns
+every broken reference into a build error. The pages themselves are Markdown (MyST).
+"""
 
 from __future__ import annotations
 
