@@ -23,7 +23,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from robotics._extras import EXTRA_OF
+from robotics._command import exit_status
 
 __all__ = ["main"]
 
@@ -214,49 +214,45 @@ def _figures(run: Path) -> None:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``python -m robotics``."""
     args = _parser().parse_args(argv)
-    try:
-        if args.command == "train":
-            return _train(args)
-        if args.command == "test":
-            _print_test(_evaluate(Path(args.run), progress=not args.no_progress))
-            _figures(Path(args.run))
-            return 0
-        if args.command == "figures":
-            _figures(Path(args.run))
-            return 0
-        if args.command == "table":
-            from robotics.experiments.table import run_table
+    return exit_status(lambda: _dispatch(args))
 
-            run_table(Path(args.out), seeds=args.seeds, rows=args.rows, steps=args.steps,
-                      jobs=args.jobs, overrides=args.overrides, report_only=args.report)
-            return 0
-        if args.command == "compare":
-            from robotics.experiments.compare import run_comparison
 
-            run_comparison(Path(args.out), seeds=args.seeds, rows=args.rows,
-                           rstdp_steps=args.rstdp_steps, dqn_steps=args.dqn_steps,
-                           jobs=args.jobs, report_only=args.report)
-            return 0
-        if args.command == "calibrate":
-            from robotics.experiments.calibrate import calibrate_command
+def _dispatch(args: argparse.Namespace) -> int:
+    """Run the chosen subcommand; returns the exit status."""
+    if args.command == "train":
+        return _train(args)
+    if args.command == "test":
+        _print_test(_evaluate(Path(args.run), progress=not args.no_progress))
+        _figures(Path(args.run))
+        return 0
+    if args.command == "figures":
+        _figures(Path(args.run))
+        return 0
+    if args.command == "table":
+        from robotics.experiments.table import run_table
 
-            calibrate_command(args.scenario, args.perception, args.overrides)
-            return 0
-        if args.command == "presets":
-            from robotics.experiments.config import PRESETS, preset_config
-            from robotics.experiments.dqn_config import DQN_PRESETS, dqn_preset_config
+        run_table(Path(args.out), seeds=args.seeds, rows=args.rows, steps=args.steps,
+                  jobs=args.jobs, overrides=args.overrides, report_only=args.report)
+        return 0
+    if args.command == "compare":
+        from robotics.experiments.compare import run_comparison
 
-            for name in PRESETS:
-                print("rstdp", name, json.dumps(preset_config(name).to_dict()))
-            for name in DQN_PRESETS:
-                print("dqn", name, json.dumps(dqn_preset_config(name).to_dict()))
-            return 0
-    except (ValueError, FileNotFoundError, FileExistsError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except ModuleNotFoundError as exc:
-        if exc.name is None or exc.name.split(".")[0] not in EXTRA_OF:
-            raise
-        print(f"error: {exc}", file=sys.stderr)  # names the extra to install
-        return 2
+        run_comparison(Path(args.out), seeds=args.seeds, rows=args.rows,
+                       rstdp_steps=args.rstdp_steps, dqn_steps=args.dqn_steps,
+                       jobs=args.jobs, report_only=args.report)
+        return 0
+    if args.command == "calibrate":
+        from robotics.experiments.calibrate import calibrate_command
+
+        calibrate_command(args.scenario, args.perception, args.overrides)
+        return 0
+    if args.command == "presets":
+        from robotics.experiments.config import PRESETS, preset_config
+        from robotics.experiments.dqn_config import DQN_PRESETS, dqn_preset_config
+
+        for name in PRESETS:
+            print("rstdp", name, json.dumps(preset_config(name).to_dict()))
+        for name in DQN_PRESETS:
+            print("dqn", name, json.dumps(dqn_preset_config(name).to_dict()))
+        return 0
     return 2

@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from robotics._extras import EXTRA_OF
+from robotics._command import exit_status
 
 DEFAULT_DATA = Path("out/perception/dataset-v2")
 
@@ -169,21 +169,11 @@ def main(argv: list[str] | None = None) -> int:
                    help="PNG to write (default out/perception/figure.png)")
 
     args = ap.parse_args(argv)
-    try:
-        _run(args)
-    except (ValueError, FileNotFoundError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except ModuleNotFoundError as exc:
-        if exc.name is None or exc.name.split(".")[0] not in EXTRA_OF:
-            raise
-        print(f"error: {exc}", file=sys.stderr)  # names the extra to install
-        return 2
-    return 0
+    return exit_status(lambda: _run(args))
 
 
-def _run(args: argparse.Namespace) -> None:
-    """Run the chosen subcommand."""
+def _run(args: argparse.Namespace) -> int:
+    """Run the chosen subcommand; returns the exit status."""
     if args.cmd == "dataset":
         _dataset(args, args.out)
     elif args.cmd == "train":
@@ -228,6 +218,7 @@ def _run(args: argparse.Namespace) -> None:
             path=args.out,
         )
         print(f"wrote {args.out}")
+    return 0
 
 
 if __name__ == "__main__":

@@ -12,8 +12,10 @@ Conventions
   R-STDP controller).
 * Curvature is positive for left (counter-clockwise) turns.
 
-Scenarios (docs/study.md, "World")
--------------------
+Scenarios
+---------
+(docs/study.md, "World")
+
 ``"scenario1"``
     Standard loop, one 0.5 m lane, lap 10 + 6.5π ≈ 30.42 m, both directions.
 ``"scenario2"``
