@@ -43,6 +43,7 @@ from spikesim.api.simulation import (  # noqa: E402
     set,
 )
 from spikesim.api.simulation import build_info as _build_info  # noqa: E402
+from spikesim.api.status import GetStatus, SetStatus  # noqa: E402
 from spikesim.api.verbosity import VerbosityLevel, get_verbosity, set_verbosity  # noqa: E402
 from spikesim.errors import NESTError, NESTErrors  # noqa: E402
 from spikesim.io.snapshot import load, save  # noqa: E402
@@ -94,6 +95,7 @@ __all__ = [
     "GetConnections",
     "GetDefaults",
     "GetKernelStatus",
+    "GetStatus",
     "NESTError",
     "NESTErrors",
     "NodeCollection",
@@ -103,6 +105,7 @@ __all__ = [
     "RunManager",
     "SetDefaults",
     "SetKernelStatus",
+    "SetStatus",
     "Simulate",
     "SynapseCollection",
     "VerbosityLevel",

@@ -118,3 +118,50 @@ def test_never_stopping_devices_stay_active() -> None:
     nest.Simulate(50.0)
     times = sr.get("events", "times")
     assert len(times) > 500 and times.max() > 49.0
+
+
+def _status_calls(nest_module) -> list:
+    """GetStatus/SetStatus calls of older scripts, with NEST 3.10's result shapes."""
+    nest_module.ResetKernel()
+    n = nest_module.Create("iaf_psc_alpha", 3)
+    nest_module.SetStatus(n, {"V_m": -60.0})
+    nest_module.SetStatus(n[1], "I_e", 5.0)
+    nest_module.SetStatus(n, [{"C_m": 200.0}, {"C_m": 210.0}, {"C_m": 220.0}])
+    pg = nest_module.Create("poisson_generator")
+    nest_module.Connect(pg, n, syn_spec={"weight": 2.0})
+    conns = nest_module.GetConnections()
+    full = nest_module.GetStatus(n)
+    return [
+        nest_module.GetStatus(n, "V_m"),
+        nest_module.GetStatus(n[0], "I_e"),
+        nest_module.GetStatus(n, ["C_m", "I_e"]),
+        nest_module.GetStatus(n[0], ["C_m"]),
+        (type(full), len(full), full[1]["I_e"], nest_module.GetStatus(n[0])[0]["C_m"]),
+        nest_module.GetStatus(conns, "weight"),
+        nest_module.GetStatus(conns, ["weight", "delay"])[0],
+        nest_module.GetStatus(conns)[2]["target"],
+    ]
+
+
+@pytest.mark.filterwarnings("ignore::UserWarning")
+def test_getstatus_setstatus_shapes() -> None:
+    assert _status_calls(nest) == [
+        (-60.0, -60.0, -60.0),
+        (0.0,),
+        ((200.0, 0.0), (210.0, 5.0), (220.0, 0.0)),
+        ((200.0,),),
+        (tuple, 3, 5.0, 200.0),
+        [2.0, 2.0, 2.0],
+        (2.0, 1.0),
+        3,
+    ]
+    assert nest.GetStatus(nest.NodeCollection([])) == ()
+
+
+@pytest.mark.nest
+@pytest.mark.filterwarnings("ignore::UserWarning")
+def test_getstatus_setstatus_like_live_nest() -> None:
+    real = pytest.importorskip("nest")
+    if real is nest:
+        pytest.skip("`nest` is spikesim here")
+    assert _status_calls(nest) == _status_calls(real)
