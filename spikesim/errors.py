@@ -26,6 +26,10 @@ class KernelStateError(KernelException):
     """A call is not allowed in the current phase (e.g. Connect inside a RunManager)."""
 
 
+class UnknownNode(KernelException, IndexError):
+    """No node with that id exists."""
+
+
 class BadProperty(NESTError, ValueError):
     """A parameter value is outside what the model allows."""
 
@@ -90,6 +94,7 @@ class _NESTErrorsNamespace:
     NESTError = NESTError
     KernelException = KernelException
     KernelStateError = KernelStateError
+    UnknownNode = UnknownNode
     BadProperty = BadProperty
     BadParameter = BadParameter
     BadDelay = BadDelay

@@ -9,7 +9,14 @@ import numpy as np
 
 from spikesim.api import random as sprandom
 from spikesim.api.state import kernel
-from spikesim.errors import BadParameter, KernelException, UnknownParameter, did_you_mean
+from spikesim.errors import (
+    BadParameter,
+    BadProperty,
+    KernelException,
+    UnknownNode,
+    UnknownParameter,
+    did_you_mean,
+)
 from spikesim.kernel.engine import NodeGroup
 
 _COMMON_KEYS = ("global_id", "model", "element_type", "local", "thread", "vp", "frozen")
@@ -51,8 +58,26 @@ class NodeCollection:
 
     def __init__(self, gids: Sequence[int] | np.ndarray | None = None) -> None:
         arr = np.asarray([] if gids is None else gids, dtype=np.int64).ravel()
+        if arr.size:  # NEST's checks, in its order
+            missing = (arr < 1) | (arr > kernel.n_nodes)
+            if missing.any():
+                raise UnknownNode(f"Node with id {arr[missing][0]} does not exist.")
+            step = np.diff(arr)
+            if (step == 0).any():
+                raise BadProperty("All node IDs in a NodeCollection have to be unique")
+            if (step < 0).any():
+                raise BadProperty("Indices must be sorted in ascending order")
         object.__setattr__(self, "_gids", arr)
         object.__setattr__(self, "_layout", None)
+
+    @classmethod
+    def _of_ids(cls, gids: Sequence[int] | np.ndarray) -> NodeCollection:
+        """A collection of ids known to be valid, unchecked (e.g. while a snapshot is
+        restored, before its nodes exist in the current kernel)."""
+        nodes = object.__new__(cls)
+        object.__setattr__(nodes, "_gids", np.asarray(gids, dtype=np.int64).ravel())
+        object.__setattr__(nodes, "_layout", None)
+        return nodes
 
     def __copy__(self) -> NodeCollection:
         return self

@@ -119,7 +119,7 @@ class _Reader:
         if "__nodes__" in value:
             from spikesim.api.nodes import NodeCollection
 
-            return NodeCollection(value["__nodes__"])
+            return NodeCollection._of_ids(value["__nodes__"])
         if "__dtype__" in value:
             return np.dtype(value["__dtype__"]).type
         if "__grid__" in value:

@@ -290,6 +290,6 @@ def test_connect_needs_node_collections() -> None:
 
 
 def test_connect_nonexistent_node() -> None:
-    a = nest.Create("iaf_psc_alpha", 2)
-    with pytest.raises(nest.NESTErrors.BadParameter, match="node id 7 does not exist"):
-        nest.Connect(a, nest.NodeCollection([7]))
+    nest.Create("iaf_psc_alpha", 2)
+    with pytest.raises(nest.NESTErrors.UnknownNode, match="Node with id 7 does not exist"):
+        nest.NodeCollection([7])  # NEST refuses the collection itself

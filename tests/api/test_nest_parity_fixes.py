@@ -165,3 +165,19 @@ def test_getstatus_setstatus_like_live_nest() -> None:
     if real is nest:
         pytest.skip("`nest` is spikesim here")
     assert _status_calls(nest) == _status_calls(real)
+
+
+@pytest.mark.parametrize(
+    ("ids", "error", "message"),
+    [
+        ([99], "UnknownNode", "Node with id 99 does not exist."),
+        ([0], "UnknownNode", "Node with id 0 does not exist."),
+        ([2, 1], "BadProperty", "Indices must be sorted in ascending order"),
+        ([1, 1], "BadProperty", "All node IDs in a NodeCollection have to be unique"),
+    ],
+)
+def test_node_collection_of_ids_checked_like_nest(ids, error, message) -> None:
+    nest.Create("iaf_psc_alpha", 3)
+    with pytest.raises(getattr(nest.NESTErrors, error), match=f"^{message}$"):
+        nest.NodeCollection(ids)
+    assert isinstance(nest.NESTErrors.UnknownNode("x"), nest.NESTErrors.KernelException)

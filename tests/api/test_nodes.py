@@ -115,8 +115,9 @@ def test_indexing_slicing_len_iter() -> None:
 def test_slicing_matches_list_slicing(start, stop, step) -> None:
     """Inside the collection, slicing is list slicing; a start or stop outside it raises
     IndexError, as in NEST 3.10."""
+    nest.ResetKernel()
     ids = list(range(1, 11))
-    nc = nest.NodeCollection(ids)
+    nc = nest.Create("iaf_psc_alpha", 10)
     outside = (start is not None and not -10 <= start < 10) or (
         stop is not None and not -10 <= stop <= 10)
     if outside:
@@ -129,7 +130,9 @@ def test_slicing_matches_list_slicing(start, stop, step) -> None:
 @settings(max_examples=30, deadline=None)
 @given(parts=st.lists(st.integers(1, 5), min_size=3, max_size=3))
 def test_join_is_associative_and_sorted(parts) -> None:
+    nest.ResetKernel()
     bounds = np.cumsum([0, *parts])
+    nest.Create("iaf_psc_alpha", int(bounds[-1]))
     a, b, c = (nest.NodeCollection(range(bounds[i] + 1, bounds[i + 1] + 1)) for i in range(3))
     assert ((a + b) + c) == (a + (b + c)) == (c + a + b)
     assert ((c + a) + b).tolist() == list(range(1, bounds[-1] + 1))
@@ -221,8 +224,8 @@ def test_get_errors() -> None:
         a.get("V_mm")
     with pytest.raises(nest.NESTErrors.KernelException, match=r"get\(\) on an empty"):
         nest.NodeCollection([]).get("V_m")
-    with pytest.raises(nest.NESTErrors.BadParameter, match="node id 5 does not exist"):
-        nest.NodeCollection([5]).get("V_m")
+    with pytest.raises(nest.NESTErrors.UnknownNode, match="Node with id 5 does not exist"):
+        nest.NodeCollection([5])
     with pytest.raises(nest.NESTErrors.BadParameter, match="output formats other than"):
         a.get("V_m", output="pandas")
 
