@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Iterator, Sequence
 from typing import Any
 
@@ -142,12 +143,20 @@ class NodeCollection:
             return bool(np.all(np.isin(item._gids, self._gids)))
         return bool(np.isin(int(item), self._gids))
 
-    def __add__(self, other: NodeCollection) -> NodeCollection:
+    def __add__(self, other: NodeCollection | int) -> NodeCollection:
+        """Join two collections; ``+ 0`` (and so ``sum`` of collections) gives the same one."""
         if not isinstance(other, NodeCollection):
-            return NotImplemented
+            if isinstance(other, numbers.Number) and not isinstance(other, bool) and other == 0:
+                return self
+            raise TypeError(
+                f"Cannot add object of type '{type(other).__name__}' to 'NodeCollection'"
+            )
         if np.intersect1d(self._gids, other._gids).size:
             raise BadParameter("NodeCollections to join must not overlap.")
         return NodeCollection(np.sort(np.concatenate([self._gids, other._gids])))
+
+    def __radd__(self, other: int) -> NodeCollection:
+        return self + other
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, NodeCollection) and np.array_equal(self._gids, other._gids)

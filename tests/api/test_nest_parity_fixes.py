@@ -181,3 +181,12 @@ def test_node_collection_of_ids_checked_like_nest(ids, error, message) -> None:
     with pytest.raises(getattr(nest.NESTErrors, error), match=f"^{message}$"):
         nest.NodeCollection(ids)
     assert isinstance(nest.NESTErrors.UnknownNode("x"), nest.NESTErrors.KernelException)
+
+
+def test_node_collections_sum_like_nest() -> None:
+    a = nest.Create("iaf_psc_alpha", 2)
+    b = nest.Create("iaf_psc_alpha", 2)
+    assert 0 + a == a == a + 0
+    assert sum([a, b]) == a + b
+    with pytest.raises(TypeError, match="Cannot add object of type 'int' to 'NodeCollection'"):
+        1 + a
