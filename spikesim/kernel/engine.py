@@ -435,6 +435,7 @@ class Kernel:
         tgt_kind = self.kinds_of(targets)
         self._check_kinds(syn, src_kind, tgt_kind, receptors)
         self._check_multimeter_pairs(np.asarray(sources), np.asarray(targets), src_kind)
+        self._check_recordables(np.asarray(sources), np.asarray(targets), src_kind)
         probe = values_to_check(weights)
         if not np.all(np.isfinite(probe)):
             bad = probe[~np.isfinite(probe)][0]
@@ -473,6 +474,25 @@ class Kernel:
                 f"multimeter {src} is already connected to node {tgt}; a multimeter can be "
                 "connected to a given node only once."
             )
+
+    def _check_recordables(self, sources: np.ndarray, targets: np.ndarray,
+                           src_kind: np.ndarray) -> None:
+        """A multimeter records only what its targets have (NEST refuses at Connect)."""
+        mm = np.flatnonzero(src_kind == kinds.MULTIMETER)
+        if not len(mm):
+            return
+        record_from = self.kinds[kinds.MULTIMETER].lists["record_from"]
+        pairs = np.unique(np.stack([self.node_local[sources[mm]],
+                                    self.node_kind[targets[mm]]], axis=1), axis=0)
+        for local, target_kind in pairs:
+            have = KIND_CLASSES[int(target_kind)].recordables
+            for name in record_from[int(local)]:
+                if name not in have:
+                    raise IllegalConnection(
+                        "Creation of connection is not possible because: Cannot connect with "
+                        f"unknown recordable {name} (the target records "
+                        f"{', '.join(have) or 'nothing'})."
+                    )
 
     def _plastic_columns(self, syn: SynapseModel, weights: np.ndarray, n: int,
                          extra: dict[str, np.ndarray]) -> dict[str, np.ndarray]:

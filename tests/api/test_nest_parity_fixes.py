@@ -190,3 +190,18 @@ def test_node_collections_sum_like_nest() -> None:
     assert sum([a, b]) == a + b
     with pytest.raises(TypeError, match="Cannot add object of type 'int' to 'NodeCollection'"):
         1 + a
+
+
+def test_unknown_recordable_refused_at_connect() -> None:
+    """NEST 3.10 raises IllegalConnection in Connect; nothing is connected."""
+    n = nest.Create("iaf_psc_alpha")
+    mm = nest.Create("multimeter", params={"record_from": ["V_m", "g_ex"]})
+    with pytest.raises(nest.NESTErrors.IllegalConnection,
+                       match="Cannot connect with unknown recordable g_ex"):
+        nest.Connect(mm, n)
+    assert nest.num_connections == 0
+    parrot = nest.Create("parrot_neuron")
+    vm = nest.Create("multimeter", params={"record_from": ["V_m"]})
+    with pytest.raises(nest.NESTErrors.IllegalConnection, match="it has no recordables"):
+        nest.Connect(vm, parrot)
+    nest.Connect(nest.Create("multimeter", params={"record_from": ["V_m", "I_syn_ex"]}), n)
