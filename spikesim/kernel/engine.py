@@ -725,6 +725,10 @@ class Kernel:
         rec = rec[np.isin(src_kind[rec], kinds.NEURON_KINDS)]
         self.rec_links = _csr(src[rec], self.node_local[tgt[rec]], self.n_nodes)
         mm_rows = src_kind == kinds.MULTIMETER
+        if mm_rows.any():  # a multimeter recording nothing takes no samples (as in NEST)
+            record_from = self.kinds[kinds.MULTIMETER].lists["record_from"]
+            records = np.array([len(names) > 0 for names in record_from], dtype=bool)
+            mm_rows[mm_rows] = records[self.node_local[src[mm_rows]]]
         mm_local = self.node_local[src[mm_rows]]
         self.mm_targets = _csr_local(mm_local, tgt[mm_rows].astype(np.int64),
                                      self.kinds[kinds.MULTIMETER].n)

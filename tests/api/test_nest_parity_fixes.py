@@ -205,3 +205,14 @@ def test_unknown_recordable_refused_at_connect() -> None:
     with pytest.raises(nest.NESTErrors.IllegalConnection, match="it has no recordables"):
         nest.Connect(vm, parrot)
     nest.Connect(nest.Create("multimeter", params={"record_from": ["V_m", "I_syn_ex"]}), n)
+
+
+def test_multimeter_recording_nothing_has_no_events() -> None:
+    n = nest.Create("iaf_psc_alpha")
+    empty = nest.Create("multimeter", params={"record_from": []})
+    vm = nest.Create("multimeter", params={"record_from": ["V_m"]})
+    nest.Connect(empty, n)
+    nest.Connect(vm, n)
+    nest.Simulate(10.0)
+    assert empty.n_events == 0 and len(empty.events["times"]) == 0
+    assert vm.n_events == 9
