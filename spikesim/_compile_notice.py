@@ -26,7 +26,7 @@ NOTICE = (
 
 
 class _Notice(event.Listener):
-    """Print :data:`NOTICE` when the first watched kernel starts compiling."""
+    """Print :data:`NOTICE` when the first spikesim kernel starts compiling; count them."""
 
     def __init__(self) -> None:
         self.shown = False
@@ -44,7 +44,7 @@ class _Notice(event.Listener):
             print(NOTICE, file=sys.stderr, flush=True)
 
     def on_end(self, ev: event.Event) -> None:
-        pass
+        """Nothing to do when a compilation ends."""
 
 
 _listener = _Notice()
@@ -55,7 +55,6 @@ def install() -> None:
     if not _listener.registered:
         event.register("numba:compile", _listener)
         _listener.registered = True
-
 
 
 def announce_if_cold(cache_dir: str | Path) -> None:
