@@ -991,7 +991,10 @@ class Kernel:
             )
             if self.ks[scheduler.K_HIST_FULL]:
                 self._grow_history()
-            elif progress is not None:
+                continue
+            if int(self.ks[scheduler.K_STEP]) == step:  # a guard: the loop always advances
+                raise KernelException(f"the run loop stopped at step {step} of {end}")
+            if progress is not None:
                 progress(int(self.ks[scheduler.K_STEP]) - start, n_steps)
         self._check_finite()
 
