@@ -89,17 +89,16 @@ class RayMesh:
         self.shape = (int(shape[0]), int(shape[1]))
         i_lo = np.floor((lo - self.origin) / self.cell).astype(np.int64)
         i_hi = np.minimum(np.floor((hi - self.origin) / self.cell).astype(np.int64), shape - 1)
-        cells, tris = [], []
-        for t in range(len(tri)):
-            ix, iy = np.meshgrid(
-                np.arange(i_lo[t, 0], i_hi[t, 0] + 1), np.arange(i_lo[t, 1], i_hi[t, 1] + 1)
-            )
-            flat = (ix * self.shape[1] + iy).ravel()
-            cells.append(flat)
-            tris.append(np.full(len(flat), t, dtype=np.int64))
-        cell_of = np.concatenate(cells)
+        # every (triangle, cell) pair of each triangle's box of cells, triangles in order
+        span = i_hi - i_lo + 1  # (T, 2) cells along x and y
+        tri_of = np.repeat(np.arange(len(tri)), span[:, 0] * span[:, 1])
+        first = np.concatenate([[0], np.cumsum(span[:, 0] * span[:, 1])[:-1]])
+        k = np.arange(len(tri_of)) - first[tri_of]  # pair number within its triangle's box
+        iy = i_lo[tri_of, 1] + k // span[tri_of, 0]
+        ix = i_lo[tri_of, 0] + k % span[tri_of, 0]
+        cell_of = ix * self.shape[1] + iy
         order = np.argsort(cell_of, kind="stable")
-        self.cell_triangles = np.concatenate(tris)[order]
+        self.cell_triangles = tri_of[order]
         counts = np.bincount(cell_of, minlength=self.shape[0] * self.shape[1])
         self.cell_start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
 
