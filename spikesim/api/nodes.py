@@ -63,6 +63,7 @@ class NodeCollection:
             missing = (arr < 1) | (arr > kernel.n_nodes)
             if missing.any():
                 raise UnknownNode(f"Node with id {arr[missing][0]} does not exist.")
+        if arr.size > 1:
             step = np.diff(arr)
             if (step == 0).any():
                 raise BadProperty("All node IDs in a NodeCollection have to be unique")
@@ -73,8 +74,9 @@ class NodeCollection:
 
     @classmethod
     def _of_ids(cls, gids: Sequence[int] | np.ndarray) -> NodeCollection:
-        """A collection of ids known to be valid, unchecked (e.g. while a snapshot is
-        restored, before its nodes exist in the current kernel)."""
+        """A collection of ids known to be valid, unchecked: parts and joins of existing
+        collections, and collections of a snapshot being restored (before its nodes exist
+        in the current kernel)."""
         nodes = object.__new__(cls)
         object.__setattr__(nodes, "_gids", np.asarray(gids, dtype=np.int64).ravel())
         object.__setattr__(nodes, "_layout", None)
@@ -107,13 +109,13 @@ class NodeCollection:
 
     def __iter__(self) -> Iterator[NodeCollection]:
         for g in self._gids:
-            yield NodeCollection([g])
+            yield NodeCollection._of_ids([g])
 
     def __getitem__(self, key: Any) -> NodeCollection:
         if isinstance(key, (int, np.integer)):
             if not -len(self) <= key < len(self):
                 raise IndexError(f"index {key} out of range for a NodeCollection of {len(self)}")
-            return NodeCollection([self._gids[key]])
+            return NodeCollection._of_ids([self._gids[key]])
         if isinstance(key, slice):
             if key.step is not None and key.step < 1:
                 raise IndexError("NodeCollection slices need a positive step")
@@ -128,10 +130,10 @@ class NodeCollection:
                     f"slice stop value outside of the NodeCollection (stop {key.stop}, "
                     f"size {n})"
                 )
-            return NodeCollection(self._gids[key])
+            return NodeCollection._of_ids(self._gids[key])
         arr = np.asarray(key)
         if arr.dtype == bool:
-            return NodeCollection(self._gids[arr])
+            return NodeCollection._of_ids(self._gids[arr])
         if arr.dtype.kind in "iu":
             if len(np.unique(arr)) != len(arr):
                 raise IndexError("NodeCollection index list must not contain duplicates")
@@ -153,7 +155,7 @@ class NodeCollection:
             )
         if np.intersect1d(self._gids, other._gids).size:
             raise BadParameter("NodeCollections to join must not overlap.")
-        return NodeCollection(np.sort(np.concatenate([self._gids, other._gids])))
+        return NodeCollection._of_ids(np.sort(np.concatenate([self._gids, other._gids])))
 
     def __radd__(self, other: int) -> NodeCollection:
         return self + other
