@@ -39,6 +39,10 @@ class _Notice(event.Listener):
         if not module.startswith("spikesim."):
             return
         self.count += 1
+        self.show()
+
+    def show(self) -> None:
+        """Print :data:`NOTICE`, once per process."""
         if not self.shown:
             self.shown = True
             print(NOTICE, file=sys.stderr, flush=True)
@@ -61,8 +65,7 @@ def announce_if_cold(cache_dir: str | Path) -> None:
     """Print the notice now if ``cache_dir`` holds no compiled kernel (a first run)."""
     folder = Path(cache_dir)
     if not _listener.shown and not (folder.is_dir() and any(folder.rglob("*.nbi"))):
-        _listener.shown = True
-        print(NOTICE, file=sys.stderr, flush=True)
+        _listener.show()
 
 
 def compilations() -> int:
