@@ -434,8 +434,7 @@ class Kernel:
         src_kind = self.kinds_of(sources)
         tgt_kind = self.kinds_of(targets)
         self._check_kinds(syn, src_kind, tgt_kind, receptors)
-        self._check_multimeter_pairs(np.asarray(sources), np.asarray(targets), src_kind)
-        self._check_recordables(np.asarray(sources), np.asarray(targets), src_kind)
+        self._check_multimeter_connections(np.asarray(sources), np.asarray(targets), src_kind)
         probe = values_to_check(weights)
         if not np.all(np.isfinite(probe)):
             bad = probe[~np.isfinite(probe)][0]
@@ -454,9 +453,10 @@ class Kernel:
         self.structure_dirty = True
         return ids
 
-    def _check_multimeter_pairs(self, sources: np.ndarray, targets: np.ndarray,
-                                src_kind: np.ndarray) -> None:
-        """A multimeter may be connected to a given node only once."""
+    def _check_multimeter_connections(self, sources: np.ndarray, targets: np.ndarray,
+                                      src_kind: np.ndarray) -> None:
+        """A multimeter may be connected to a given node only once, and records only what
+        its targets have (NEST refuses both at Connect)."""
         mm = src_kind == kinds.MULTIMETER
         if not np.any(mm):
             return
@@ -474,13 +474,6 @@ class Kernel:
                 f"multimeter {src} is already connected to node {tgt}; a multimeter can be "
                 "connected to a given node only once."
             )
-
-    def _check_recordables(self, sources: np.ndarray, targets: np.ndarray,
-                           src_kind: np.ndarray) -> None:
-        """A multimeter records only what its targets have (NEST refuses at Connect)."""
-        mm = np.flatnonzero(src_kind == kinds.MULTIMETER)
-        if not len(mm):
-            return
         record_from = self.kinds[kinds.MULTIMETER].lists["record_from"]
         pairs = np.unique(np.stack([self.node_local[sources[mm]],
                                     self.node_kind[targets[mm]]], axis=1), axis=0)
