@@ -9,7 +9,7 @@ PY := $(VENV)/bin/python
 PIP := $(VENV)/bin/pip
 TORCH_INDEX ?=
 MAIN_EXTRAS := robotics
-TEST_EXTRAS := robotics,fcn,dqn,plot,progress,test,nest,dev,docs
+TEST_EXTRAS := robotics,fcn,dqn,plot,progress,test,nest,dev,docs,ray
 MAIN_STAMP := $(VENV)/.installed-main
 TEST_STAMP := $(VENV)/.installed-test
 

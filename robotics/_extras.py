@@ -27,6 +27,7 @@ EXTRA_OF = {
     "PIL": "robotics",
     "tqdm": "progress",
     "matplotlib": "plot",
+    "ray": "ray",
 }  # top-level module -> the extra of pyproject.toml that installs it
 _HINT = "pip install"
 TORCH_CPU = "pip install torch==2.13.0 --index-url https://download.pytorch.org/whl/cpu"

@@ -27,6 +27,7 @@ from robotics.experiments.config import RSTDPConfig, preset_for
 
 __all__ = [
     "WORKING_RANGE",
+    "apply_calibration_rule",
     "calibrate_command",
     "calibrate_n_events_max",
     "lap_states",
@@ -115,6 +116,24 @@ def calibrate_n_events_max(config: RSTDPConfig, states: NDArray[np.float32],
             hi = mid
     value = float(f"{math.exp(0.5 * (lo + hi)):.2g}")
     return value, mean_spikes(config, states, value)
+
+
+def apply_calibration_rule(config: RSTDPConfig) -> tuple[RSTDPConfig, str]:
+    """The rule of this module applied to ``config``'s own ``n_events_max``: kept when its
+    drive lies within :data:`WORKING_RANGE`, else replaced by the calibrated value.
+
+    Returns the (possibly changed) config and a one-line account of the decision.
+    """
+    states = lap_states(config)
+    drive = mean_spikes(config, states, config.n_events_max)
+    lo, hi = WORKING_RANGE
+    if lo <= drive <= hi:
+        return config, (f"n_events_max {config.n_events_max:g} kept: {drive:.2f} spikes per "
+                        f"step, inside {lo:g}-{hi:g}")
+    value, spikes = calibrate_n_events_max(config, states)
+    return config.replace(n_events_max=value), (
+        f"n_events_max {config.n_events_max:g} gives {drive:.2f} spikes per step, outside "
+        f"{lo:g}-{hi:g}: calibrated to {value:g} ({spikes:.2f} spikes per step)")
 
 
 def calibrate_command(scenario: str, perception: str, overrides: list[str]) -> dict[str, Any]:

@@ -11,6 +11,8 @@
     python -m robotics figures runs/s1-height            # (re)draw the run's figures
     python -m robotics table --seeds 5 --out runs/table  # the thesis's Table 5.1
     python -m robotics compare --seeds 3 --out runs/compare  # R-STDP against DQN, scenario 1
+    python -m robotics sweep sweeps/sensitivity.toml --out runs/sens [--steps N --seeds K]
+    python -m robotics report runs/sens                  # one HTML page: runs/sens/report.html
     python -m robotics calibrate --perception fcn_grid   # n_events_max for our sensor
     python -m robotics presets                           # list the presets
 """
@@ -81,6 +83,20 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", type=int, help="parallel processes (default: all cores)")
     p.add_argument("--report", action="store_true",
                    help="only write the report from the finished runs in --out")
+    p = sub.add_parser("sweep", help="run a sweep file's configurations × seeds")
+    p.add_argument("file", help="the sweep's TOML file (e.g. sweeps/table51.toml)")
+    p.add_argument("--out", required=True, help="folder for the runs (a finished run there "
+                   "is skipped, an unfinished one resumes)")
+    p.add_argument("--steps", type=int, help="training steps of every run (a smoke test)")
+    p.add_argument("--seeds", type=int, help="seeds 0..K-1 instead of the file's")
+    p.add_argument("--jobs", type=int, help="parallel local processes (default: all cores)")
+    p.add_argument("--ray", metavar="ADDRESS", help="run on the Ray cluster at ADDRESS "
+                   "(e.g. auto or ray://head:10001; `local` starts one on this machine)")
+    p.add_argument("--report", action="store_true",
+                   help="write DIR/report.html when the runs are done")
+    p = sub.add_parser("report", help="one HTML page of a sweep's or table's run folders")
+    p.add_argument("dir", help="the folder of the runs (DIR/<configuration>/seed<k>/)")
+    p.add_argument("--out", help="the HTML file (default DIR/report.html)")
     p = sub.add_parser("calibrate", help="n_events_max for our sensor (see config docs)")
     p.add_argument("--scenario", default="scenario1",
                    help="scenario1, scenario2, scenario3 or right_lane (default scenario1)")
@@ -211,6 +227,12 @@ def _figures(run: Path) -> None:
     print(f"Figures in {run / 'figures'}: {', '.join(p.name for p in paths)}", flush=True)
 
 
+def _report(folder: Path, path: Path | None) -> None:
+    from robotics.experiments.report import write_report
+
+    print(f"Report: {write_report(folder, path)}", flush=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``python -m robotics``."""
     args = _parser().parse_args(argv)
@@ -240,6 +262,17 @@ def _dispatch(args: argparse.Namespace) -> int:
         run_comparison(Path(args.out), seeds=args.seeds, rows=args.rows,
                        rstdp_steps=args.rstdp_steps, dqn_steps=args.dqn_steps,
                        jobs=args.jobs, report_only=args.report)
+        return 0
+    if args.command == "sweep":
+        from robotics.experiments.sweep import run_sweep
+
+        results = run_sweep(args.file, args.out, steps=args.steps, seeds=args.seeds,
+                            jobs=args.jobs, ray=args.ray)
+        if args.report:
+            _report(Path(args.out), None)
+        return 1 if any(r.status == "failed" for r in results) else 0
+    if args.command == "report":
+        _report(Path(args.dir), Path(args.out) if args.out else None)
         return 0
     if args.command == "calibrate":
         from robotics.experiments.calibrate import calibrate_command

@@ -22,22 +22,20 @@ from __future__ import annotations
 import itertools
 import json
 import math
-import os
 import statistics
 import time
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from robotics._extras import needs_extra
-from robotics.experiments.dqn_config import DQN_PRESETS, dqn_preset_config
-from robotics.experiments.table import median_range, rstdp_job
+from robotics.experiments.dqn_config import DQN_PRESETS
+from robotics.experiments.sweep import RunSpec, run_specs
+from robotics.experiments.table import median_range
 
-__all__ = ["ROWS", "format_comparison", "run_comparison"]
+__all__ = ["ROWS", "comparison_specs", "format_comparison", "run_comparison"]
 
 #: Comparison rows: name → (controller, preset).
 ROWS: dict[str, tuple[str, str]] = {
@@ -50,25 +48,15 @@ LABELS = {"s1_height": "R-STDP, height band (4×4)", "s1_fcn_grid": "R-STDP, FCN
 _PROBE_DECISIONS = 400
 
 
-def _dqn_job(preset: str, seed: int, run_dir: str, steps: int | None) -> dict[str, Any]:
-    """Train and test one DQN run in this (fresh) process; return its metrics."""
-    from robotics.experiments.dqn_run import evaluate_dqn, train_dqn
-    from robotics.experiments.figures import make_dqn_figures
-    from robotics.experiments.run_folder import run_job
-
-    def make_config() -> Any:
-        config = dqn_preset_config(preset)
-        return config if steps is None else config.replace(steps=steps)
-
-    return run_job(run_dir, seed, make_config, train_dqn, evaluate_dqn, make_dqn_figures)
-
-
-def _run_job(row: str, seed: int, run_dir: str, rstdp_steps: int | None,
-             dqn_steps: int | None) -> dict[str, Any]:
-    controller, preset = ROWS[row]
-    if controller == "dqn":
-        return _dqn_job(preset, seed, run_dir, dqn_steps)
-    return rstdp_job(preset, seed, run_dir, rstdp_steps, ())
+def comparison_specs(rows: Sequence[str], rstdp_steps: int | None = None,
+                     dqn_steps: int | None = None) -> list[RunSpec]:
+    """The sweep configurations of the comparison's rows, the long DQN rows first."""
+    specs = []
+    for row in rows:
+        controller, preset = ROWS[row]
+        steps = dqn_steps if controller == "dqn" else rstdp_steps
+        specs.append(RunSpec(name=row, controller=controller, preset=preset, steps=steps))
+    return sorted(specs, key=lambda spec: spec.controller != "dqn")
 
 
 def run_comparison(out: Path, *, seeds: int = 3, rows: Sequence[str] | None = None,
@@ -85,29 +73,12 @@ def run_comparison(out: Path, *, seeds: int = 3, rows: Sequence[str] | None = No
             raise ValueError(f"comparison row {row!r} is not known; rows: {', '.join(ROWS)}")
     if seeds < 1:
         raise ValueError(f"--seeds must be >= 1, got {seeds}")
-    jobs = jobs or os.cpu_count() or 1
     out.mkdir(parents=True, exist_ok=True)
     results: dict[str, list[dict[str, Any]]] = {row: [] for row in rows}
     if not report_only:
-        # the long DQN jobs first, so that the short R-STDP ones fill the other cores
-        pending = sorted(((row, seed) for seed in range(seeds) for row in rows),
-                         key=lambda job: ROWS[job[0]][0] != "dqn")
-        print(f"Comparison: {len(rows)} rows × {seeds} seeds = {len(pending)} runs on {jobs} "
-              f"processes -> {out}", flush=True)
-        ctx = get_context("spawn")
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx,
-                                 max_tasks_per_child=1) as pool:
-            futures = {pool.submit(_run_job, row, seed, str(out / row / f"seed{seed}"),
-                                   rstdp_steps, dqn_steps): (row, seed)
-                       for row, seed in pending}
-            for done, future in enumerate(as_completed(futures), start=1):
-                row, seed = futures[future]
-                metrics = future.result()
-                test = metrics["test"]
-                print(f"[{done}/{len(pending)}] {row} seed {seed}: e = "
-                      f"{test['mean_abs_error_m']:.4f} m, laps completed "
-                      f"{test['lap_completed']}, stable from step "
-                      f"{metrics['train']['stable_step']}", flush=True)
+        print(f"Comparison: {len(rows)} rows × {seeds} seeds = {len(rows) * seeds} runs -> "
+              f"{out}", flush=True)
+        run_specs(out, comparison_specs(rows, rstdp_steps, dqn_steps), range(seeds), jobs=jobs)
     for row in rows:
         for path in sorted((out / row).glob("seed*/metrics.json")):
             metrics = json.loads(path.read_text())

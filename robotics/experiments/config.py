@@ -61,6 +61,7 @@ __all__ = [
     "RSTDPConfig",
     "TomlConfig",
     "load_config",
+    "parse_overrides",
     "preset_for",
     "save_config",
 ]
@@ -82,13 +83,11 @@ class TomlConfig:
 
     def with_overrides(self, assignments: list[str]) -> Self:
         """Apply ``key=value`` strings (the command line's ``--set``), values parsed as TOML."""
-        changes: dict[str, Any] = {}
-        for text in assignments:
-            key, sep, raw = text.partition("=")
-            key = key.strip()
-            if not sep or not key:
-                raise ValueError(f"--set expects key=value, got {text!r}")
-            changes[key] = _parse_value(key, raw.strip())
+        return self.with_values(parse_overrides(assignments))
+
+    def with_values(self, changes: dict[str, Any]) -> Self:
+        """A copy with fields set from TOML values (a sweep's ``set`` table), converted to
+        each field's type; an unknown key or a wrong type is an error naming the key."""
         field_of = {f.name: f for f in fields(self)}
         unknown = sorted(set(changes) - set(field_of))
         if unknown:
@@ -239,6 +238,19 @@ class RSTDPConfig(TomlConfig):
             "episode_steps": self.test_episode_steps if test else self.episode_steps,
             "info_points": False,
         }
+
+def parse_overrides(assignments: list[str]) -> dict[str, Any]:
+    """``key=value`` strings (the command line's ``--set``) as a dict, values parsed as TOML
+    (bare words as strings)."""
+    changes: dict[str, Any] = {}
+    for text in assignments:
+        key, sep, raw = text.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ValueError(f"--set expects key=value, got {text!r}")
+        changes[key] = _parse_value(key, raw.strip())
+    return changes
+
 
 def _choice_message(name: str, value: Any, allowed: tuple[str, ...]) -> str:
     hint = difflib.get_close_matches(str(value), allowed, n=1)

@@ -284,15 +284,17 @@ def summarize_test_laps(laps: list[tuple[int, NDArray[np.float64], str]]) -> dic
 # --- one train + test job (the table's and the comparison's) --------------------------------
 def run_job(run_dir: str | Path, seed: int, make_config: Callable[[], Any],
             train: Callable[..., Any], evaluate: Callable[..., Any],
-            figures: Callable[[Path], Any]) -> dict[str, Any]:
+            figures: Callable[[Path], Any], *,
+            log: Callable[[str], None] = lambda _: None) -> dict[str, Any]:
     """Train (or resume, or skip when done), test and draw one run; return its metrics.
 
     A run killed before its first checkpoint starts again; one with a test section is
     done. ``train(config_or_None, root, seed, resume=..., progress=False, log=...)`` and
-    ``evaluate(root, progress=False, log=...)`` are the controller's functions.
+    ``evaluate(root, progress=False, log=...)`` are the controller's functions; ``log``
+    receives their messages (default: none).
     """
     run = RunFolder(Path(run_dir))
-    quiet = {"progress": False, "log": lambda _: None}
+    quiet = {"progress": False, "log": log}
     if run.config.exists() and not list(run.checkpoints.glob("step_*")):
         shutil.rmtree(run.root)
     if run.config.exists():

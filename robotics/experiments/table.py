@@ -1,7 +1,8 @@
 """Table 5.1 of the thesis, reproduced over seeds: ``python -m robotics table --seeds 5``.
 
 Each (preset, seed) pair is one independent train + test job in its own process (spikesim
-has one kernel per process), run on all cores by a process pool; its run folder is
+has one kernel per process), run on all cores as a sweep (:mod:`robotics.experiments.sweep`,
+the same runs as ``python -m robotics sweep sweeps/table51.toml``); its run folder is
 ``OUT/<preset>/seed<k>/``. A run whose ``metrics.json`` already holds a test section is not
 run again and an unfinished one resumes from its checkpoint, so an interrupted table
 resumes; ``--report`` writes the table from the finished runs without running anything.
@@ -13,17 +14,15 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import statistics
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-from robotics.experiments.config import PRESETS, preset_config
+from robotics.experiments.config import PRESETS, parse_overrides, preset_config
+from robotics.experiments.sweep import RunSpec, run_specs
 
-__all__ = ["THESIS_TABLE_5_1", "format_table", "median_range", "rstdp_job", "run_table"]
+__all__ = ["THESIS_TABLE_5_1", "format_table", "median_range", "run_table", "table_specs"]
 
 #: The thesis's Table 5.1 and chapter 5: e and "MSE" (m), the learning milestones.
 THESIS_TABLE_5_1: dict[str, dict[str, Any]] = {
@@ -44,20 +43,12 @@ THESIS_TABLE_5_1: dict[str, dict[str, Any]] = {
 }
 
 
-def rstdp_job(preset: str, seed: int, run_dir: str, steps: int | None,
-              overrides: Sequence[str]) -> dict[str, Any]:
-    """Train and test one R-STDP run of a preset in this (fresh) process; return its metrics."""
-    from robotics.experiments.figures import make_figures
-    from robotics.experiments.rstdp_run import evaluate_rstdp, train_rstdp
-    from robotics.experiments.run_folder import run_job
-
-    def make_config() -> Any:
-        config = preset_config(preset)
-        if steps is not None:
-            config = config.replace(steps=steps)
-        return config.with_overrides(list(overrides))
-
-    return run_job(run_dir, seed, make_config, train_rstdp, evaluate_rstdp, make_figures)
+def table_specs(rows: Sequence[str], steps: int | None = None,
+                overrides: Sequence[str] = ()) -> list[RunSpec]:
+    """The sweep configurations of the table's rows: each row's preset, ``steps`` and the
+    ``--set`` overrides."""
+    values = parse_overrides(list(overrides))
+    return [RunSpec(name=name, preset=name, steps=steps, values=values) for name in rows]
 
 
 def run_table(out: Path, *, seeds: int = 5, rows: Sequence[str] | None = None,
@@ -65,16 +56,16 @@ def run_table(out: Path, *, seeds: int = 5, rows: Sequence[str] | None = None,
               overrides: Sequence[str] = (), report_only: bool = False) -> Path:
     """Run every (row, seed) job on ``jobs`` processes and write ``OUT/table51.md``.
 
-    Jobs run seed by seed (seed 0 of every row first), so a table stopped early still has
-    every row. With ``report_only`` nothing is run: the table is made from the finished runs
-    (those with a test section) already in ``OUT``.
+    The jobs are a sweep (:func:`robotics.experiments.sweep.run_specs`): seed by seed, so a
+    table stopped early still has every row; finished runs are skipped, a failed one is
+    retried once. With ``report_only`` nothing is run: the table is made from the finished
+    runs (those with a test section) already in ``OUT``.
     """
     rows = list(rows or PRESETS)
     for name in rows:
         preset_config(name)  # a clear error for an unknown name, before any work
     if seeds < 1:
         raise ValueError(f"--seeds must be >= 1, got {seeds}")
-    jobs = jobs or os.cpu_count() or 1
     out.mkdir(parents=True, exist_ok=True)
     # the table lists the rows in the thesis's order
     results: dict[str, list[dict[str, Any]]] = {name: [] for name in PRESETS if name in rows}
@@ -85,33 +76,18 @@ def run_table(out: Path, *, seeds: int = 5, rows: Sequence[str] | None = None,
                 if metrics.get("test"):
                     results[name].append(metrics)
     else:
-        pending = [(name, seed) for seed in range(seeds) for name in rows]
-        print(f"Table 5.1: {len(rows)} rows × {seeds} seeds = {len(pending)} runs on {jobs} "
-              f"processes -> {out}", flush=True)
-        _run_jobs(out, pending, results, jobs, steps, overrides)
+        print(f"Table 5.1: {len(rows)} rows × {seeds} seeds = {len(rows) * seeds} runs -> "
+              f"{out}", flush=True)
+        jobs_done = run_specs(out, table_specs(rows, steps, overrides), range(seeds), jobs=jobs)
+        for job in sorted(jobs_done, key=lambda job: job.seed):
+            if job.status == "done":
+                results[job.spec.name].append(job.metrics)
     table = format_table(results)
     path = out / "table51.md"
     path.write_text(table)
     (out / "table51.json").write_text(json.dumps(results, indent=1))
     print(table)
     return path
-
-
-def _run_jobs(out: Path, pending: list[tuple[str, int]],
-              results: dict[str, list[dict[str, Any]]], jobs: int, steps: int | None,
-              overrides: Sequence[str]) -> None:
-    ctx = get_context("spawn")
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, max_tasks_per_child=1) as pool:
-        futures = {pool.submit(rstdp_job, name, seed, str(out / name / f"seed{seed}"), steps,
-                               tuple(overrides)): (name, seed) for name, seed in pending}
-        for done, future in enumerate(as_completed(futures), start=1):
-            name, seed = futures[future]
-            metrics = future.result()
-            results[name].append(metrics)
-            test = metrics["test"]
-            print(f"[{done}/{len(pending)}] {name} seed {seed}: e = "
-                  f"{test['mean_abs_error_m']:.4f} m, laps completed {test['lap_completed']}, "
-                  f"first lap at step {metrics['train']['first_lap_step']}", flush=True)
 
 
 def median_range(values: list[float | None], fmt: str, *, need_majority: bool = True) -> str:
