@@ -35,7 +35,8 @@ from robotics.experiments.dqn_config import DQN_PRESETS
 from robotics.experiments.sweep import RunSpec, run_specs
 from robotics.experiments.table import median_range
 
-__all__ = ["ROWS", "comparison_specs", "format_comparison", "run_comparison"]
+__all__ = ["ROWS", "comparison_specs", "decision_cost", "format_comparison", "plot_comparison",
+           "run_comparison"]
 
 #: Comparison rows: name → (controller, preset).
 ROWS: dict[str, tuple[str, str]] = {
@@ -84,7 +85,7 @@ def run_comparison(out: Path, *, seeds: int = 3, rows: Sequence[str] | None = No
             metrics = json.loads(path.read_text())
             if metrics.get("test") and int(metrics["seed"]) < seeds:
                 results[row].append(metrics)
-    costs = {row: _decision_cost(out, row, runs) for row, runs in results.items() if runs}
+    costs = {row: decision_cost(out, row, runs) for row, runs in results.items() if runs}
     text = format_comparison(results, costs)
     path = out / "compare.md"
     path.write_text(text)
@@ -99,7 +100,7 @@ def run_comparison(out: Path, *, seeds: int = 3, rows: Sequence[str] | None = No
 
 
 # --- cost per decision ------------------------------------------------------------------------
-def _decision_cost(out: Path, row: str, runs: list[dict[str, Any]]) -> dict[str, Any]:
+def decision_cost(out: Path, row: str, runs: list[dict[str, Any]]) -> dict[str, Any]:
     """Controller wall time and work per decision, measured on the first seed's trained run.
 
     Cached in ``OUT/<row>/decision_cost.json``.
@@ -108,8 +109,8 @@ def _decision_cost(out: Path, row: str, runs: list[dict[str, Any]]) -> dict[str,
     if cache.exists():
         return json.loads(cache.read_text())
     run = out / row / f"seed{runs[0]['seed']}"
-    controller, _ = ROWS[row]
-    cost = _snn_cost(run) if controller == "rstdp" else _dqn_cost(run)
+    rstdp = runs[0].get("controller", "rstdp") == "rstdp"
+    cost = _snn_cost(run) if rstdp else _dqn_cost(run)
     cache.write_text(json.dumps(cost, indent=1))
     return cost
 

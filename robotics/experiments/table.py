@@ -104,6 +104,10 @@ def median_range(values: list[float | None], fmt: str, *, need_majority: bool = 
     return text
 
 
+def _or_dash(value: Any) -> str:
+    return "—" if value is None else str(value)
+
+
 def format_table(results: dict[str, list[dict[str, Any]]]) -> str:
     """The Markdown table of :func:`run_table` from each row's list of metrics."""
     lines = [
@@ -123,8 +127,9 @@ def format_table(results: dict[str, list[dict[str, Any]]]) -> str:
         episodes = [r["train"]["episodes"] for r in runs]
         laps = sum(bool(r["test"]["lap_completed"]) for r in runs)
         lines.append(
-            f"| {thesis['label']} | {len(runs)} | {median_range(e, '.3f')} | {thesis['e']} | "
-            f"{median_range(rms, '.3f')} | {thesis['rms']} | {median_range(first, '.0f')} | "
+            f"| {thesis['label']} | {len(runs)} | {median_range(e, '.3f')} | "
+            f"{_or_dash(thesis['e'])} | {median_range(rms, '.3f')} | {_or_dash(thesis['rms'])} | "
+            f"{median_range(first, '.0f')} | "
             f"{median_range(stable, '.0f')} | {median_range(episodes, '.0f')} | "
             f"{laps}/{len(runs)} | {thesis['learning']} |")
     lines += [
