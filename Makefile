@@ -13,7 +13,7 @@ TEST_EXTRAS := robotics,fcn,dqn,plot,progress,test,nest,dev,docs,ray
 MAIN_STAMP := $(VENV)/.installed-main
 TEST_STAMP := $(VENV)/.installed-test
 
-.PHONY: setup setup-test main test docs bench
+.PHONY: setup setup-test main test docs bench browser
 
 setup: $(MAIN_STAMP)
 
@@ -47,3 +47,12 @@ docs: setup-test
 
 bench: setup-test
 	$(PY) benchmarks/run_all.py
+
+# Chromium for the report's browser test (Debian's package; needs root). Best effort: without a
+# browser that test skips and the report's HTML is still checked.
+browser:
+	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
+	  timeout 900 sh -c 'apt-get install -y -q --no-install-recommends chromium >/dev/null 2>&1 \
+	    || (apt-get update -q >/dev/null 2>&1 && \
+	        apt-get install -y -q --no-install-recommends chromium >/dev/null 2>&1)' || \
+	  echo "Chromium could not be installed: the report's browser test will skip"

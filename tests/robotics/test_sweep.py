@@ -149,3 +149,21 @@ def test_ray_runs_give_the_local_results(tmp_path: Path) -> None:
               np.load(tmp_path / "ray" / name / "seed1" / "weights.npz") as y):
             np.testing.assert_array_equal(x["final"], y["final"])
         assert (tmp_path / "ray" / "logs" / f"{name}.seed1.log").exists()
+
+
+def test_sweep_and_report_commands(tmp_path: Path, capsys) -> None:
+    pytest.importorskip("matplotlib")
+    from robotics.experiments.cli import main
+
+    (tmp_path / "s.toml").write_text('[[runs]]\nname = "a"\npreset = "s1_height"\n'
+                                     'set = { test_episode_steps = 20 }\n')
+    out = tmp_path / "out"
+    assert main(["sweep", str(tmp_path / "s.toml"), "--out", str(out), "--steps", "30",
+                 "--jobs", "1", "--report"]) == 0
+    text = capsys.readouterr().out
+    assert "Sweep s: 1 configurations × 1 seeds = 1 runs, 30 training steps each" in text
+    assert f"Report: {out / 'report.html'}" in text
+    assert main(["report", str(out), "--out", str(tmp_path / "r.html")]) == 0
+    assert (tmp_path / "r.html").read_text().startswith("<!DOCTYPE html>")
+    assert main(["sweep", str(tmp_path / "missing.toml"), "--out", str(out)]) == 2
+    assert "cannot read the sweep file" in capsys.readouterr().err
