@@ -18,7 +18,7 @@ _compile_notice.install()
 _compile_notice.announce_if_cold(__import__("numba").config.CACHE_DIR)
 compilations = _compile_notice.compilations
 
-from spikesim import random  # noqa: E402
+from spikesim import math, random  # noqa: E402
 from spikesim.api.connections import (  # noqa: E402
     CONNECTION_RULES,
     Connect,
@@ -30,10 +30,13 @@ from spikesim.api.models import CopyModel, GetDefaults, SetDefaults  # noqa: E40
 from spikesim.api.models import node_models as _node_models  # noqa: E402
 from spikesim.api.models import synapse_models as _synapse_models  # noqa: E402
 from spikesim.api.nodes import Create, NodeCollection  # noqa: E402
+from spikesim.api.random import CreateParameter  # noqa: E402
 from spikesim.api.simulation import (  # noqa: E402
     Cleanup,
     GetKernelStatus,
+    NumProcesses,
     Prepare,
+    Rank,
     ResetKernel,
     Run,
     RunManager,
@@ -55,7 +58,7 @@ _KERNEL_ATTRIBUTES = (
     "resolution", "rng_seed", "biological_time", "min_delay", "max_delay", "print_time",
     "local_num_threads", "total_num_virtual_procs", "overwrite_files", "data_path",
     "data_prefix", "network_size", "num_connections", "tics_per_ms", "tics_per_step",
-    "ms_per_tic", "connection_rules", "T_max", "T_min", "prepared", "rng_type",
+    "ms_per_tic", "connection_rules", "T_max", "T_min", "prepared", "rng_type", "rng_types",
 )
 
 
@@ -92,6 +95,7 @@ __all__ = [
     "Connect",
     "CopyModel",
     "Create",
+    "CreateParameter",
     "GetConnections",
     "GetDefaults",
     "GetKernelStatus",
@@ -99,7 +103,9 @@ __all__ = [
     "NESTError",
     "NESTErrors",
     "NodeCollection",
+    "NumProcesses",
     "Prepare",
+    "Rank",
     "ResetKernel",
     "Run",
     "RunManager",
@@ -113,6 +119,7 @@ __all__ = [
     "get",
     "get_verbosity",
     "load",
+    "math",
     "random",
     "raster_plot",
     "save",

@@ -2,6 +2,7 @@
 
 from spikesim.api.random import (
     Parameter,
+    constant,
     exponential,
     lognormal,
     normal,
@@ -9,4 +10,4 @@ from spikesim.api.random import (
     uniform_int,
 )
 
-__all__ = ["Parameter", "exponential", "lognormal", "normal", "uniform", "uniform_int"]
+__all__ = ["Parameter", "constant", "exponential", "lognormal", "normal", "uniform", "uniform_int"]

@@ -214,7 +214,7 @@ class RSTDPNetwork:
     # -- state -----------------------------------------------------------------------------
     def weights(self) -> NDArray[np.float64]:
         """Weights (pA) as a (2, n_inputs) array: row 0 to the left, row 1 to the right neuron."""
-        w = np.asarray(self.connections.get("weight"), dtype=np.float64)
+        w = np.asarray(self.connections.get("weight", output="numpy"), dtype=np.float64)
         return w[self._order].reshape(2, self.config.n_inputs)
 
     def save(self, path: str | Path) -> Path:

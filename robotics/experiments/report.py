@@ -36,7 +36,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from robotics._extras import needs_extra
-from robotics.experiments.table import THESIS_TABLE_5_1, format_table
+from robotics.experiments.table import THESIS_TABLE_5_1, format_table, median_range
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -117,7 +117,7 @@ def write_report(folder: str | Path, path: str | Path | None = None) -> Path:
         parts += _weights_section(root, rstdp)
     if any(c.controller == "dqn" for c in finished):
         parts += _comparison_section(root, finished)
-    groups = sorted({c.group for c in rstdp.values() if c.group})
+    groups = list(dict.fromkeys(c.group for c in rstdp.values() if c.group))  # sweep order
     if groups:
         parts += _sensitivity_section(root, [c for c in rstdp.values() if c.group], groups)
     page = ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\" />"
@@ -345,15 +345,43 @@ def _sensitivity_section(root: Path, configs: list[_Config], groups: list[str]) 
              "<p>Each grid of the sweep varies its parameters and keeps the rest of its "
              "configuration. Test error e (mean |d| over the test laps) and the training step "
              "after which no episode left the lane, against the varied value: median (line), "
-             "every seed (dots); a seed that never became stable is drawn at the top.</p>"]
+             "every seed (dots); a seed that never became stable is drawn at the top. The "
+             "tables give the median [min–max] over seeds.</p>"]
     for group in groups:
         members = [c for c in configs if c.group == group]
         parts.append(f"<h3>{_e(group)}</h3>")
         parts.append(_figure_html(_sensitivity_figure(members, group),
                                   f"Sensitivity to {group}."))
-        table = format_table({c.name: c.runs for c in members})
-        parts.append(markdown_to_html(table.split("\n", 2)[2].split("\n\n")[0]))
+        parts.append(_sensitivity_table(root, members))
     return parts
+
+
+def _sensitivity_table(root: Path, members: list[_Config]) -> str:
+    """One row per value of a grid: the varied values, n_events_max where it differs
+    between rows (a calibrated grid), and the milestones over seeds."""
+    from robotics.experiments.config import load_config
+
+    events = [sorted({load_config(c.folder(root, m) / "config.toml").n_events_max
+                      for m in c.runs}) for c in members]
+    show_events = len({tuple(e) for e in events}) > 1
+    head = [*members[0].point, *(["n_events_max"] if show_events else []), "seeds", "e (m)",
+            "RMS (m)", "first lap (step)", "stable from (step)", "test laps done"]
+    rows = []
+    for config, values in zip(members, events, strict=True):
+        runs = config.runs
+        rows.append([
+            *(_point_text(v) for v in config.point.values()),
+            *([", ".join(f"{v:g}" for v in values)] if show_events else []),
+            str(len(runs)),
+            median_range([m["test"]["mean_abs_error_m"] for m in runs], ".3f"),
+            median_range([m["test"]["rms_error_m"] for m in runs], ".3f"),
+            median_range([m["train"]["first_lap_step"] for m in runs], ".0f"),
+            median_range([m["train"]["stable_step"] for m in runs], ".0f"),
+            f"{sum(bool(m['test']['lap_completed']) for m in runs)}/{len(runs)}",
+        ])
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return markdown_to_html("\n".join(lines))
 
 
 def _sensitivity_figure(members: list[_Config], group: str) -> Figure:

@@ -16,6 +16,7 @@ import numpy as np
 from spikesim import errors
 from spikesim.api import random as sprandom
 from spikesim.api.nodes import NodeCollection
+from spikesim.api.output import FORMATS, check_output, pandas_frame, to_json
 from spikesim.api.state import kernel
 from spikesim.errors import (
     BadParameter,
@@ -307,8 +308,8 @@ class SynapseCollection:
                 parts.append(np.array([names[int(s)] for s in c["synapse_id"][rows]], object))
             elif key == "port":
                 parts.append(rows.astype(np.int64))
-            elif key in ("target_thread", "thread"):
-                parts.append(np.zeros(len(rows), np.int64))
+            elif key in ("target_thread", "thread"):  # NEST's vp of the target (one process)
+                parts.append(c["target"][rows].astype(np.int64) % kernel.local_num_threads)
             elif key in c:
                 parts.append(c[key][rows].copy())
             elif key in _common_keys(table):
@@ -333,20 +334,40 @@ class SynapseCollection:
         return list(dict.fromkeys(keys))
 
     def get(self, keys: str | Sequence[str] | None = None, output: str = "") -> Any:
-        """One key → numpy array (scalar for one connection); several → dict of arrays."""
-        if output:
-            raise BadParameter("SynapseCollection.get: only the default output is supported.")
-        if keys is None:
-            return {k: self._single(self._column(k)) for k in self._keys()}
-        if isinstance(keys, str):
-            return self._single(self._column(keys))
-        return {k: self._single(self._column(k)) for k in keys}
+        """PyNEST's ``get``: one key → a list with a value per connection (the value itself
+        for one connection); several keys → a dict of such lists; no key → every property.
 
-    def _single(self, arr: Any) -> Any:
-        if len(self) == 1:
-            v = arr[0]
-            return v.item() if isinstance(v, np.generic) else v
-        return arr
+        ``output="numpy"`` (spikesim's fast path) gives numpy arrays instead, for any number
+        of connections, without converting to Python values; ``"json"`` a JSON string,
+        ``"pandas"`` a DataFrame indexed by source. An empty collection gives ``{}`` (no key)
+        or ``()``, as NEST.
+        """
+        check_output(output, (*FORMATS, "numpy"))
+        if not (keys is None or isinstance(keys, str | Sequence)):
+            raise TypeError("keys should be either a string or an iterable")
+        names = self._keys() if keys is None else [keys] if isinstance(keys, str) else keys
+        if len(self) == 0:
+            if output == "pandas":
+                import pandas
+
+                return pandas.DataFrame()
+            empty: Any = {} if keys is None else ()
+            return to_json({}) if output == "json" else empty
+        columns = {k: self._column(k) for k in names}
+        if output != "numpy":
+            columns = {k: self._plain(v) for k, v in columns.items()}
+        result = columns[keys] if isinstance(keys, str) else columns
+        if output == "json":
+            return to_json(result)
+        if output == "pandas":
+            single = keys if isinstance(keys, str) else None
+            return pandas_frame(result, self.get("source"), single, len(self))
+        return result
+
+    def _plain(self, arr: np.ndarray) -> Any:
+        """A column as NEST gives it: a list of Python values, the value for one connection."""
+        values = arr.tolist()
+        return values[0] if len(self) == 1 else values
 
     def set(self, params: dict[str, Any] | Sequence[dict[str, Any]] | None = None,
             **kwargs: Any) -> None:

@@ -51,6 +51,7 @@ def SetDefaults(model: str, params: dict[str, Any] | str, val: Any = None) -> No
         _set_node_defaults(entry, params)
     else:
         _set_synapse_defaults(entry, params)
+    kernel.model_defaults_modified = True  # as NEST: the thread count is now fixed
 
 
 def _set_node_defaults(entry: NodeModel, params: dict[str, Any]) -> None:
@@ -111,6 +112,7 @@ def CopyModel(existing: str, new: str, params: dict[str, Any] | None = None) -> 
         except Exception:
             del kernel.synapse_models[new]
             raise
+    kernel.model_defaults_modified = True  # NEST sets a copy's defaults, even with no params
 
 
 def node_models() -> tuple[str, ...]:

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from spikesim.api import random as sprandom
+from spikesim.api.output import check_output, pandas_frame, to_json
 from spikesim.api.state import kernel
 from spikesim.errors import (
     BadParameter,
@@ -106,6 +107,20 @@ class NodeCollection:
 
     def __len__(self) -> int:
         return len(self._gids)
+
+    def _to_array(self, selection: str = "all") -> dict[Any, list[int]]:
+        """PyNEST's debugging helper: the node ids, all (``"all"``), of this process
+        (``"rank"``) or per thread (``"thread"``, NEST's ``vp = id % threads``)."""
+        ids = self.tolist()
+        if selection == "all":
+            return {"All": ids}
+        if selection == "rank":
+            return {"Rank 0": ids}
+        if selection == "thread":
+            threads = kernel.local_num_threads
+            return {t: [g for g in ids if g % threads == t] for t in range(threads)}
+        raise BadParameter(f"_to_array: selection must be 'all', 'rank' or 'thread', got "
+                           f"{selection!r}.")
 
     def __iter__(self) -> Iterator[NodeCollection]:
         for g in self._gids:
@@ -207,18 +222,29 @@ class NodeCollection:
 
     @staticmethod
     def _common(impl: Any, i: int, key: str) -> Any:
+        gid = int(impl.gids[i])
+        vp = gid % kernel.local_num_threads  # NEST's round-robin; one process: thread = vp
         return {
-            "global_id": int(impl.gids[i]), "model": impl.model_names[i],
-            "element_type": impl.element_type, "local": True, "thread": 0, "vp": 0,
+            "global_id": gid, "model": impl.model_names[i],
+            "element_type": impl.element_type, "local": True, "thread": vp, "vp": vp,
             "frozen": False,
         }[key]
 
     def get(self, *keys: Any, output: str = "") -> Any:
         """PyNEST ``get``: no key → dict of everything; one key → value (tuple for several
-        nodes); a list of keys → dict; ``get("events", "times")`` → nested value."""
-        if output:
-            raise BadParameter("NodeCollection.get: output formats other than the default "
-                               "are not supported.")
+        nodes); a list of keys → dict; ``get("events", "times")`` → nested value.
+        ``output="json"`` gives it as a JSON string, ``output="pandas"`` as a DataFrame
+        indexed by node id."""
+        check_output(output)
+        result = self._get(*keys)
+        if output == "json":
+            return to_json(result)
+        if output == "pandas":
+            single = keys[-1] if keys and isinstance(keys[-1], str) else None
+            return pandas_frame(result, self.get("global_id"), single, len(self))
+        return result
+
+    def _get(self, *keys: Any) -> Any:
         if not len(self):
             raise KernelException("get() on an empty NodeCollection")
         if not keys:

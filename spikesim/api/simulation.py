@@ -9,10 +9,12 @@ import time
 from collections.abc import Iterator
 from typing import Any
 
+import numpy as np
+
 from spikesim.api.connections import CONNECTION_RULES
 from spikesim.api.models import node_models, synapse_models
 from spikesim.api.state import kernel
-from spikesim.errors import BadProperty, UnknownParameter, did_you_mean
+from spikesim.errors import BadProperty, KernelException, UnknownParameter, did_you_mean
 
 _SETTABLE = ("resolution", "rng_seed", "min_delay", "max_delay", "print_time",
              "local_num_threads", "total_num_virtual_procs", "overwrite_files", "data_path",
@@ -94,9 +96,9 @@ def ResetKernel() -> None:
 def build_info() -> dict[str, Any]:
     """What this build supports, with the keys of NEST's ``nest.build_info``.
 
-    spikesim runs in one thread (``have_threads`` False, so scripts and tests that check it
-    skip their multi-threaded parts), without MPI and without the libraries NEST can link
-    (GSL, Boost, HDF5, MUSIC, libneurosim, SIONlib).
+    ``have_threads`` is True: spikesim accepts any ``local_num_threads`` and its results do
+    not depend on it (it computes on one thread; see ``SetKernelStatus``). No MPI and none of
+    the libraries NEST can link (GSL, Boost, HDF5, MUSIC, libneurosim, SIONlib).
     """
     from spikesim import __version__
 
@@ -112,13 +114,23 @@ def build_info() -> dict[str, Any]:
         "have_mpi": False,
         "have_music": False,
         "have_sionlib": False,
-        "have_threads": False,
+        "have_threads": True,
         "host": f"{machine}-{sys.platform}",
         "hostcpu": machine,
         "hostos": sys.platform,
         "ndebug": True,
         "threads_model": "none",
     }
+
+
+def NumProcesses() -> int:
+    """Number of MPI processes: spikesim runs in one (PyNEST's ``NumProcesses``)."""
+    return 1
+
+
+def Rank() -> int:
+    """MPI rank of this process: always 0 (PyNEST's ``Rank``)."""
+    return 0
 
 
 def GetKernelStatus(keys: str | list[str] | None = None) -> Any:
@@ -152,8 +164,8 @@ def _status() -> dict[str, Any]:
         "min_delay": kernel.min_delay_ms,
         "max_delay": kernel.max_delay_ms,
         "print_time": kernel.print_time,
-        "local_num_threads": 1,
-        "total_num_virtual_procs": 1,
+        "local_num_threads": kernel.local_num_threads,
+        "total_num_virtual_procs": kernel.local_num_threads,
         "num_processes": 1,
         "mpi_rank": 0,
         "network_size": kernel.n_nodes,
@@ -187,9 +199,7 @@ def SetKernelStatus(params: dict[str, Any]) -> None:
                 f"the kernel has no property '{key}'.{did_you_mean(key, _SETTABLE)} "
                 f"Settable: {', '.join(_SETTABLE)}."
             )
-    for key in ("local_num_threads", "total_num_virtual_procs"):
-        if key in params and params[key] != 1:
-            raise BadProperty(f"{key} must be 1: spikesim runs one thread, got {params[key]!r}.")
+    _set_threads(params)
     if "tics_per_ms" in params and "resolution" not in params:
         raise BadProperty("tics_per_ms must be set together with resolution.")
     if "resolution" in params:
@@ -210,6 +220,46 @@ def SetKernelStatus(params: dict[str, Any]) -> None:
         from spikesim.api.verbosity import set_verbosity
 
         set_verbosity(params["verbosity"])
+
+
+def _set_threads(params: dict[str, Any]) -> None:
+    """``local_num_threads`` / ``total_num_virtual_procs``, with NEST's checks and errors.
+
+    spikesim accepts any thread count (one process: both keys are the same number) and
+    gives the same results for every count; it computes on one thread. Node ids map to
+    virtual processes as in NEST (``vp = global_id % total_num_virtual_procs``), so the
+    ``vp`` and ``thread`` of nodes read back as NEST's. As in NEST the count can only
+    change while no node exists, no delay extremum was set, nothing was simulated and no
+    model default was changed.
+    """
+    threads = kernel.local_num_threads
+    for key in ("local_num_threads", "total_num_virtual_procs"):
+        if key in params:
+            value = params[key]
+            if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+                raise BadProperty(f"{key} must be an integer >= 1, got {value!r}.")
+    if "total_num_virtual_procs" in params:
+        vps = int(params["total_num_virtual_procs"])
+        if int(params.get("local_num_threads", vps)) != vps:
+            raise BadProperty(
+                "Requested total_num_virtual_procs is incompatible with the number of "
+                "processes and threads. It must be an integer multiple of num_processes and "
+                "equal to local_num_threads * num_processes. Value unchanged.")
+        threads = vps
+    elif "local_num_threads" in params:
+        threads = int(params["local_num_threads"])
+    if threads == kernel.local_num_threads:
+        return
+    errors = [text for condition, text in (
+        (kernel.n_nodes > 0, "Nodes exist."),
+        (kernel.delay_extrema_set, "Delay extrema have been set."),
+        (kernel.simulated, "Network has been simulated."),
+        (kernel.model_defaults_modified, "Model defaults were modified."),
+    ) if condition]
+    if errors:
+        raise KernelException("Number of threads unchanged. Error conditions: "
+                              + " ".join(errors))
+    kernel.local_num_threads = threads
 
 
 def set(**kwargs: Any) -> None:

@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 
+from spikesim.api.output import check_output, to_json
+
 __all__ = ["GetStatus", "SetStatus"]
 
 _warned: set[str] = set()
@@ -34,8 +36,12 @@ def GetStatus(nodes_or_conns: Any, keys: str | list[str] | None = None, output: 
     No key: a tuple of dicts; one key: a tuple of values; a list of keys: a tuple of tuples.
     """
     _deprecated("GetStatus", "nodes.get(...)")
-    if output:
-        nodes_or_conns.get(output=output)  # raises the same error as get for the format
+    check_output(output, ("", "json"))
+    result = _get_status(nodes_or_conns, keys)
+    return to_json(result) if output == "json" else result
+
+
+def _get_status(nodes_or_conns: Any, keys: str | list[str] | None) -> Any:
     n = len(nodes_or_conns)
     if n == 0:
         return ()
@@ -53,7 +59,7 @@ def GetStatus(nodes_or_conns: Any, keys: str | list[str] | None = None, output: 
 
 
 def _plain(values: Any) -> Any:
-    """A connection column (spikesim's get gives numpy arrays) as NEST's list of values."""
+    """A column as NEST's list of values (``get`` gives a tuple for several nodes)."""
     return values.tolist() if isinstance(values, np.ndarray) else values
 
 

@@ -154,6 +154,8 @@ class Kernel:
         self.delay_extrema_set = False
         self.simulated = False
         self.prepared = False
+        self.local_num_threads = 1  # accepted, results do not depend on it (set_threads)
+        self.model_defaults_modified = False
         self.in_run_manager = False
         self.ks = np.zeros(scheduler.K_SIZE, np.int64)
         self.buffers: dict[str, np.ndarray] = {}

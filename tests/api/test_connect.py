@@ -226,7 +226,7 @@ def test_syn_spec_as_model_name_and_copy() -> None:
     c = nest.GetConnections()
     assert c.weight == 7.0 and c.get("synapse_model") == "heavy"
     nest.Connect(a[1], a[0], syn_spec={"synapse_model": "heavy", "weight": 2.0})
-    assert nest.GetConnections(synapse_model="heavy").weight.tolist() == [7.0, 2.0]
+    assert nest.GetConnections(synapse_model="heavy").weight == [7.0, 2.0]
 
 
 def test_return_synapsecollection() -> None:

@@ -113,10 +113,63 @@ def test_set_read_only_kernel_key() -> None:
 
 
 @pytest.mark.parametrize("key", ["local_num_threads", "total_num_virtual_procs"])
-def test_threads_must_be_one(key: str) -> None:
+def test_thread_count_is_accepted_and_maps_nodes_to_vps_as_nest(key: str) -> None:
+    nest.set(**{key: 4})
+    assert nest.local_num_threads == 4 and nest.total_num_virtual_procs == 4
+    nodes = nest.Create("parrot_neuron", 6)
+    assert list(nodes.vp) == [1, 2, 3, 0, 1, 2] and nodes.thread == nodes.vp
+    with pytest.raises(nest.NESTErrors.KernelException,
+                       match=r"Number of threads unchanged\. Error conditions: Nodes exist\."):
+        nest.set(**{key: 2})
+    nest.set(**{key: 4})  # the same count is no change
+    nest.ResetKernel()
+    assert nest.local_num_threads == 1
+
+
+@pytest.mark.parametrize("value", [0, -2, 1.5, True, "2"])
+def test_thread_count_must_be_a_positive_integer(value) -> None:
     with pytest.raises(nest.NESTErrors.BadProperty,
-                       match=f"{key} must be 1: spikesim runs one thread, got 4"):
-        nest.set(**{key: 4})
+                       match=f"local_num_threads must be an integer >= 1, got {value!r}"):
+        nest.set(local_num_threads=value)
+    assert nest.local_num_threads == 1
+
+
+def test_thread_count_is_fixed_once_defaults_or_delays_change_as_in_nest() -> None:
+    with pytest.raises(nest.NESTErrors.BadProperty, match="incompatible with the number of"):
+        nest.set(local_num_threads=2, total_num_virtual_procs=3)
+    nest.CopyModel("static_synapse", "my_static")
+    with pytest.raises(nest.NESTErrors.KernelException, match="Model defaults were modified"):
+        nest.local_num_threads = 2
+    nest.ResetKernel()
+    nest.set(min_delay=0.5, max_delay=2.0)
+    with pytest.raises(nest.NESTErrors.KernelException, match="Delay extrema have been set"):
+        nest.local_num_threads = 2
+    nest.ResetKernel()
+    nest.Simulate(1.0)
+    with pytest.raises(nest.NESTErrors.KernelException,
+                       match="Network has been simulated"):
+        nest.local_num_threads = 2
+
+
+def _plastic_network_spikes(threads: int) -> list[float]:
+    nest.ResetKernel()
+    nest.set(local_num_threads=threads, rng_seed=7)
+    noise = nest.Create("poisson_generator", params={"rate": 8000.0})
+    parrots = nest.Create("parrot_neuron", 20)
+    neurons = nest.Create("iaf_psc_alpha", 5)
+    recorder = nest.Create("spike_recorder")
+    nest.Connect(noise, parrots)
+    nest.Connect(parrots, neurons, {"rule": "fixed_indegree", "indegree": 10},
+                 {"synapse_model": "stdp_synapse", "weight": nest.random.uniform(20.0, 60.0)})
+    nest.Connect(neurons, recorder)
+    nest.Simulate(300.0)
+    return list(recorder.events["times"])
+
+
+def test_results_do_not_depend_on_the_thread_count() -> None:
+    one = _plastic_network_spikes(1)
+    assert len(one) > 20
+    assert _plastic_network_spikes(2) == one and _plastic_network_spikes(3) == one
 
 
 def test_unknown_module_attribute() -> None:
@@ -238,5 +291,5 @@ def test_build_info_has_nests_keys() -> None:
     info = nest.build_info
     for key in ("version", "have_threads", "have_mpi", "have_gsl", "have_music", "exitcode"):
         assert key in info
-    assert info["have_threads"] is False and info["have_mpi"] is False
+    assert info["have_threads"] is True and info["have_mpi"] is False
     assert info["version"].startswith("spikesim ")

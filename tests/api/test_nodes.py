@@ -51,8 +51,8 @@ def test_random_parameter_arithmetic() -> None:
 
 @pytest.mark.parametrize(("factory", "match"), [
     (lambda: nest.random.uniform(2.0, 1.0), r"uniform: min \(2\.0\) must be smaller than max"),
-    (lambda: nest.random.normal(0.0, -1.0), r"normal: std must be >= 0, got -1\.0"),
-    (lambda: nest.random.lognormal(0.0, -1.0), r"lognormal: std must be >= 0, got -1\.0"),
+    (lambda: nest.random.normal(0.0, -1.0), r"normal: std must be > 0, got -1\.0"),
+    (lambda: nest.random.lognormal(0.0, 0.0), r"lognormal: std must be > 0, got 0\.0"),
     (lambda: nest.random.exponential(0.0), r"exponential: beta must be > 0, got 0\.0"),
     (lambda: nest.random.uniform_int(0), "uniform_int: max must be >= 1, got 0"),
 ])
@@ -226,8 +226,9 @@ def test_get_errors() -> None:
         nest.NodeCollection([]).get("V_m")
     with pytest.raises(nest.NESTErrors.UnknownNode, match="Node with id 5 does not exist"):
         nest.NodeCollection([5])
-    with pytest.raises(nest.NESTErrors.BadParameter, match="output formats other than"):
-        a.get("V_m", output="pandas")
+    with pytest.raises(nest.NESTErrors.BadParameter,
+                       match="get: output must be one of '', 'json', 'pandas', got 'xml'"):
+        a.get("V_m", output="xml")
 
 
 def test_repr() -> None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -32,7 +34,8 @@ def test_get_connections_filters(net) -> None:
 def test_get_single_and_vector(net) -> None:
     a, b = net
     c = nest.GetConnections(source=a)
-    w = c.get("weight")
+    assert c.get("weight") == [2.0] * 6  # NEST's list
+    w = c.get("weight", output="numpy")  # the fast path
     assert isinstance(w, np.ndarray) and w.shape == (6,) and np.all(w == 2.0)
     np.testing.assert_allclose(c.delay, 1.5)
     one = nest.GetConnections(source=a[0], target=b[0])
@@ -55,9 +58,9 @@ def test_set_scalar_array_and_dicts(net) -> None:
     c.set([{"weight": float(i), "delay": 1.0 + i / 10} for i in range(6)])
     np.testing.assert_allclose(nest.GetConnections(source=a).delay, 1.0 + np.arange(6) / 10)
     c.set(weight=nest.random.uniform(10.0, 11.0))
-    w = nest.GetConnections(source=a).weight
+    w = np.asarray(nest.GetConnections(source=a).weight)
     assert np.all((w >= 10.0) & (w < 11.0)) and len(np.unique(w)) == 6
-    assert np.all(nest.GetConnections(target=a).weight == -3.0)
+    assert nest.GetConnections(target=a).weight == [-3.0, -3.0]
 
 
 def test_set_delay_updates_extrema(net) -> None:
@@ -110,8 +113,10 @@ def test_get_errors(net) -> None:
     with pytest.raises(nest.NESTErrors.UnknownParameter,
                        match=r"connections have no property 'wieght'\. Did you mean 'weight'"):
         c.get("wieght")
-    with pytest.raises(nest.NESTErrors.BadParameter, match="only the default output"):
-        c.get("weight", output="pandas")
+    with pytest.raises(nest.NESTErrors.BadParameter, match="output must be one of"):
+        c.get("weight", output="xml")
+    with pytest.raises(TypeError, match="keys should be either a string or an iterable"):
+        c.get(3)
 
 
 def test_get_connections_unknown_model(net) -> None:
@@ -126,3 +131,21 @@ def test_weights_take_effect_after_set() -> None:
     nest.GetConnections().set(weight=-200.0)
     nest.Simulate(5.0)
     assert n.get("I_syn_in") < -1.0 and n.get("I_syn_ex") == 0.0
+
+
+def test_get_output_formats_as_nest(net) -> None:
+    a, b = net
+    c = nest.GetConnections(source=a[0])
+    assert json.loads(c.get("weight", output="json")) == [2.0, 2.0]
+    assert json.loads(c.get(["source", "delay"], output="json")) == {
+        "source": [1, 1], "delay": [1.5, 1.5]}
+    pandas = pytest.importorskip("pandas")
+    frame = c.get(["weight", "target"], output="pandas")
+    assert isinstance(frame, pandas.DataFrame) and list(frame.index) == [1, 1]
+    assert frame["target"].tolist() == b.tolist()
+    one = nest.GetConnections(source=a[0], target=b[0]).get("weight", output="pandas")
+    assert one.shape == (1, 1) and one["weight"].iloc[0] == 2.0
+    empty = nest.GetConnections(source=a[1], target=a[2])
+    assert empty.get() == {} and empty.get("weight") == () and empty.get(output="json") == "{}"
+    numpy_all = c.get(output="numpy")
+    assert all(isinstance(v, np.ndarray) for v in numpy_all.values())

@@ -86,7 +86,8 @@ def pytest_runtest_logreport(report):
 
 def pytest_collectreport(report):
     if report.failed:
-        key = "unsupported_files" if "UnknownModelName" in report.longreprtext else "broken_files"
+        unsupported = any(marker in report.longreprtext for marker in FAILS_UNSUPPORTED)
+        key = "unsupported_files" if unsupported else "broken_files"
         _results.setdefault(key, []).append(report.nodeid)
 
 

@@ -347,7 +347,8 @@ def test_vectorised_get_and_set_of_c_and_n() -> None:
     conns = nest.GetConnections(pre, post)
     conns.set(n=np.linspace(0.0, 0.7, 8))
     conns.set(c=0.25)
-    got = conns.get(["c", "n"])
+    assert conns.get(["c", "n"])["c"] == [0.25] * 8  # NEST's lists
+    got = conns.get(["c", "n"], output="numpy")
     assert isinstance(got["n"], np.ndarray)
     assert got["n"].tolist() == np.linspace(0.0, 0.7, 8).tolist()
     assert got["c"].tolist() == [0.25] * 8

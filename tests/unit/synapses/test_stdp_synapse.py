@@ -374,9 +374,9 @@ def test_vectorised_get_and_set() -> None:
     nest.Connect(pre, post, "all_to_all", syn_spec={"synapse_model": "stdp_synapse"})
     conns = nest.GetConnections(pre, post)
     conns.set(weight=np.arange(6, dtype=float) + 1.0)
-    w = conns.get("weight")
-    assert isinstance(w, np.ndarray)
-    assert w.tolist() == [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
+    assert conns.get("weight") == [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]  # NEST's list
+    w = conns.get("weight", output="numpy")
+    assert isinstance(w, np.ndarray) and w.tolist() == [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
     conns.set(Kplus=0.25)
     assert np.asarray(conns.get(["Kplus"])["Kplus"]).tolist() == [0.25] * 6
 
