@@ -22,6 +22,7 @@ from spikesim import math, random  # noqa: E402
 from spikesim.api.connections import (  # noqa: E402
     CONNECTION_RULES,
     Connect,
+    Disconnect,
     GetConnections,
     SynapseCollection,
     weight_matrix,
@@ -96,6 +97,7 @@ __all__ = [
     "CopyModel",
     "Create",
     "CreateParameter",
+    "Disconnect",
     "GetConnections",
     "GetDefaults",
     "GetKernelStatus",

@@ -26,6 +26,10 @@ class KernelStateError(KernelException):
     """A call is not allowed in the current phase (e.g. Connect inside a RunManager)."""
 
 
+class InexistentConnection(KernelException):
+    """A connection to delete does not exist (``Disconnect``)."""
+
+
 class UnknownNode(KernelException, IndexError):
     """No node with that id exists."""
 
@@ -94,6 +98,7 @@ class _NESTErrorsNamespace:
     NESTError = NESTError
     KernelException = KernelException
     KernelStateError = KernelStateError
+    InexistentConnection = InexistentConnection
     UnknownNode = UnknownNode
     BadProperty = BadProperty
     BadParameter = BadParameter

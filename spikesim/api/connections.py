@@ -28,7 +28,7 @@ from spikesim.kernel.connections import as_dtype, values_to_check
 
 CONNECTION_RULES = (
     "all_to_all", "fixed_indegree", "fixed_outdegree", "fixed_total_number", "one_to_one",
-    "pairwise_bernoulli",
+    "pairwise_bernoulli", "pairwise_poisson", "symmetric_pairwise_bernoulli",
 )
 _RULE_KEYS = {
     "all_to_all": set(),
@@ -37,8 +37,48 @@ _RULE_KEYS = {
     "fixed_outdegree": {"outdegree"},
     "fixed_total_number": {"N"},
     "pairwise_bernoulli": {"p"},
+    "pairwise_poisson": {"pairwise_avg_num_conns"},
+    "symmetric_pairwise_bernoulli": {"p"},
 }
-_RULE_OPTIONS = {"rule", "allow_autapses", "allow_multapses"}
+_RULE_OPTIONS = {"rule", "allow_autapses", "allow_multapses", "make_symmetric"}
+_SYMMETRIC_RULES = ("one_to_one", "symmetric_pairwise_bernoulli")
+
+
+def _input_nodes(pre: Any, post: Any, conn_spec: Any) -> tuple[Any, Any, bool]:
+    """NEST's rule for ``Connect`` with arrays of node ids: (pre, post, use arrays)."""
+    rule = conn_spec if isinstance(conn_spec, str) else dict(conn_spec or {}).get(
+        "rule", "all_to_all")
+    one_to_one = rule == "one_to_one"
+    converted = []
+    for nodes in (pre, post):
+        if isinstance(nodes, NodeCollection):
+            converted.append(nodes)
+            continue
+        if isinstance(nodes, str | dict) or not hasattr(nodes, "__len__"):
+            raise TypeError("Connect: pre and post must be NodeCollections or arrays of node "
+                            f"ids, got {type(nodes).__name__}.")
+        values = np.asarray(nodes).ravel().tolist()
+        distinct = len(set(values)) == len(values)
+        converted.append(NodeCollection(list(nodes)) if distinct and not one_to_one else None)
+    if converted[0] is not None and converted[1] is not None:
+        return converted[0], converted[1], False
+    if len(pre) != len(post):
+        raise ValueError("If 'pre' or 'post' contain non-unique IDs, then they must have the "
+                         "same length.")
+    arrays = []
+    for name, nodes in (("pre", pre), ("post", post)):
+        arr = np.asarray(nodes.tolist() if isinstance(nodes, NodeCollection) else nodes)
+        if len(arr) and not np.issubdtype(arr.dtype, np.integer):
+            raise TypeError(f"'{name}' node IDs must be integers.")
+        arrays.append(arr)
+    if not (arrays[0].ndim == 1 and arrays[1].ndim == 1):
+        raise ValueError("Sources and targets must be 1-dimensional arrays")
+    if not one_to_one:
+        raise ValueError("When connecting two arrays with non-unique IDs, `conn_spec` must be "
+                         "'one_to_one'.")
+    for arr in arrays:
+        kernel.locate(arr)  # every id exists
+    return arrays[0].astype(np.int64), arrays[1].astype(np.int64), True
 
 
 def _pairs(rule: str, spec: dict[str, Any], pre: np.ndarray, post: np.ndarray,
@@ -113,10 +153,69 @@ def _pairs(rule: str, spec: dict[str, Any], pre: np.ndarray, post: np.ndarray,
         src = np.concatenate(srcs) if srcs else np.zeros(0, np.int64)
         tgt = np.concatenate(tgts) if tgts else np.zeros(0, np.int64)
         return src, tgt, (len(src),)
+    if rule == "pairwise_poisson":
+        return _pairwise_poisson(spec, pre, post, rng, autapses, multapses)
+    if rule == "symmetric_pairwise_bernoulli":
+        return _symmetric_pairwise_bernoulli(spec, pre, post, rng, autapses, multapses)
     raise BadParameter(
         f"Unknown connection rule '{rule}'.{did_you_mean(rule, CONNECTION_RULES)} "
         f"Known rules: {', '.join(CONNECTION_RULES)}."
     )
+
+
+def _pairwise_poisson(spec: dict[str, Any], pre: np.ndarray, post: np.ndarray,
+                      rng: np.random.Generator, autapses: bool, multapses: bool,
+                      ) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
+    """A Poisson number of connections (mean ``pairwise_avg_num_conns``) for every pair."""
+    avg = spec.get("pairwise_avg_num_conns")
+    if (isinstance(avg, bool) or not isinstance(avg, int | float | np.integer | np.floating)
+            or not avg >= 0):
+        raise BadProperty("Connection parameter 0 ≤ pairwise_avg_num_conns required, got "
+                          f"{avg!r}.")
+    if not multapses:
+        raise BadProperty("Multapses must be allowed for this connection rule.")
+    srcs, tgts = [], []
+    chunk = max(1, 2_000_000 // max(len(pre), 1))
+    for start in range(0, len(post), chunk):
+        block = post[start:start + chunk]
+        counts = rng.poisson(float(avg), (len(block), len(pre)))
+        if not autapses:
+            counts[block[:, None] == pre[None, :]] = 0
+        ti, si = np.nonzero(counts)
+        reps = counts[ti, si]
+        srcs.append(np.repeat(pre[si], reps))
+        tgts.append(np.repeat(block[ti], reps))
+    src = np.concatenate(srcs) if srcs else np.zeros(0, np.int64)
+    tgt = np.concatenate(tgts) if tgts else np.zeros(0, np.int64)
+    return src, tgt, (len(src),)
+
+
+def _symmetric_pairwise_bernoulli(spec: dict[str, Any], pre: np.ndarray, post: np.ndarray,
+                                  rng: np.random.Generator, autapses: bool, multapses: bool,
+                                  ) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
+    """NEST's symmetric Bernoulli rule: for every target a binomial(len(pre), p) number of
+    distinct sources other than itself, each connected in both directions."""
+    p = spec.get("p")
+    if isinstance(p, bool) or not isinstance(p, int | float | np.integer | np.floating) or not (
+            0 <= p < 1):
+        raise BadProperty(f"Connection probability 0 <= p < 1 required, got {p!r}.")
+    if not multapses:
+        raise BadProperty("Multapses must be enabled.")
+    if autapses:
+        raise BadProperty("Autapses must be disabled.")
+    if not spec.get("make_symmetric", False):
+        raise BadProperty("Symmetric connections must be enabled.")
+    srcs, tgts = [], []
+    for t in post:
+        indegree = len(pre)
+        while indegree >= len(pre):
+            indegree = int(rng.binomial(len(pre), float(p)))
+        chosen = rng.choice(pre[pre != t], size=indegree, replace=False)
+        srcs += [chosen, np.full(indegree, t)]
+        tgts += [np.full(indegree, t), chosen]
+    src = np.concatenate(srcs).astype(np.int64) if srcs else np.zeros(0, np.int64)
+    tgt = np.concatenate(tgts).astype(np.int64) if tgts else np.zeros(0, np.int64)
+    return src, tgt, (len(src),)
 
 
 def _count(spec: dict[str, Any], key: str, pool: int, multapses: bool, autapses: bool) -> int:
@@ -186,9 +285,21 @@ def Connect(
     pre: NodeCollection, post: NodeCollection, conn_spec: str | dict[str, Any] | None = None,
     syn_spec: str | dict[str, Any] | None = None, return_synapsecollection: bool = False,
 ) -> SynapseCollection | None:
-    """Connect ``pre`` to ``post`` with a rule and a synapse specification (PyNEST API)."""
-    if not isinstance(pre, NodeCollection) or not isinstance(post, NodeCollection):
-        raise BadParameter("Connect: pre and post must be NodeCollections.")
+    """Connect ``pre`` to ``post`` with a rule and a synapse specification (PyNEST API).
+
+    ``pre`` and ``post`` are NodeCollections, or arrays of node ids as in NEST: arrays of
+    distinct ids become NodeCollections; with ``one_to_one`` they may repeat ids, and
+    ``pre[i]`` is connected to ``post[i]`` with the i-th weight, delay and parameters
+    (NEST's ``connect_arrays``).
+    """
+    if not (isinstance(pre, NodeCollection) and isinstance(post, NodeCollection)):
+        pre, post, arrays = _input_nodes(pre, post, conn_spec)
+        if arrays and return_synapsecollection:
+            raise ValueError("SynapseCollection cannot be returned when connecting two arrays "
+                             "of node IDs")
+        for wrong in ("weights", "delays"):
+            if arrays and isinstance(syn_spec, dict) and wrong in syn_spec:
+                raise ValueError(f"To specify {wrong[:-1]}s, use '{wrong[:-1]}' in syn_spec.")
     spec: dict[str, Any] = {"rule": conn_spec} if isinstance(conn_spec, str) else dict(
         conn_spec or {"rule": "all_to_all"})
     rule = spec.setdefault("rule", "all_to_all")
@@ -204,6 +315,9 @@ def Connect(
                 f"conn_spec of rule '{rule}' has no key '{key}'.{did_you_mean(key, allowed)} "
                 f"Allowed: {', '.join(sorted(allowed))}."
             )
+    if spec.get("make_symmetric", False) and rule not in _SYMMETRIC_RULES:
+        raise errors.NotImplemented("This connection rule does not support symmetric "
+                                    f"connections: '{rule}' (only {', '.join(_SYMMETRIC_RULES)}).")
     syn: dict[str, Any] = {"synapse_model": syn_spec} if isinstance(syn_spec, str) else dict(
         syn_spec or {})
     model = kernel.synapse_model(syn.pop("synapse_model", "static_synapse"))
@@ -242,6 +356,10 @@ def Connect(
         if n and p.ge is not None and values_to_check(values[key]).min() < p.ge:
             raise BadProperty(f"{model.name}: {key} must be >= {p.ge:g}, got "
                               f"{values_to_check(values[key]).min()}.")
+    if rule == "one_to_one" and spec.get("make_symmetric", False):
+        # as NEST: the same pairs reversed, with the same values (drawn once)
+        src, tgt = np.concatenate([src, tgt]), np.concatenate([tgt, src])
+        values = {k: np.concatenate([np.asarray(v), np.asarray(v)]) for k, v in values.items()}
     extra = {k: v for k, v in values.items() if k not in ("weight", "delay", "receptor_type")}
     ids = kernel.add_connections(model, src, tgt, values["weight"], values["delay"],
                                  values["receptor_type"], extra)
@@ -404,6 +522,14 @@ class SynapseCollection:
         for impl, rows, checked in plans:
             kernel.store_connection_updates(impl, rows, checked)
 
+    def disconnect(self) -> None:
+        """Delete these connections (PyNEST's ``SynapseCollection.disconnect``)."""
+        kernel.check_not_in_run("SynapseCollection.disconnect")
+        self._rows()  # every id is checked (raises for a deleted one) before any is removed
+        for impl, ids in self._ids.items():
+            kernel.tables[impl].remove(np.unique(ids), kernel.n_nodes)
+        kernel.structure_dirty = True
+
     def sources(self) -> Iterator[int]:
         """Source node ids, one per connection."""
         return iter(self._column("source").tolist())
@@ -485,3 +611,68 @@ def weight_matrix(pre: NodeCollection, post: NodeCollection, synapse_model: str 
         out[r, c] = v if not seen[r, c] else out[r, c] + v
         seen[r, c] = True
     return out
+
+
+_DISCONNECT_RULES = ("one_to_one", "all_to_all")
+_ARGUMENTS = "Arguments must be either a SynapseCollection or two NodeCollections"
+
+
+def Disconnect(*args: Any, conn_spec: str | dict[str, Any] | None = None,
+               syn_spec: str | dict[str, Any] | None = None) -> None:
+    """Delete connections (PyNEST's ``Disconnect``): those of a ``SynapseCollection``, or
+    between ``pre`` and ``post`` by the rule ``one_to_one`` (default) or ``all_to_all``.
+
+    For each (pre, post) pair the first connection made of the synapse model
+    (``syn_spec``, default ``static_synapse``) is deleted, as in NEST; a pair without one
+    raises :class:`~spikesim.errors.InexistentConnection` and nothing is deleted.
+    """
+    if len(args) == 1:
+        if not isinstance(args[0], SynapseCollection):
+            raise TypeError(_ARGUMENTS)
+        if conn_spec is not None or syn_spec is not None:
+            raise ValueError("When disconnecting with a SynapseCollection, conn_spec and "
+                             "syn_spec cannot be specified")
+        args[0].disconnect()
+        return
+    if len(args) != 2 or not all(isinstance(a, NodeCollection) for a in args):
+        raise TypeError(_ARGUMENTS)
+    pre, post = args
+    spec = {"rule": conn_spec} if isinstance(conn_spec, str) else dict(conn_spec or {})
+    rule = spec.pop("rule", "one_to_one")
+    if rule not in _DISCONNECT_RULES or spec:
+        raise BadProperty(f"Disconnect: conn_spec must be one of the rules "
+                          f"{', '.join(_DISCONNECT_RULES)} with no other key, got {conn_spec!r}.")
+    syn = {"synapse_model": syn_spec} if isinstance(syn_spec, str) else dict(syn_spec or {})
+    if syn_spec and "synapse_model" not in syn:
+        raise BadProperty("Disconnect: a syn_spec dict must name its 'synapse_model'.")
+    name = syn.pop("synapse_model", "static_synapse")
+    if syn:
+        raise errors.NotImplemented(f"Disconnect: only 'synapse_model' selects connections; "
+                                    f"got {', '.join(sorted(syn))} too.")
+    model = kernel.synapse_model(name)
+    kernel.check_not_in_run("Disconnect")
+    sources = np.asarray(pre.tolist(), np.int64)
+    targets = np.asarray(post.tolist(), np.int64)
+    if rule == "one_to_one":
+        if len(sources) != len(targets):
+            raise BadProperty("Disconnect: one_to_one needs pre and post of the same size, got "
+                              f"{len(sources)} and {len(targets)}.")
+    else:
+        sources, targets = np.repeat(sources, len(targets)), np.tile(targets, len(pre))
+    table = kernel.tables[model.implementation]
+    table.finalize(kernel.n_nodes)
+    c = table.cols
+    mine = np.flatnonzero(c["synapse_id"] == model.synapse_id)
+    keys = c["source"][mine].astype(np.int64) * (kernel.n_nodes + 1) + c["target"][mine]
+    # rows are sorted by source, in creation order: the first row of a key is NEST's pick
+    unique, first = np.unique(keys, return_index=True)
+    wanted = sources * (kernel.n_nodes + 1) + targets
+    pos = np.clip(np.searchsorted(unique, wanted), 0, max(len(unique) - 1, 0))
+    found = (unique[pos] == wanted) if len(unique) else np.zeros(len(wanted), bool)
+    if not found.all():
+        k = int(np.flatnonzero(~found)[0])
+        raise errors.InexistentConnection(
+            "Deletion of connection is not possible because it does not exist: no "
+            f"{name} connection from node {sources[k]} to node {targets[k]}.")
+    table.remove(table.conn_id[mine[first[pos]]], kernel.n_nodes)
+    kernel.structure_dirty = True

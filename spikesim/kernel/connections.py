@@ -2,8 +2,8 @@
 
 Rows live in source-sorted order (stable, so connections of one source keep their creation
 order); every connection also has a permanent id so a ``SynapseCollection`` stays valid when
-later ``Connect`` calls re-sort the table. ``ptr[g]:ptr[g+1]`` are the rows whose source is
-node ``g``.
+later ``Connect`` calls re-sort the table. Ids are never reused: after ``Disconnect`` the
+removed ids map to no row. ``ptr[g]:ptr[g+1]`` are the rows whose source is node ``g``.
 """
 
 from __future__ import annotations
@@ -37,13 +37,16 @@ class ConnectionTable:
         self.dtypes = {**BASE_COLUMNS, **(extra or {})}
         self.cols: dict[str, np.ndarray] = {k: np.zeros(0, d) for k, d in self.dtypes.items()}
         self.conn_id = np.zeros(0, np.int64)
-        self.row_of = np.zeros(0, np.int64)  # conn id -> row
+        self.row_of = np.zeros(0, np.int64)  # conn id -> row (-1: disconnected)
+        self.next_id = 0
         self.pending: list[dict[str, np.ndarray]] = []
+        self.pending_ids: list[np.ndarray] = []
         self.n_pending = 0
         self.ptr = np.zeros(1, np.int64)
         self.sorted_for = -1  # n_nodes the ptr array was built for
 
     def __len__(self) -> int:
+        """Number of connections (queued ones included)."""
         return len(self.conn_id) + self.n_pending
 
     def append(self, columns: dict[str, np.ndarray]) -> range:
@@ -51,8 +54,10 @@ class ConnectionTable:
         n = len(columns["source"])
         # contiguous copies only where needed (broadcast constants, other dtypes)
         block = {k: np.ascontiguousarray(columns[k], dtype=d) for k, d in self.dtypes.items()}
-        first = len(self)
+        first = self.next_id
+        self.next_id += n
         self.pending.append(block)
+        self.pending_ids.append(np.arange(first, first + n, dtype=np.int64))
         self.n_pending += n
         self.sorted_for = -1
         return range(first, first + n)
@@ -63,9 +68,9 @@ class ConnectionTable:
             return
         if self.pending:
             parts = [self.cols, *self.pending]
-            first = len(self.conn_id)
-            ids = [self.conn_id, np.arange(first, first + self.n_pending, dtype=np.int64)]
+            ids = [self.conn_id, np.concatenate(self.pending_ids)]
             self.pending = []
+            self.pending_ids = []
             self.n_pending = 0
             keys = np.concatenate([part["source"] for part in parts])
             total = len(keys)
@@ -77,14 +82,14 @@ class ConnectionTable:
                 bounds = np.cumsum([0, *(len(part["source"]) for part in parts)])
                 self.cols = {k: _scatter([part.pop(k) for part in parts], ranks, bounds)
                              for k in self.dtypes}
-                self.row_of = np.empty(total, np.int64)
+                self.row_of = np.full(self.next_id, -1, np.int64)
                 _scatter_into(ranks, np.concatenate(ids), self.row_of)
                 self.conn_id = _scatter(ids, ranks, bounds[[0, 1, -1]])
             else:
                 self.cols = {k: np.concatenate([part.pop(k) for part in parts])
                              for k in self.dtypes}
                 self.conn_id = np.concatenate(ids)
-                self.row_of = np.empty(total, np.int64)
+                self.row_of = np.full(self.next_id, -1, np.int64)
                 self.row_of[self.conn_id] = np.arange(total)
         counts = np.bincount(self.cols["source"], minlength=n_nodes + 1)[: n_nodes + 1]
         self.ptr = np.zeros(n_nodes + 2, np.int64)
@@ -92,8 +97,29 @@ class ConnectionTable:
         self.sorted_for = n_nodes
 
     def rows(self, ids: np.ndarray) -> np.ndarray:
-        """Rows of connection ids (the table must be finalized)."""
-        return self.row_of[ids]
+        """Rows of connection ids (the table must be finalized).
+
+        Raises :class:`~spikesim.errors.KernelException` for a disconnected one.
+        """
+        rows = self.row_of[ids]
+        if len(rows) and rows.min() < 0:
+            from spikesim.errors import KernelException
+
+            raise KernelException("the SynapseCollection holds connections that were "
+                                  "disconnected; call GetConnections() again.")
+        return rows
+
+    def remove(self, ids: np.ndarray, n_nodes: int) -> None:
+        """Delete the connections with these permanent ids (each at most once)."""
+        self.finalize(n_nodes)
+        keep = np.ones(len(self.conn_id), bool)
+        keep[self.rows(ids)] = False
+        self.cols = {k: v[keep] for k, v in self.cols.items()}
+        self.row_of[self.conn_id] = -1
+        self.conn_id = self.conn_id[keep]
+        self.row_of[self.conn_id] = np.arange(len(self.conn_id))
+        self.sorted_for = -1
+        self.finalize(n_nodes)
 
 
 def is_constant(values: np.ndarray) -> bool:

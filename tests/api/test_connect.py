@@ -282,11 +282,12 @@ def test_unknown_synapse_model() -> None:
         nest.Connect(a, a, syn_spec={"synapse_model": "static_synapes"})
 
 
-def test_connect_needs_node_collections() -> None:
+def test_connect_needs_node_collections_or_id_arrays() -> None:
     a = nest.Create("iaf_psc_alpha", 2)
-    with pytest.raises(nest.NESTErrors.BadParameter,
-                       match="Connect: pre and post must be NodeCollections"):
-        nest.Connect([1], a)
+    with pytest.raises(TypeError, match="pre and post must be NodeCollections or arrays of"):
+        nest.Connect("1", a)
+    nest.Connect([1], a)  # distinct ids: a NodeCollection, as in NEST
+    assert len(nest.GetConnections()) == 2
 
 
 def test_connect_nonexistent_node() -> None:
