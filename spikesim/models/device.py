@@ -21,11 +21,22 @@ WINDOW_PARAMS: dict[str, Param] = {
 
 
 def check_window(kind: Any, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
-    """Raise unless ``start <= stop`` and both lie on the time grid (checked in prepare).
+    """Raise unless ``origin``, ``start`` and ``stop`` lie on the time grid (or are
+    infinite) and ``start <= stop``, as NEST does when they are set.
 
-    Stored windows always passed this check, so a set of neither ``start`` nor ``stop``
-    needs none.
+    Stored windows always passed this check, so a set of none of them needs none.
     """
+    for name in ("origin", "start", "stop"):
+        if name in new:
+            values = np.atleast_1d(np.asarray(new[name], dtype=np.float64))
+            try:
+                kind.grid.time_steps_array(values, name)
+            except BadProperty:
+                off = values[[not kind.grid.is_on_grid(float(v)) for v in values]]
+                raise BadProperty(
+                    f"{model}: {name} must be a multiple of the simulation resolution "
+                    f"({kind.grid.resolution} ms), got {off[0]} ms."
+                ) from None
     if "start" not in new and "stop" not in new:
         return
     if "stop" in new:

@@ -172,13 +172,19 @@ def test_stop_before_start_refused() -> None:
     assert dc.get("start") == 0.0
 
 
-def test_off_grid_start_refused_at_simulate() -> None:
-    dc = nest.Create("dc_generator", params={"start": 0.05})
-    n = nest.Create("iaf_psc_alpha")
-    nest.Connect(dc, n)
-    with pytest.raises(nest.NESTErrors.BadProperty,
-                       match=r"0\.05 ms is not representable in current resolution \(0\.1 ms\)"):
-        nest.Simulate(1.0)
+@pytest.mark.parametrize("key", ["start", "stop", "origin"])
+def test_off_grid_window_refused_when_set_as_nest(key: str) -> None:
+    message = (rf"dc_generator: {key} must be a multiple of the simulation resolution "
+               r"\(0\.1 ms\), got 0\.05 ms")
+    with pytest.raises(nest.NESTErrors.BadProperty, match=message):
+        nest.Create("dc_generator", params={key: 0.05})
+    dc = nest.Create("dc_generator")
+    with pytest.raises(nest.NESTErrors.BadProperty, match=message):
+        dc.set({key: 0.05})
+    with pytest.raises(nest.NESTErrors.BadProperty, match=message):
+        nest.SetDefaults("dc_generator", {key: 0.05})
+    assert dc.get(key) == (1.7976931348623157e308 if key == "stop" else 0.0)
+    dc.set({key: 0.3, "stop": float("inf")})  # on the grid, and infinity, are fine
 
 
 def test_dc_cannot_drive_parrot() -> None:
