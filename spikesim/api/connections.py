@@ -300,6 +300,9 @@ def Connect(
         for wrong in ("weights", "delays"):
             if arrays and isinstance(syn_spec, dict) and wrong in syn_spec:
                 raise ValueError(f"To specify {wrong[:-1]}s, use '{wrong[:-1]}' in syn_spec.")
+    for side, nodes in (("Presynaptic", pre), ("Postsynaptic", post)):
+        if len(nodes) == 0:
+            raise errors.IllegalConnection(f"{side} nodes cannot be an empty NodeCollection")
     spec: dict[str, Any] = {"rule": conn_spec} if isinstance(conn_spec, str) else dict(
         conn_spec or {"rule": "all_to_all"})
     rule = spec.setdefault("rule", "all_to_all")
@@ -332,6 +335,10 @@ def Connect(
                 f"{model.name} has no parameter '{key}'.{did_you_mean(key, model.params)} "
                 f"Allowed in syn_spec: {', '.join(sorted(model.params))}."
             )
+    if spec.get("make_symmetric", False) and any(isinstance(v, sprandom.Parameter)
+                                                 for v in syn.values()):
+        raise errors.NotImplemented("make_symmetric cannot be used with random parameters in "
+                                    "syn_spec.")
     pre_ids, post_ids = np.asarray(pre), np.asarray(post)
     src, tgt, shape = _pairs(rule, spec, pre_ids, post_ids, kernel.construction_generator)
     keep = None
@@ -567,6 +574,13 @@ def GetConnections(
     synapse_model: str | None = None,
 ) -> SynapseCollection:
     """Connections from ``source`` to ``target`` (either may be None = all) of a model."""
+    for name, nodes in (("source", source), ("target", target)):
+        if nodes is not None and not isinstance(nodes, NodeCollection):
+            raise TypeError(f"GetConnections: {name} must be a NodeCollection, got "
+                            f"{type(nodes).__name__}.")
+    if synapse_model is not None and not isinstance(synapse_model, str):
+        raise TypeError(f"GetConnections: synapse_model must be a string, got "
+                        f"{type(synapse_model).__name__}.")
     syn_id = kernel.synapse_model(synapse_model).synapse_id if synapse_model else None
     out = {}
     for impl, table in kernel.tables.items():

@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from spikesim.api.output import check_output, to_json
 from spikesim.api.state import kernel
 from spikesim.errors import BadProperty, NESTError, UnknownParameter, did_you_mean
 from spikesim.kernel.engine import KIND_CLASSES, NodeModel, SynapseModel
@@ -19,27 +20,41 @@ def _model_dict(model: NodeModel | SynapseModel) -> dict[str, Any]:
         for k, p in cls.params.items():
             if p.readonly:
                 d[k] = p.default
-        d.update(model=model.name, element_type=cls.element_type)
+        d.update(model=model.name, element_type=cls.element_type,
+                 model_id=list(kernel.node_models).index(model.name))
         if cls.recordables:
             d["recordables"] = list(cls.recordables)
         return d
     d = {**copy.deepcopy(model.defaults), **copy.deepcopy(model.common)}
     grid = kernel.grid
     d["delay"] = grid.steps_to_ms(grid.delay_steps(d["delay"]))  # as stored: whole steps
-    d.update(synapse_model=model.name, receptor_type=d.get("receptor_type", 0))
+    d.update(synapse_model=model.name, receptor_type=d.get("receptor_type", 0),
+             synapse_modelid=model.synapse_id, num_connections=_count_connections(model))
     return d
 
 
+def _count_connections(model: SynapseModel) -> int:
+    """Number of connections of one synapse model."""
+    table = kernel.tables[model.implementation]
+    table.finalize(kernel.n_nodes)
+    return int(np.count_nonzero(table.cols["synapse_id"] == model.synapse_id))
+
+
 def GetDefaults(model: str, keys: str | list[str] | None = None, output: str = "") -> Any:
-    """Defaults of a node or synapse model: all (dict), one key (value) or several (dict)."""
+    """Defaults of a node or synapse model: all (dict), one key (value) or several (a list
+    of values, as PyNEST); ``output="json"`` gives the result as a JSON string."""
+    check_output(output, ("", "json"))
     d = _model_dict(kernel.model_of_name(model))
     if keys is None:
-        return d
-    if isinstance(keys, str):
-        if keys not in d:
-            raise UnknownParameter(f"{model} has no parameter '{keys}'.{did_you_mean(keys, d)}")
-        return d[keys]
-    return {k: GetDefaults(model, k) for k in keys}
+        result: Any = d
+    else:
+        names = [keys] if isinstance(keys, str) else list(keys)
+        for key in names:
+            if key not in d:
+                raise UnknownParameter(f"{model} has no parameter '{key}'."
+                                       f"{did_you_mean(key, d)}")
+        result = d[keys] if isinstance(keys, str) else [d[k] for k in names]
+    return to_json(result) if output == "json" else result
 
 
 def SetDefaults(model: str, params: dict[str, Any] | str, val: Any = None) -> None:

@@ -21,7 +21,8 @@ from spikesim.errors import (
 )
 from spikesim.kernel.engine import NodeGroup
 
-_COMMON_KEYS = ("global_id", "model", "element_type", "local", "thread", "vp", "frozen")
+_COMMON_KEYS = ("global_id", "model", "model_id", "element_type", "local", "thread", "vp",
+                "frozen")
 
 
 def Create(
@@ -226,6 +227,7 @@ class NodeCollection:
         vp = gid % kernel.local_num_threads  # NEST's round-robin; one process: thread = vp
         return {
             "global_id": gid, "model": impl.model_names[i],
+            "model_id": list(kernel.node_models).index(impl.model_names[i]),
             "element_type": impl.element_type, "local": True, "thread": vp, "vp": vp,
             "frozen": False,
         }[key]

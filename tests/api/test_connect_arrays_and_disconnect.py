@@ -158,13 +158,43 @@ def test_symmetric_pairwise_bernoulli_connects_both_ways() -> None:
 
 
 def test_make_symmetric_one_to_one_reverses_with_the_same_values() -> None:
-    nest.set(rng_seed=2)
     a, b = nest.Create("parrot_neuron", 3), nest.Create("parrot_neuron", 3)
     nest.Connect(a, b, {"rule": "one_to_one", "make_symmetric": True},
-                 {"weight": nest.random.uniform(1.0, 2.0)})
+                 {"weight": [1.0, 1.5, 2.0], "delay": 2.0})
     forward = nest.GetConnections(source=a, target=b)
     backward = nest.GetConnections(source=b, target=a)
     assert list(backward.source) == list(forward.target)
-    assert list(backward.weight) == list(forward.weight) and len(set(forward.weight)) == 3
+    assert list(backward.weight) == list(forward.weight) == [1.0, 1.5, 2.0]
+    assert backward.delay == [2.0] * 3
     with pytest.raises(nest.NESTErrors.NotImplemented, match="does not support symmetric"):
         nest.Connect(a, b, {"rule": "all_to_all", "make_symmetric": True})
+    with pytest.raises(nest.NESTErrors.NotImplemented, match="random parameters"):
+        nest.Connect(a, b, {"rule": "one_to_one", "make_symmetric": True},
+                     {"weight": nest.random.uniform(1.0, 2.0)})
+    assert nest.num_connections == 6
+
+
+def test_empty_collections_and_bad_get_connections_arguments() -> None:
+    n = nest.Create("iaf_psc_alpha", 2)
+    for pre, post, side in ((n, nest.NodeCollection([]), "Postsynaptic"),
+                            (nest.NodeCollection(), n, "Presynaptic")):
+        with pytest.raises(nest.NESTErrors.IllegalConnection,
+                           match=f"{side} nodes cannot be an empty NodeCollection"):
+            nest.Connect(pre, post)
+    with pytest.raises(TypeError, match="source must be a NodeCollection"):
+        nest.GetConnections([0, 1])
+    with pytest.raises(TypeError, match="synapse_model must be a string"):
+        nest.GetConnections(synapse_model=3)
+
+
+def test_model_ids_and_connection_counts_in_defaults() -> None:
+    nest.CopyModel("static_synapse", "mine")
+    nest.CopyModel("iaf_psc_alpha", "my_iaf")
+    assert nest.GetDefaults("mine")["synapse_modelid"] > nest.GetDefaults(
+        "static_synapse")["synapse_modelid"]
+    a, b = nest.Create("iaf_psc_alpha"), nest.Create("my_iaf", 2)
+    assert b[0].model_id > a.model_id == nest.GetDefaults("iaf_psc_alpha", "model_id")
+    nest.Connect(a, b)
+    nest.Connect(b, a, syn_spec="mine")
+    assert nest.GetDefaults("static_synapse")["num_connections"] == 2
+    assert nest.GetDefaults("mine", ["num_connections", "synapse_model"]) == [2, "mine"]

@@ -24,7 +24,8 @@ def test_kernel_defaults() -> None:
     assert nest.network_size == 0 and nest.num_connections == 0
     assert set(nest.connection_rules) == {"all_to_all", "one_to_one", "fixed_indegree",
                                           "fixed_outdegree", "fixed_total_number",
-                                          "pairwise_bernoulli"}
+                                          "pairwise_bernoulli", "pairwise_poisson",
+                                          "symmetric_pairwise_bernoulli"}
     assert isinstance(nest.__version__, str)
 
 
@@ -202,7 +203,7 @@ def test_get_defaults_forms() -> None:
     d = nest.GetDefaults("static_synapse")
     assert d["weight"] == 1.0 and d["delay"] == 1.0 and d["synapse_model"] == "static_synapse"
     assert nest.GetDefaults("iaf_psc_alpha", "C_m") == 250.0
-    assert nest.GetDefaults("iaf_psc_alpha", ["C_m", "tau_m"]) == {"C_m": 250.0, "tau_m": 10.0}
+    assert nest.GetDefaults("iaf_psc_alpha", ["C_m", "tau_m"]) == [250.0, 10.0]  # as PyNEST
     assert nest.GetDefaults("spike_recorder")["element_type"] == "recorder"
     assert nest.GetDefaults("poisson_generator")["element_type"] == "stimulator"
 
