@@ -18,7 +18,7 @@ _compile_notice.install()
 _compile_notice.announce_if_cold(__import__("numba").config.CACHE_DIR)
 compilations = _compile_notice.compilations
 
-from spikesim import math, random  # noqa: E402
+from spikesim import math, random, raster_plot, voltage_trace  # noqa: E402
 from spikesim.api.connections import (  # noqa: E402
     CONNECTION_RULES,
     Connect,
@@ -51,7 +51,6 @@ from spikesim.api.status import GetStatus, SetStatus  # noqa: E402
 from spikesim.api.verbosity import VerbosityLevel, get_verbosity, set_verbosity  # noqa: E402
 from spikesim.errors import NESTError, NESTErrors  # noqa: E402
 from spikesim.io.snapshot import load, save  # noqa: E402
-from spikesim.plotting import raster_plot, voltage_trace  # noqa: E402
 
 __version__ = "0.1.0"
 

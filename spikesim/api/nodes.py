@@ -19,6 +19,7 @@ from spikesim.errors import (
     UnknownParameter,
     did_you_mean,
 )
+from spikesim.kernel import kinds
 from spikesim.kernel.engine import NodeGroup
 
 _COMMON_KEYS = ("global_id", "model", "model_id", "element_type", "local", "thread", "vp",
@@ -314,6 +315,9 @@ def _kind_values(group: NodeGroup, key: str) -> list[Any]:
         vals = [NodeCollection._common(impl, int(i), key) for i in idx]
     elif key == "events" and hasattr(impl, "kernel"):
         vals = [kernel.recorder_events(group.kind, int(i)) for i in idx]
+    elif key == "filenames" and group.kind in (kinds.SPIKE_RECORDER, kinds.MULTIMETER):
+        vals = [[kernel.ascii_filename(group.kind, int(i))]
+                if impl.lists["record_to"][int(i)] == "ascii" else [] for i in idx]
     elif key == "recordables":
         vals = [list(impl.recordables)] * len(idx)
     else:

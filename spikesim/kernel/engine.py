@@ -157,6 +157,7 @@ class Kernel:
         self.local_num_threads = 1  # accepted, results do not depend on it (set_threads)
         self.model_defaults_modified = False
         self.in_run_manager = False
+        self._ascii_opened: set[str] = set()  # files of ascii recorders this kernel writes
         self.ks = np.zeros(scheduler.K_SIZE, np.int64)
         self.buffers: dict[str, np.ndarray] = {}
         self.ring_len = 0
@@ -673,7 +674,27 @@ class Kernel:
         if self.structure_dirty:
             self._build_structure()
             self.args = None
+        self._open_ascii_files()
         self.prepared = True
+
+    def _open_ascii_files(self) -> None:
+        """As NEST when an ascii recorder's file is opened (its first Prepare): refuse a file
+        that exists unless ``overwrite_files``."""
+        for kind in (kinds.SPIKE_RECORDER, kinds.MULTIMETER):
+            impl = self.kinds[kind]
+            for i in range(impl.n):
+                if impl.lists["record_to"][i] != "ascii":
+                    continue
+                path = self.ascii_filename(kind, i)
+                if path in self._ascii_opened:
+                    continue
+                if os.path.exists(path) and not self.overwrite_files:
+                    raise KernelException(
+                        f"The file '{path}' already exists and overwriting files is disabled. "
+                        "To overwrite files, set the kernel property overwrite_files to true. "
+                        "To change the name or location of the file, change the kernel "
+                        "properties data_path or data_prefix, or the device property label.")
+                self._ascii_opened.add(path)
 
     def _build_structure(self) -> None:
         for table in self.tables.values():
@@ -1187,25 +1208,46 @@ class Kernel:
             vals[:m] = vals[keep]
             self.ks[scheduler.K_N_MM] = m
 
+    def ascii_filename(self, kind: int, i: int) -> str:
+        """NEST's file of an ascii recorder: ``data_path/data_prefix`` + label (or model) +
+        ``-<id>-<vp>.<file_extension>``, the id and vp zero-padded to the digits of the
+        network size and of the number of virtual processes."""
+        impl = self.kinds[kind]
+        label = impl.lists["label"][i] or impl.model_names[i]
+        gid = int(impl.gids[i])
+        vps = self.local_num_threads
+        name = (f"{self.data_prefix}{label}-{gid:0{len(str(max(self.n_nodes, 1)))}d}-"
+                f"{gid % vps:0{len(str(vps))}d}.{impl.lists['file_extension'][i]}")
+        return os.path.join(self.data_path, name) if self.data_path else name
+
     def _write_ascii(self) -> None:
+        """Write every ascii recorder's file in NEST's format (RecordingBackendASCII 2)."""
+        from spikesim import __version__
+
         for kind in (kinds.SPIKE_RECORDER, kinds.MULTIMETER):
             impl = self.kinds[kind]
             for i in range(impl.n):
                 if impl.cols is None or impl.lists["record_to"][i] != "ascii":
                     continue
-                label = impl.lists["label"][i] or impl.model_names[i]
-                path = os.path.join(self.data_path or ".",
-                                    f"{self.data_prefix}{label}-{int(impl.gids[i])}-0.dat")
-                if os.path.exists(path) and not self.overwrite_files and not self.simulated:
-                    raise KernelException(
-                        f"{path} exists and overwrite_files is False."
-                    )
+                path = self.ascii_filename(kind, i)
                 events = self.recorder_events(kind, i)
-                keys = [k for k in events if k != "senders"]
+                in_steps = bool(impl.cols["time_in_steps"][i])
+                digits = int(impl.cols["precision"][i])
+                values = [k for k in events if k not in ("senders", "times")]
+                times = (["time_step", "time_offset"] if in_steps else ["time_ms"])
+                lines = [f"# NEST version: 3.10.0 (written by spikesim {__version__})",
+                         "# RecordingBackendASCII version: 2",
+                         "\t".join(["sender", *times, *values])]
+                columns = [[str(int(s)) for s in events["senders"]]]
+                if in_steps:
+                    columns += [[str(int(t)) for t in events["times"]],
+                                [f"{0.0:.{digits}f}"] * len(events["times"])]
+                else:
+                    columns.append([f"{t:.{digits}f}" for t in events["times"]])
+                columns += [[f"{v:.{digits}f}" for v in events[k]] for k in values]
+                lines += ["\t".join(row) for row in zip(*columns, strict=True)]
                 with open(path, "w") as fh:
-                    fh.write("sender\t" + "\t".join(keys) + "\n")
-                    for row in zip(events["senders"], *[events[k] for k in keys], strict=True):
-                        fh.write("\t".join(str(v) for v in row) + "\n")
+                    fh.write("\n".join(lines) + "\n")
 
 
 def _check_same_sign(model: str, weights: np.ndarray, wmax: np.ndarray) -> None:

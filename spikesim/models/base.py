@@ -239,10 +239,6 @@ class NodeKind:
         """All keys ``get()`` reports for this kind."""
         return list(self.params)
 
-    def extra_status(self, i: int) -> dict[str, Any]:
-        """Read-only entries of ``get()`` besides the parameters (per model)."""
-        return {}
-
 
 def _numbers_in_bounds(arr: np.ndarray, p: Param) -> bool:
     """True if no value is nan and all satisfy the bounds of ``p`` (one pass per bound)."""

@@ -3,8 +3,10 @@
 Spikes are recorded when emitted (also those of the last slice of a run), one row per unit
 of multiplicity, if origin+start < t_spike ≤ origin+stop. ``events`` is a dict of numpy arrays
 ``senders`` and ``times`` (ms, or steps with ``time_in_steps``); ``n_events`` can be set to 0
-to clear the memory. ``record_to`` is ``"memory"`` (default) or ``"ascii"`` (written to
-``<data_path>/<data_prefix><label or model>-<gid>-0.dat`` when the run ends).
+to clear the memory. ``record_to`` is ``"memory"`` (default) or ``"ascii"``: NEST's file
+``<data_path>/<data_prefix><label or model>-<id>-<vp>.<file_extension>`` (``filenames``),
+two ``#`` header lines, the column names (``sender time_ms``, then any values) and rows with
+``precision`` decimals, rewritten whenever a run ends.
 """
 
 from __future__ import annotations
@@ -23,6 +25,8 @@ RECORDER_PARAMS: dict[str, Param] = {
     "record_to": param("memory", "", "Recording backend: 'memory' or 'ascii'", kind="str"),
     "label": param("", "", "Label used in file names", kind="str"),
     "time_in_steps": param(False, "", "Report times as integer steps", kind="bool"),
+    "file_extension": param("dat", "", "Extension of the ascii file", kind="str"),
+    "precision": param(3, "", "Decimals of the numbers in the ascii file", kind="int", ge=0),
     "n_events": param(0, "", "Number of recorded events (set to 0 to clear)", kind="int"),
     **WINDOW_PARAMS,
 }
@@ -57,10 +61,6 @@ class RecorderKind(NodeKind):
         super()._store_values(idx, new, creating)
         if clear:
             self.kernel.clear_events(self.kind, idx)
-
-    def extra_status(self, i: int) -> dict[str, Any]:
-        """``events`` of recorder ``i``."""
-        return {"events": self.kernel.recorder_events(self.kind, i)}
 
     def keys(self) -> list[str]:
         """Parameters plus ``events``."""

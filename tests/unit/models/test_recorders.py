@@ -4,6 +4,8 @@ regressions/test_ticket_386.py and the recorder semantics in nest-models.md §4.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -88,16 +90,51 @@ def test_recorder_cannot_be_source() -> None:
         nest.Connect(sr, n)
 
 
-def test_ascii_backend_writes_file(tmp_path) -> None:
+def test_ascii_backend_writes_nests_format(tmp_path) -> None:
     nest.set(data_path=str(tmp_path), data_prefix="run_")
     n = nest.Create("iaf_psc_alpha", params={"I_e": 1000.0})
+    parrots = nest.Create("parrot_neuron", 9)  # 11 nodes: ids padded to two digits
     sr = nest.Create("spike_recorder", params={"record_to": "ascii", "label": "spk"})
     nest.Connect(n, sr)
     nest.Simulate(12.0)
-    path = tmp_path / f"run_spk-{sr.global_id}-0.dat"
-    rows = path.read_text().strip().splitlines()
-    assert rows[0].split("\t") == ["sender", "times"]
-    assert [float(r.split("\t")[1]) for r in rows[1:]] == pytest.approx([4.8, 11.6])
+    path = tmp_path / f"run_spk-{sr.global_id:02d}-0.dat"
+    assert sr.filenames == [str(path)] and len(parrots) == 9
+    lines = path.read_text().splitlines()
+    assert lines[0].startswith("# NEST version: 3.10.0")
+    assert lines[1] == "# RecordingBackendASCII version: 2"
+    assert lines[2:] == ["sender\ttime_ms", "1\t4.800", "1\t11.600"]  # NEST: 3 decimals
+    nest.Simulate(7.0)  # the file grows with the events of later runs
+    assert path.read_text().splitlines()[-1] == "1\t18.400"
+
+
+def test_ascii_multimeter_precision_extension_and_steps(tmp_path) -> None:
+    nest.set(data_path=str(tmp_path))
+    n = nest.Create("iaf_psc_alpha")
+    mm = nest.Create("multimeter", params={
+        "record_to": "ascii", "record_from": ["V_m"], "interval": 1.0, "precision": 1,
+        "file_extension": "txt", "time_in_steps": True})
+    nest.Connect(mm, n)
+    nest.Simulate(3.0)
+    [name] = mm.filenames
+    assert name == str(tmp_path / f"multimeter-{mm.global_id}-0.txt")
+    lines = Path(name).read_text().splitlines()
+    assert lines[2:] == ["sender\ttime_step\ttime_offset\tV_m", "1\t10\t0.0\t-70.0",
+                         "1\t20\t0.0\t-70.0"]
+    with pytest.raises(nest.NESTErrors.BadProperty, match="precision must be >= 0"):
+        mm.precision = -1
+
+
+def test_ascii_file_is_not_overwritten_unless_allowed(tmp_path) -> None:
+    nest.set(data_path=str(tmp_path))
+    sr = nest.Create("spike_recorder", params={"record_to": "ascii"})
+    (tmp_path / f"spike_recorder-{sr.global_id}-0.dat").write_text("keep")
+    with pytest.raises(nest.NESTErrors.KernelException, match="already exists and overwriting"):
+        nest.Simulate(1.0)
+    nest.ResetKernel()
+    nest.set(data_path=str(tmp_path), overwrite_files=True)
+    nest.Create("spike_recorder", params={"record_to": "ascii"})
+    nest.Simulate(1.0)
+    assert (tmp_path / "spike_recorder-1-0.dat").read_text().startswith("# NEST version")
 
 
 # --------------------------------------------------------------------------- multimeter
