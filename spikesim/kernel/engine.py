@@ -279,12 +279,21 @@ class Kernel:
             raise KernelException(
                 "min_delay and max_delay cannot be changed after the network has been simulated."
             )
+        if (min_delay is None) != (max_delay is None):
+            raise BadProperty("Both min_delay and max_delay have to be specified.")
+        if self.num_connections():
+            raise BadProperty("Connections already exist. Please call ResetKernel first "
+                              "(min_delay and max_delay are set before any Connect).")
         lo = self.min_delay_ms if min_delay is None else float(min_delay)
         hi = self.max_delay_ms if max_delay is None else float(max_delay)
+        # NEST's rule: max_delay rounds up to a step (ms_stamp); min_delay rounds down (the
+        # ms_stamp step, less one when that step lies above the value): 0.7 at h = 0.2 -> 0.6
         lo_steps = (self.min_delay_steps or 1) if min_delay is None else \
-            self.grid.delay_steps(lo)
+            self.grid.stamp_steps(lo)
+        if min_delay is not None and self.grid.steps_to_ms(lo_steps) > lo:
+            lo_steps -= 1
         hi_steps = (self.max_delay_steps or 1) if max_delay is None else \
-            self.grid.delay_steps(hi)
+            self.grid.stamp_steps(hi)
         if lo_steps < 1:
             raise BadDelay(
                 f"min_delay {lo} ms is invalid: it must be at least the resolution "
@@ -292,13 +301,6 @@ class Kernel:
             )
         if hi_steps < lo_steps:
             raise BadDelay(f"max_delay ({hi} ms) must be >= min_delay ({lo} ms).")
-        for table in self.tables.values():
-            table.finalize(self.n_nodes)
-            if len(table) and (table.cols["delay"].min() < lo_steps
-                               or table.cols["delay"].max() > hi_steps):
-                raise BadDelay(
-                    f"existing connections have delays outside [{lo}, {hi}] ms."
-                )
         self.min_delay_steps, self.max_delay_steps = lo_steps, hi_steps
         self.delay_extrema_set = True
         self.structure_dirty = True
@@ -581,19 +583,6 @@ class Kernel:
         self.min_delay_steps = lo if self.min_delay_steps is None else min(lo, self.min_delay_steps)
         self.max_delay_steps = hi if self.max_delay_steps is None else max(hi, self.max_delay_steps)
 
-    def recompute_delay_extrema(self) -> None:
-        """Recompute min/max delay from all connections (after delays were set)."""
-        if self.delay_extrema_set or self.simulated:
-            return
-        lo, hi = None, None
-        for table in self.tables.values():
-            table.finalize(self.n_nodes)
-            if len(table):
-                d = table.cols["delay"]
-                lo = int(d.min()) if lo is None else min(lo, int(d.min()))
-                hi = int(d.max()) if hi is None else max(hi, int(d.max()))
-        self.min_delay_steps, self.max_delay_steps = lo, hi
-
     def check_delay_in_range(self, steps: np.ndarray, ms: np.ndarray) -> None:
         """For ``conn.set(delay=...)``: refuse delays outside fixed extrema."""
         if self.delay_extrema_set or self.simulated:
@@ -650,7 +639,9 @@ class Kernel:
         for key, arr in checked.items():
             table.cols[key][rows] = arr
         if "delay" in checked:
-            self.recompute_delay_extrema()
+            if len(rows):  # as NEST, the extrema only widen (a high-water mark)
+                steps = np.asarray(checked["delay"], np.int64)
+                self._update_delay_extrema(steps, self.grid.steps_to_ms(steps))
             self.structure_dirty = True
 
     def has_outgoing(self, gid: int) -> bool:

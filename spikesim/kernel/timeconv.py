@@ -69,6 +69,15 @@ class TimeGrid:
         ``Time::delay_ms_to_steps`` (so 0.35 ms at h = 0.1 becomes 4 steps)."""
         return math.floor(ms * self.steps_per_ms + 0.5)
 
+    def stamp_steps(self, ms: float) -> int:
+        """NEST's ``Time::ms_stamp``: the first step at or after ``ms`` (tics truncated, then
+        up to a whole step when ``steps·h`` is still below ``ms``)."""
+        tics = int(ms * self.tics_per_ms)
+        tics -= tics % self.tics_per_step
+        if tics / self.tics_per_step * self.resolution < ms:
+            tics += self.tics_per_step
+        return tics // self.tics_per_step
+
     def delay_steps_array(self, ms: np.ndarray) -> np.ndarray:
         """Vectorised :meth:`delay_steps`."""
         arr = np.asarray(ms, dtype=np.float64)

@@ -66,7 +66,7 @@ def test_set_scalar_array_and_dicts(net) -> None:
 def test_set_delay_updates_extrema(net) -> None:
     c = nest.GetConnections()
     c.set(delay=4.0)
-    assert nest.min_delay == nest.max_delay == 4.0
+    assert (nest.min_delay, nest.max_delay) == (1.0, 4.0)  # NEST: only widened
 
 
 def test_indexing_iteration_equality(net) -> None:

@@ -254,11 +254,35 @@ def test_set_extrema_errors() -> None:
                        match=r"min_delay 0\.01 ms is invalid: it must be at least the "
                              r"resolution \(0\.1 ms\)"):
         nest.set(min_delay=0.01, max_delay=1.0)
+    with pytest.raises(nest.NESTErrors.BadProperty,
+                       match="Both min_delay and max_delay have to be specified"):
+        nest.set(max_delay=2.0)
     n = two_neurons()
     nest.Connect(n[0], n[1], syn_spec={"delay": 3.0})
-    with pytest.raises(nest.NESTErrors.BadDelay,
-                       match=r"existing connections have delays outside \[0\.5, 2\.0\] ms"):
-        nest.set(min_delay=0.5, max_delay=2.0)
+    with pytest.raises(nest.NESTErrors.BadProperty,
+                       match=r"Connections already exist\. Please call ResetKernel first"):
+        nest.set(min_delay=0.5, max_delay=4.0)
+
+
+@pytest.mark.parametrize(("h", "lo", "hi", "read_lo", "read_hi"), [
+    (0.2, 0.7, 2.0, 0.6, 2.0), (0.1, 0.89, 2.0, 0.8, 2.0), (0.3, 0.9, 6.9, 0.9, 7.2),
+    (0.3, 0.9, 7.0, 0.9, 7.2), (0.25, 0.6, 3.1, 0.5, 3.25), (0.2, 0.6, 2.0, 0.6, 2.0),
+])
+def test_explicit_extrema_round_as_nest(h, lo, hi, read_lo, read_hi) -> None:
+    """NEST 3.10 read-backs (live NEST): min_delay rounds down, max_delay up (ms_stamp)."""
+    nest.set(resolution=h)
+    nest.set(min_delay=lo, max_delay=hi)
+    assert nest.min_delay == pytest.approx(read_lo) and nest.max_delay == pytest.approx(read_hi)
+
+
+def test_set_delay_keeps_the_extrema_as_a_high_water_mark() -> None:
+    """As NEST: set(delay=...) widens the extrema but never narrows them."""
+    n = two_neurons()
+    nest.Connect(n[0], n[1], syn_spec={"delay": 2.0})
+    nest.GetConnections().set(delay=0.1)
+    assert (nest.min_delay, nest.max_delay) == (0.1, 2.0)
+    nest.GetConnections().set(delay=4.0)
+    assert (nest.min_delay, nest.max_delay) == (0.1, 4.0)
 
 
 @pytest.mark.parametrize("delay", [0.1, 0.7, 1.0, 2.3, 5.0])
