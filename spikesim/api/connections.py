@@ -24,6 +24,7 @@ from spikesim.errors import (
     UnknownParameter,
     did_you_mean,
 )
+from spikesim.kernel import kinds
 from spikesim.kernel.connections import as_dtype, values_to_check
 
 CONNECTION_RULES = (
@@ -42,6 +43,8 @@ _RULE_KEYS = {
 }
 _RULE_OPTIONS = {"rule", "allow_autapses", "allow_multapses", "make_symmetric"}
 _SYMMETRIC_RULES = ("one_to_one", "symmetric_pairwise_bernoulli")
+# NEST's nodes without proxies: only one_to_one and all_to_all may target them
+_WITHOUT_PROXIES = (kinds.SPIKE_RECORDER, kinds.WEIGHT_RECORDER, kinds.VOLUME_TRANSMITTER)
 
 
 def _input_nodes(pre: Any, post: Any, conn_spec: Any) -> tuple[Any, Any, bool]:
@@ -340,6 +343,11 @@ def Connect(
         raise errors.NotImplemented("make_symmetric cannot be used with random parameters in "
                                     "syn_spec.")
     pre_ids, post_ids = np.asarray(pre), np.asarray(post)
+    if rule not in ("one_to_one", "all_to_all") and np.isin(
+            kernel.locate(post_ids)[0], _WITHOUT_PROXIES).any():
+        raise errors.IllegalConnection(
+            f"Cannot use the rule '{rule}' to connect to nodes without proxies (spike and "
+            "weight recorders, volume transmitters); use all_to_all or one_to_one.")
     src, tgt, shape = _pairs(rule, spec, pre_ids, post_ids, kernel.construction_generator)
     keep = None
     if rule in ("all_to_all", "one_to_one") and not spec.get("allow_autapses", True):

@@ -198,3 +198,16 @@ def test_model_ids_and_connection_counts_in_defaults() -> None:
     nest.Connect(b, a, syn_spec="mine")
     assert nest.GetDefaults("static_synapse")["num_connections"] == 2
     assert nest.GetDefaults("mine", ["num_connections", "synapse_model"]) == [2, "mine"]
+
+
+@pytest.mark.parametrize("model", ["spike_recorder", "volume_transmitter"])
+@pytest.mark.parametrize("spec", [{"rule": "fixed_indegree", "indegree": 1},
+                                  {"rule": "fixed_outdegree", "outdegree": 1},
+                                  {"rule": "fixed_total_number", "N": 1},
+                                  {"rule": "pairwise_bernoulli", "p": 1.0}])
+def test_random_rules_cannot_target_nodes_without_proxies(model, spec) -> None:
+    neuron, target = nest.Create("iaf_psc_alpha"), nest.Create(model, 2)
+    with pytest.raises(nest.NESTErrors.IllegalConnection, match="nodes without proxies"):
+        nest.Connect(neuron, target, spec)
+    nest.Connect(neuron, target, "all_to_all")
+    assert nest.num_connections == 2
