@@ -76,6 +76,8 @@ class _SpikesimModule(types.ModuleType):
             return get_verbosity()
         if name == "build_info":
             return _build_info()
+        if name == "kernel_status":
+            return GetKernelStatus()
         raise AttributeError(f"module 'spikesim' has no attribute '{name}'")
 
     def __setattr__(self, name: str, value: Any) -> None:

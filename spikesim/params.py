@@ -10,6 +10,8 @@ import numpy as np
 
 from spikesim.errors import BadProperty, TypeMismatch
 
+_LONG_MIN, _LONG_MAX = -(2**63), 2**63 - 1
+
 
 @dataclass(frozen=True)
 class Param:
@@ -43,6 +45,10 @@ class Param:
     def convert(self, model: str, name: str, value: Any) -> Any:
         """Return ``value`` converted to this parameter's type, or raise with a clear message."""
         unit = f" {self.unit}" if self.unit else ""
+        if isinstance(value, int) and not isinstance(value, bool) and not (
+                _LONG_MIN <= value <= _LONG_MAX):
+            # PyNEST passes Python integers to the kernel as C long
+            raise OverflowError(f"{model}: {name} = {value} does not fit a 64-bit integer.")
         if self.kind == "float":
             if isinstance(value, (bool, np.bool_)) or not isinstance(
                 value, (int, float, np.integer, np.floating)

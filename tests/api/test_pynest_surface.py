@@ -106,3 +106,12 @@ def test_to_array_processes_and_rng_types() -> None:
         nodes._to_array("node")
     assert nest.NumProcesses() == 1 and nest.Rank() == 0
     assert nest.rng_types == ["xoshiro256**"]
+
+
+def test_integers_beyond_64_bits_overflow_as_in_pynest() -> None:
+    neuron = nest.Create("iaf_psc_alpha")
+    neuron.V_m = 2**63 - 1  # a C long: accepted (as a double)
+    for value in (2**63, -(2**63) - 1):
+        with pytest.raises(OverflowError, match="does not fit a 64-bit integer"):
+            neuron.V_m = value
+    assert nest.kernel_status["resolution"] == nest.resolution
