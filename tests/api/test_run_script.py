@@ -56,17 +56,29 @@ def test_run_script_in_process_restores_the_import_system(tmp_path: Path) -> Non
     script = tmp_path / "s.py"
     script.write_text("import nest.math\nimport nest\nRESULT = nest.math.exp\n"
                       "assert nest.NumProcesses() == 1\n")
-    before = set(sys.modules)
+    def nest_modules() -> dict[str, object]:
+        return {n: m for n, m in sys.modules.items() if n == "nest" or n.startswith("nest.")}
+
+    before = nest_modules()  # a real NEST imported by other tests is set aside and restored
     run_script(script)
-    assert "nest" not in set(sys.modules) - before and "nest.math" not in sys.modules
+    assert nest_modules() == before
     with pytest.raises(FileNotFoundError, match="no script"):
         run_script(tmp_path / "missing.py")
 
 
-def test_plot_modules_read_devices_files_and_data(tmp_path: Path) -> None:
+@pytest.fixture
+def pyplot():
+    """matplotlib's pyplot on the Agg backend; every figure a test opens is closed after it."""
     import matplotlib
 
     matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    yield plt
+    plt.close("all")
+
+
+def test_plot_modules_read_devices_files_and_data(tmp_path: Path, pyplot) -> None:
     nest.set(data_path=str(tmp_path))
     n = nest.Create("iaf_psc_alpha", 2, params={"I_e": [400.0, 500.0]})
     sr = nest.Create("spike_recorder", params={"record_to": "ascii"})
