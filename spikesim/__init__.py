@@ -21,6 +21,7 @@ compilations = _compile_notice.compilations
 from spikesim import math, random, raster_plot, voltage_trace  # noqa: E402
 from spikesim.api.connections import (  # noqa: E402
     CONNECTION_RULES,
+    CollocatedSynapses,
     Connect,
     Disconnect,
     GetConnections,
@@ -94,6 +95,7 @@ sys.modules[__name__].__class__ = _SpikesimModule
 __all__ = [
     "CONNECTION_RULES",
     "Cleanup",
+    "CollocatedSynapses",
     "Connect",
     "CopyModel",
     "Create",

@@ -324,22 +324,10 @@ def Connect(
     if spec.get("make_symmetric", False) and rule not in _SYMMETRIC_RULES:
         raise errors.NotImplemented("This connection rule does not support symmetric "
                                     f"connections: '{rule}' (only {', '.join(_SYMMETRIC_RULES)}).")
-    syn: dict[str, Any] = {"synapse_model": syn_spec} if isinstance(syn_spec, str) else dict(
-        syn_spec or {})
-    model = kernel.synapse_model(syn.pop("synapse_model", "static_synapse"))
-    for key in syn:
-        if key in model.common:
-            raise errors.NotImplemented(
-                f"{model.name}: common property '{key}' cannot be given in syn_spec; set it "
-                "with SetDefaults or CopyModel."
-            )
-        if key not in model.params:
-            raise UnknownParameter(
-                f"{model.name} has no parameter '{key}'.{did_you_mean(key, model.params)} "
-                f"Allowed in syn_spec: {', '.join(sorted(model.params))}."
-            )
+    parsed = [_syn_spec(one) for one in (syn_spec.syn_specs if isinstance(
+        syn_spec, CollocatedSynapses) else [syn_spec])]
     if spec.get("make_symmetric", False) and any(isinstance(v, sprandom.Parameter)
-                                                 for v in syn.values()):
+                                                 for _, syn in parsed for v in syn.values()):
         raise errors.NotImplemented("make_symmetric cannot be used with random parameters in "
                                     "syn_spec.")
     pre_ids, post_ids = np.asarray(pre), np.asarray(post)
@@ -354,7 +342,62 @@ def Connect(
         full_src = np.tile(pre_ids, len(post_ids)) if rule == "all_to_all" else pre_ids
         full_tgt = np.repeat(post_ids, len(pre_ids)) if rule == "all_to_all" else post_ids
         keep = full_src != full_tgt
-    n = len(src)
+    # every specification's values are made and checked before any connection is added
+    planned = [(model, _syn_values(model, syn, shape, len(src), keep),
+                any(k not in ("weight", "delay", "receptor_type") for k in syn))
+               for model, syn in parsed]
+    if rule == "one_to_one" and spec.get("make_symmetric", False):
+        # as NEST: the same pairs reversed, with the same values (drawn once)
+        src, tgt = np.concatenate([src, tgt]), np.concatenate([tgt, src])
+        planned = [(model, {k: np.concatenate([np.asarray(v), np.asarray(v)])
+                            for k, v in values.items()}, given)
+                   for model, values, given in planned]
+    made: dict[str, list[np.ndarray]] = {}
+    for model, values, given in planned:
+        extra = {k: v for k, v in values.items() if k not in ("weight", "delay", "receptor_type")}
+        ids = kernel.add_connections(model, src, tgt, values["weight"], values["delay"],
+                                     values["receptor_type"], extra, params_given=given)
+        made.setdefault(model.implementation, []).append(np.arange(ids.start, ids.stop))
+    if return_synapsecollection:
+        return SynapseCollection({k: np.concatenate(v) for k, v in made.items()})
+    return None
+
+
+class CollocatedSynapses:
+    """Several synapse specifications for one ``Connect``: every pair the rule draws gets one
+    connection of each (PyNEST's ``CollocatedSynapses``)."""
+
+    def __init__(self, *syn_specs: dict[str, Any]) -> None:
+        if not syn_specs or not all(isinstance(s, dict) for s in syn_specs):
+            raise BadParameter("CollocatedSynapses takes one or more syn_spec dicts.")
+        self.syn_specs = list(syn_specs)
+
+    def __len__(self) -> int:
+        return len(self.syn_specs)
+
+
+def _syn_spec(syn_spec: str | dict[str, Any] | None) -> tuple[Any, dict[str, Any]]:
+    """The synapse model of one specification and its checked keys."""
+    syn: dict[str, Any] = {"synapse_model": syn_spec} if isinstance(syn_spec, str) else dict(
+        syn_spec or {})
+    model = kernel.synapse_model(syn.pop("synapse_model", "static_synapse"))
+    for key in syn:
+        if key in model.common:
+            raise errors.NotImplemented(
+                f"{model.name}: common property '{key}' cannot be given in syn_spec; set it "
+                "with SetDefaults or CopyModel."
+            )
+        if key not in model.params:
+            raise UnknownParameter(
+                f"{model.name} has no parameter '{key}'.{did_you_mean(key, model.params)} "
+                f"Allowed in syn_spec: {', '.join(sorted(model.params))}."
+            )
+    return model, syn
+
+
+def _syn_values(model: Any, syn: dict[str, Any], shape: tuple[int, ...], n: int,
+                keep: np.ndarray | None) -> dict[str, np.ndarray]:
+    """Per-connection values of every parameter of ``model`` (given or default), checked."""
     values = {}
     for key, p in model.params.items():
         given = syn.get(key, model.defaults[key])
@@ -371,16 +414,7 @@ def Connect(
         if n and p.ge is not None and values_to_check(values[key]).min() < p.ge:
             raise BadProperty(f"{model.name}: {key} must be >= {p.ge:g}, got "
                               f"{values_to_check(values[key]).min()}.")
-    if rule == "one_to_one" and spec.get("make_symmetric", False):
-        # as NEST: the same pairs reversed, with the same values (drawn once)
-        src, tgt = np.concatenate([src, tgt]), np.concatenate([tgt, src])
-        values = {k: np.concatenate([np.asarray(v), np.asarray(v)]) for k, v in values.items()}
-    extra = {k: v for k, v in values.items() if k not in ("weight", "delay", "receptor_type")}
-    ids = kernel.add_connections(model, src, tgt, values["weight"], values["delay"],
-                                 values["receptor_type"], extra)
-    if return_synapsecollection:
-        return SynapseCollection({model.implementation: np.arange(ids.start, ids.stop)})
-    return None
+    return values
 
 
 class SynapseCollection:

@@ -430,9 +430,14 @@ class Kernel:
     def add_connections(
         self, syn: SynapseModel, sources: np.ndarray, targets: np.ndarray,
         weights: np.ndarray, delays_ms: np.ndarray, receptors: np.ndarray,
-        extra: dict[str, np.ndarray] | None = None,
+        extra: dict[str, np.ndarray] | None = None, params_given: bool = True,
     ) -> range:
-        """Validate and store connections; return their ids."""
+        """Validate and store connections; return their ids.
+
+        ``params_given``: the synapse specification set parameters besides weight, delay and
+        receptor; as in NEST only then is the plastic weight checked against them (NEST sets
+        the weight alone without its checks).
+        """
         self.check_not_in_run("Connect")
         if len(sources) == 0:
             return range(0)
@@ -444,7 +449,8 @@ class Kernel:
         if not np.all(np.isfinite(probe)):
             bad = probe[~np.isfinite(probe)][0]
             raise BadProperty(f"{syn.name}: weight must be finite, got {bad}.")
-        extra = self._plastic_columns(syn, weights, len(sources), dict(extra or {}))
+        extra = self._plastic_columns(syn, weights, len(sources), dict(extra or {}),
+                                      params_given)
         delay_steps = self.grid.check_delays(delays_ms)
         self._update_delay_extrema(delay_steps, delays_ms)
         table = self.tables[syn.implementation]
@@ -493,10 +499,12 @@ class Kernel:
                     )
 
     def _plastic_columns(self, syn: SynapseModel, weights: np.ndarray, n: int,
-                         extra: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+                         extra: dict[str, np.ndarray], params_given: bool,
+                         ) -> dict[str, np.ndarray]:
         """Per-connection state columns of a plastic synapse, checked."""
         if syn.implementation == "stdp":
-            _check_same_sign(syn.name, weights, extra["Wmax"])
+            if params_given:
+                _check_same_sign(syn.name, weights, extra["Wmax"])
             extra["t_lastspike"] = np.zeros(n)
         elif syn.implementation == "dopa":
             if syn.common.get("volume_transmitter") is None:

@@ -211,3 +211,26 @@ def test_random_rules_cannot_target_nodes_without_proxies(model, spec) -> None:
         nest.Connect(neuron, target, spec)
     nest.Connect(neuron, target, "all_to_all")
     assert nest.num_connections == 2
+
+
+def test_collocated_synapses_share_the_pairs_of_one_draw() -> None:
+    nest.set(rng_seed=4)
+    src, tgt = nest.Create("iaf_psc_alpha", 7), nest.Create("iaf_psc_alpha", 3)
+    syn = nest.CollocatedSynapses({"weight": -2.0}, {"synapse_model": "stdp_synapse",
+                                                     "weight": 1.5}, {"weight": 3.0})
+    assert len(syn) == 3
+    made = nest.Connect(src, tgt, {"rule": "fixed_indegree", "indegree": 2}, syn,
+                        return_synapsecollection=True)
+    assert len(made) == 3 * 3 * 2 == nest.num_connections
+    static = nest.GetConnections(synapse_model="static_synapse")
+    stdp = nest.GetConnections(synapse_model="stdp_synapse")
+    pairs = sorted(zip(stdp.source, stdp.target, strict=True))
+    assert sorted(zip(static.source, static.target, strict=True)) == sorted(pairs * 2)
+    assert sorted(static.weight) == [-2.0] * 6 + [3.0] * 6
+    one = nest.Create("iaf_psc_alpha")
+    nest.Connect(one, one, syn_spec=nest.CollocatedSynapses({"weight": -2.0}, {"weight": 3.0}))
+    assert nest.GetConnections(source=one).weight == [-2.0, 3.0]
+    with pytest.raises(nest.NESTErrors.UnknownParameter, match="has no parameter 'wieght'"):
+        nest.Connect(one, one, syn_spec=nest.CollocatedSynapses({"weight": 1.0},
+                                                                {"wieght": 1.0}))
+    assert len(nest.GetConnections(source=one)) == 2  # nothing added by the failed call

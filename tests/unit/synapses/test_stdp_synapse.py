@@ -415,3 +415,14 @@ def test_split_runs_are_bit_identical() -> None:
         assert np.array_equal(w, w1), mode
         for key, value in ev1.items():
             assert np.array_equal(ev[key], value), (mode, key)
+
+
+def test_weight_alone_is_not_checked_against_wmax_as_in_nest() -> None:
+    """NEST sets a weight given alone without stdp_synapse's checks (live NEST 3.10: weight
+    -5 with the default Wmax 100 is accepted); a later set with that sign is refused."""
+    a, b = nest.Create("parrot_neuron", 2)
+    nest.Connect(a, b, syn_spec={"synapse_model": "stdp_synapse", "weight": -5.0})
+    conns = nest.GetConnections(a, b)
+    assert conns.weight == -5.0 and conns.Wmax == 100.0
+    with pytest.raises(nest.NESTErrors.BadProperty, match="must have the same sign"):
+        conns.set(weight=-3.0)
