@@ -74,7 +74,8 @@ class TimeGrid:
         up to a whole step when ``steps·h`` is still below ``ms``)."""
         tics = int(ms * self.tics_per_ms)
         tics -= tics % self.tics_per_step
-        if tics / self.tics_per_step * self.resolution < ms:
+        # NEST's expression, operand for operand: 9.3 at h = 0.3 stays 9.3 only this way
+        if tics * (1.0 / self.tics_per_step) * (self.tics_per_step / self.tics_per_ms) < ms:
             tics += self.tics_per_step
         return tics // self.tics_per_step
 

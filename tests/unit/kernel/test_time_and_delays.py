@@ -267,6 +267,7 @@ def test_set_extrema_errors() -> None:
 @pytest.mark.parametrize(("h", "lo", "hi", "read_lo", "read_hi"), [
     (0.2, 0.7, 2.0, 0.6, 2.0), (0.1, 0.89, 2.0, 0.8, 2.0), (0.3, 0.9, 6.9, 0.9, 7.2),
     (0.3, 0.9, 7.0, 0.9, 7.2), (0.25, 0.6, 3.1, 0.5, 3.25), (0.2, 0.6, 2.0, 0.6, 2.0),
+    (0.3, 9.3, 9.3, 9.3, 9.3), (0.3, 17.1, 17.1, 17.1, 17.1), (0.3, 37.2, 37.2, 37.2, 37.2),
 ])
 def test_explicit_extrema_round_as_nest(h, lo, hi, read_lo, read_hi) -> None:
     """NEST 3.10 read-backs (live NEST): min_delay rounds down, max_delay up (ms_stamp)."""
