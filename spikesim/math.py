@@ -48,6 +48,8 @@ def max(x: Parameter, value: float) -> Parameter:
 
 def redraw(x: Parameter, min: float, max: float) -> Parameter:
     """``x`` drawn again until it lies in [min, max] (at most 1 000 tries per value)."""
+    if not isinstance(x, Parameter):
+        raise BadParameter(f"math.redraw takes a Parameter, got {x!r}.")
     if not min <= max:
         raise BadParameter(f"math.redraw: min ({min}) must not be larger than max ({max}).")
 
@@ -61,6 +63,4 @@ def redraw(x: Parameter, min: float, max: float) -> Parameter:
         raise BadParameter(f"math.redraw: {x.text} gave no value in [{min}, {max}] in "
                            f"{_MAX_REDRAWS} draws.")
 
-    if not isinstance(x, Parameter):
-        raise BadParameter(f"math.redraw takes a Parameter, got {x!r}.")
     return Parameter(draw, f"redraw({x.text}, {min}, {max})")

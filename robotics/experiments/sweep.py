@@ -71,7 +71,7 @@ import time
 import tomllib
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor, as_completed
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from itertools import product
 from pathlib import Path
 from typing import Any
@@ -145,16 +145,12 @@ class Sweep:
         specs = self.specs
         if steps is not None:
             _check_int("--steps", steps, 1)
-            specs = tuple(_replace(s, steps=steps) for s in specs)
+            specs = tuple(replace(s, steps=steps) for s in specs)
         chosen = self.seeds
         if seeds is not None:
             _check_int("--seeds", seeds, 1)
             chosen = tuple(range(seeds))
         return Sweep(self.name, self.description, chosen, specs, self.source)
-
-
-def _replace(spec: RunSpec, **changes: Any) -> RunSpec:
-    return RunSpec(**{**asdict(spec), **changes})
 
 
 def _check_int(what: str, value: Any, minimum: int) -> None:
@@ -349,7 +345,7 @@ def run_one(spec: RunSpec, seed: int, run_dir: Path) -> dict[str, Any]:
 
     The job process's body: the training log goes to standard output.
     """
-    from robotics.experiments.run_folder import RunFolder, run_job
+    from robotics.experiments.run_folder import run_job
 
     check_run_folder(spec, run_dir)
     if spec.controller == "dqn":
@@ -372,8 +368,9 @@ def run_one(spec: RunSpec, seed: int, run_dir: Path) -> dict[str, Any]:
             print(account, flush=True)
         return config
 
-    if RunFolder(run_dir).read_metrics().get("test"):
-        return RunFolder(run_dir).read_metrics()
+    finished = _finished(run_dir)
+    if finished:
+        return finished
     print(f"{spec.name} seed {seed} -> {run_dir}", flush=True)
     return run_job(run_dir, seed, configure, train, evaluate, figures, log=print)
 

@@ -8,7 +8,7 @@ scalars, arrays shaped as in PyNEST, or ``spikesim.random`` parameters.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -141,21 +141,8 @@ def _pairs(rule: str, spec: dict[str, Any], pre: np.ndarray, post: np.ndarray,
         p = spec.get("p")
         if not isinstance(p, (int, float, np.floating, np.integer)) or not 0 <= p <= 1:
             raise BadProperty(f"pairwise_bernoulli: p must be a number in [0, 1], got {p!r}.")
-        if not multapses:
-            pass  # each pair is tried once, so no multapses can arise
-        srcs, tgts = [], []
-        chunk = max(1, 2_000_000 // max(n_pre, 1))
-        for start in range(0, n_post, chunk):
-            block = post[start:start + chunk]
-            hit = rng.random((len(block), n_pre)) < p
-            if not autapses:
-                hit &= block[:, None] != pre[None, :]
-            ti, si = np.nonzero(hit)
-            srcs.append(pre[si])
-            tgts.append(block[ti])
-        src = np.concatenate(srcs) if srcs else np.zeros(0, np.int64)
-        tgt = np.concatenate(tgts) if tgts else np.zeros(0, np.int64)
-        return src, tgt, (len(src),)
+        # each pair is tried once, so no multapses can arise
+        return _pairwise(pre, post, lambda shape: rng.random(shape) < p, autapses)
     if rule == "pairwise_poisson":
         return _pairwise_poisson(spec, pre, post, rng, autapses, multapses)
     if rule == "symmetric_pairwise_bernoulli":
@@ -177,17 +164,28 @@ def _pairwise_poisson(spec: dict[str, Any], pre: np.ndarray, post: np.ndarray,
                           f"{avg!r}.")
     if not multapses:
         raise BadProperty("Multapses must be allowed for this connection rule.")
+    return _pairwise(pre, post, lambda shape: rng.poisson(float(avg), shape), autapses)
+
+
+def _pairwise(pre: np.ndarray, post: np.ndarray, draw: Callable[[tuple[int, int]], np.ndarray],
+              autapses: bool) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
+    """Connections of the pairwise rules: ``draw((targets, sources))`` gives, block of
+    targets by block, how many connections each pair gets (a bool: one or none)."""
     srcs, tgts = [], []
     chunk = max(1, 2_000_000 // max(len(pre), 1))
     for start in range(0, len(post), chunk):
         block = post[start:start + chunk]
-        counts = rng.poisson(float(avg), (len(block), len(pre)))
+        counts = draw((len(block), len(pre)))
         if not autapses:
             counts[block[:, None] == pre[None, :]] = 0
         ti, si = np.nonzero(counts)
-        reps = counts[ti, si]
-        srcs.append(np.repeat(pre[si], reps))
-        tgts.append(np.repeat(block[ti], reps))
+        if counts.dtype == bool:
+            srcs.append(pre[si])
+            tgts.append(block[ti])
+        else:
+            reps = counts[ti, si]
+            srcs.append(np.repeat(pre[si], reps))
+            tgts.append(np.repeat(block[ti], reps))
     src = np.concatenate(srcs) if srcs else np.zeros(0, np.int64)
     tgt = np.concatenate(tgts) if tgts else np.zeros(0, np.int64)
     return src, tgt, (len(src),)
@@ -475,8 +473,8 @@ class SynapseCollection:
                 parts.append(np.array([names[int(s)] for s in c["synapse_id"][rows]], object))
             elif key == "port":
                 parts.append(rows.astype(np.int64))
-            elif key in ("target_thread", "thread"):  # NEST's vp of the target (one process)
-                parts.append(c["target"][rows].astype(np.int64) % kernel.local_num_threads)
+            elif key in ("target_thread", "thread"):  # NEST's vp of the target
+                parts.append(kernel.vp_of(c["target"][rows].astype(np.int64)))
             elif key in c:
                 parts.append(c[key][rows].copy())
             elif key in _common_keys(table):

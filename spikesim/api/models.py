@@ -21,7 +21,7 @@ def _model_dict(model: NodeModel | SynapseModel) -> dict[str, Any]:
             if p.readonly:
                 d[k] = p.default
         d.update(model=model.name, element_type=cls.element_type,
-                 model_id=list(kernel.node_models).index(model.name))
+                 model_id=node_model_id(model.name))
         if cls.recordables:
             d["recordables"] = list(cls.recordables)
         return d
@@ -31,6 +31,11 @@ def _model_dict(model: NodeModel | SynapseModel) -> dict[str, Any]:
     d.update(synapse_model=model.name, receptor_type=d.get("receptor_type", 0),
              synapse_modelid=model.synapse_id, num_connections=_count_connections(model))
     return d
+
+
+def node_model_id(name: str) -> int:
+    """NEST's ``model_id``: the node model's place in creation order (copies come after)."""
+    return list(kernel.node_models).index(name)
 
 
 def _count_connections(model: SynapseModel) -> int:

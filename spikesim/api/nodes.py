@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from spikesim.api import random as sprandom
+from spikesim.api.models import node_model_id
 from spikesim.api.output import check_output, pandas_frame, to_json
 from spikesim.api.state import kernel
 from spikesim.errors import (
@@ -119,8 +120,8 @@ class NodeCollection:
         if selection == "rank":
             return {"Rank 0": ids}
         if selection == "thread":
-            threads = kernel.local_num_threads
-            return {t: [g for g in ids if g % threads == t] for t in range(threads)}
+            return {t: [g for g in ids if kernel.vp_of(g) == t]
+                    for t in range(kernel.local_num_threads)}
         raise BadParameter(f"_to_array: selection must be 'all', 'rank' or 'thread', got "
                            f"{selection!r}.")
 
@@ -225,13 +226,15 @@ class NodeCollection:
     @staticmethod
     def _common(impl: Any, i: int, key: str) -> Any:
         gid = int(impl.gids[i])
-        vp = gid % kernel.local_num_threads  # NEST's round-robin; one process: thread = vp
-        return {
-            "global_id": gid, "model": impl.model_names[i],
-            "model_id": list(kernel.node_models).index(impl.model_names[i]),
-            "element_type": impl.element_type, "local": True, "thread": vp, "vp": vp,
-            "frozen": False,
-        }[key]
+        if key == "global_id":
+            return gid
+        if key == "model":
+            return impl.model_names[i]
+        if key == "model_id":
+            return node_model_id(impl.model_names[i])
+        if key in ("thread", "vp"):
+            return kernel.vp_of(gid)
+        return {"element_type": impl.element_type, "local": True, "frozen": False}[key]
 
     def get(self, *keys: Any, output: str = "") -> Any:
         """PyNEST ``get``: no key → dict of everything; one key → value (tuple for several

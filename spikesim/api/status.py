@@ -10,8 +10,6 @@ from __future__ import annotations
 import warnings
 from typing import Any
 
-import numpy as np
-
 from spikesim.api.output import check_output, to_json
 
 __all__ = ["GetStatus", "SetStatus"]
@@ -48,19 +46,13 @@ def _get_status(nodes_or_conns: Any, keys: str | list[str] | None) -> Any:
     if keys:
         result = nodes_or_conns.get(keys)
         if isinstance(keys, str):
-            return (result,) if n == 1 else _plain(result)
-        values = [_plain(v) for v in result.values()]
+            return (result,) if n == 1 else result
+        values = list(result.values())
         return (tuple(values),) if n == 1 else tuple(zip(*values, strict=True))
     result = nodes_or_conns.get()
     if n == 1:
         return (result,)
-    columns = {k: _plain(v) for k, v in result.items()}
-    return tuple({k: v[j] for k, v in columns.items()} for j in range(n))
-
-
-def _plain(values: Any) -> Any:
-    """A column as NEST's list of values (``get`` gives a tuple for several nodes)."""
-    return values.tolist() if isinstance(values, np.ndarray) else values
+    return tuple({k: v[j] for k, v in result.items()} for j in range(n))
 
 
 def SetStatus(nodes_or_conns: Any, params: Any, val: Any = None) -> None:

@@ -144,7 +144,6 @@ class _Reader:
             vars(obj).update(self.decode(value["__table__"]))
             # files written before Disconnect existed: ids were 0..n-1, none queued
             vars(obj).setdefault("next_id", len(obj.row_of))
-            vars(obj).setdefault("pending_ids", [])
             return obj
         if "__node_model__" in value:
             from spikesim.kernel.engine import NodeModel

@@ -38,9 +38,8 @@ class ConnectionTable:
         self.cols: dict[str, np.ndarray] = {k: np.zeros(0, d) for k, d in self.dtypes.items()}
         self.conn_id = np.zeros(0, np.int64)
         self.row_of = np.zeros(0, np.int64)  # conn id -> row (-1: disconnected)
-        self.next_id = 0
+        self.next_id = 0  # queued rows hold the ids next_id - n_pending .. next_id - 1
         self.pending: list[dict[str, np.ndarray]] = []
-        self.pending_ids: list[np.ndarray] = []
         self.n_pending = 0
         self.ptr = np.zeros(1, np.int64)
         self.sorted_for = -1  # n_nodes the ptr array was built for
@@ -57,7 +56,6 @@ class ConnectionTable:
         first = self.next_id
         self.next_id += n
         self.pending.append(block)
-        self.pending_ids.append(np.arange(first, first + n, dtype=np.int64))
         self.n_pending += n
         self.sorted_for = -1
         return range(first, first + n)
@@ -68,9 +66,9 @@ class ConnectionTable:
             return
         if self.pending:
             parts = [self.cols, *self.pending]
-            ids = [self.conn_id, np.concatenate(self.pending_ids)]
+            ids = [self.conn_id,
+                   np.arange(self.next_id - self.n_pending, self.next_id, dtype=np.int64)]
             self.pending = []
-            self.pending_ids = []
             self.n_pending = 0
             keys = np.concatenate([part["source"] for part in parts])
             total = len(keys)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import copy
 import math
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -284,16 +284,13 @@ class Kernel:
         if self.num_connections():
             raise BadProperty("Connections already exist. Please call ResetKernel first "
                               "(min_delay and max_delay are set before any Connect).")
-        lo = self.min_delay_ms if min_delay is None else float(min_delay)
-        hi = self.max_delay_ms if max_delay is None else float(max_delay)
+        lo, hi = float(min_delay), float(max_delay)
         # NEST's rule: max_delay rounds up to a step (ms_stamp); min_delay rounds down (the
         # ms_stamp step, less one when that step lies above the value): 0.7 at h = 0.2 -> 0.6
-        lo_steps = (self.min_delay_steps or 1) if min_delay is None else \
-            self.grid.stamp_steps(lo)
-        if min_delay is not None and self.grid.steps_to_ms(lo_steps) > lo:
+        lo_steps = self.grid.stamp_steps(lo)
+        if self.grid.steps_to_ms(lo_steps) > lo:
             lo_steps -= 1
-        hi_steps = (self.max_delay_steps or 1) if max_delay is None else \
-            self.grid.stamp_steps(hi)
+        hi_steps = self.grid.stamp_steps(hi)
         if lo_steps < 1:
             raise BadDelay(
                 f"min_delay {lo} ms is invalid: it must be at least the resolution "
@@ -676,24 +673,28 @@ class Kernel:
         self._open_ascii_files()
         self.prepared = True
 
-    def _open_ascii_files(self) -> None:
-        """As NEST when an ascii recorder's file is opened (its first Prepare): refuse a file
-        that exists unless ``overwrite_files``."""
+    def _ascii_recorders(self) -> Iterator[tuple[int, int]]:
+        """(kind, local index) of every spike recorder and multimeter that records to ascii."""
         for kind in (kinds.SPIKE_RECORDER, kinds.MULTIMETER):
             impl = self.kinds[kind]
             for i in range(impl.n):
-                if impl.lists["record_to"][i] != "ascii":
-                    continue
-                path = self.ascii_filename(kind, i)
-                if path in self._ascii_opened:
-                    continue
-                if os.path.exists(path) and not self.overwrite_files:
-                    raise KernelException(
-                        f"The file '{path}' already exists and overwriting files is disabled. "
-                        "To overwrite files, set the kernel property overwrite_files to true. "
-                        "To change the name or location of the file, change the kernel "
-                        "properties data_path or data_prefix, or the device property label.")
-                self._ascii_opened.add(path)
+                if impl.lists["record_to"][i] == "ascii":
+                    yield kind, i
+
+    def _open_ascii_files(self) -> None:
+        """As NEST when an ascii recorder's file is opened (its first Prepare): refuse a file
+        that exists unless ``overwrite_files``."""
+        for kind, i in self._ascii_recorders():
+            path = self.ascii_filename(kind, i)
+            if path in self._ascii_opened:
+                continue
+            if os.path.exists(path) and not self.overwrite_files:
+                raise KernelException(
+                    f"The file '{path}' already exists and overwriting files is disabled. "
+                    "To overwrite files, set the kernel property overwrite_files to true. "
+                    "To change the name or location of the file, change the kernel "
+                    "properties data_path or data_prefix, or the device property label.")
+            self._ascii_opened.add(path)
 
     def _build_structure(self) -> None:
         for table in self.tables.values():
@@ -1207,6 +1208,11 @@ class Kernel:
             vals[:m] = vals[keep]
             self.ks[scheduler.K_N_MM] = m
 
+    def vp_of(self, gids: Any) -> Any:
+        """NEST's virtual process of node ids (round robin; one process, so also the thread).
+        """
+        return gids % self.local_num_threads
+
     def ascii_filename(self, kind: int, i: int) -> str:
         """NEST's file of an ascii recorder: ``data_path/data_prefix`` + label (or model) +
         ``-<id>-<vp>.<file_extension>``, the id and vp zero-padded to the digits of the
@@ -1214,39 +1220,35 @@ class Kernel:
         impl = self.kinds[kind]
         label = impl.lists["label"][i] or impl.model_names[i]
         gid = int(impl.gids[i])
-        vps = self.local_num_threads
         name = (f"{self.data_prefix}{label}-{gid:0{len(str(max(self.n_nodes, 1)))}d}-"
-                f"{gid % vps:0{len(str(vps))}d}.{impl.lists['file_extension'][i]}")
+                f"{self.vp_of(gid):0{len(str(self.local_num_threads))}d}."
+                f"{impl.lists['file_extension'][i]}")
         return os.path.join(self.data_path, name) if self.data_path else name
 
     def _write_ascii(self) -> None:
         """Write every ascii recorder's file in NEST's format (RecordingBackendASCII 2)."""
         from spikesim import __version__
 
-        for kind in (kinds.SPIKE_RECORDER, kinds.MULTIMETER):
+        for kind, i in self._ascii_recorders():
             impl = self.kinds[kind]
-            for i in range(impl.n):
-                if impl.cols is None or impl.lists["record_to"][i] != "ascii":
-                    continue
-                path = self.ascii_filename(kind, i)
-                events = self.recorder_events(kind, i)
-                in_steps = bool(impl.cols["time_in_steps"][i])
-                digits = int(impl.cols["precision"][i])
-                values = [k for k in events if k not in ("senders", "times")]
-                times = (["time_step", "time_offset"] if in_steps else ["time_ms"])
-                lines = [f"# NEST version: 3.10.0 (written by spikesim {__version__})",
-                         "# RecordingBackendASCII version: 2",
-                         "\t".join(["sender", *times, *values])]
-                columns = [[str(int(s)) for s in events["senders"]]]
-                if in_steps:
-                    columns += [[str(int(t)) for t in events["times"]],
-                                [f"{0.0:.{digits}f}"] * len(events["times"])]
-                else:
-                    columns.append([f"{t:.{digits}f}" for t in events["times"]])
-                columns += [[f"{v:.{digits}f}" for v in events[k]] for k in values]
-                lines += ["\t".join(row) for row in zip(*columns, strict=True)]
-                with open(path, "w") as fh:
-                    fh.write("\n".join(lines) + "\n")
+            events = self.recorder_events(kind, i)
+            in_steps = bool(impl.cols["time_in_steps"][i])
+            digits = int(impl.cols["precision"][i])
+            values = [k for k in events if k not in ("senders", "times")]
+            times = (["time_step", "time_offset"] if in_steps else ["time_ms"])
+            lines = [f"# NEST version: 3.10.0 (written by spikesim {__version__})",
+                     "# RecordingBackendASCII version: 2",
+                     "\t".join(["sender", *times, *values])]
+            columns = [[str(int(s)) for s in events["senders"]]]
+            if in_steps:
+                columns += [[str(int(t)) for t in events["times"]],
+                            [f"{0.0:.{digits}f}"] * len(events["times"])]
+            else:
+                columns.append([f"{t:.{digits}f}" for t in events["times"]])
+            columns += [[f"{v:.{digits}f}" for v in events[k]] for k in values]
+            lines += ["\t".join(row) for row in zip(*columns, strict=True)]
+            with open(self.ascii_filename(kind, i), "w") as fh:
+                fh.write("\n".join(lines) + "\n")
 
 
 def _check_same_sign(model: str, weights: np.ndarray, wmax: np.ndarray) -> None:
