@@ -34,6 +34,7 @@ from spikesim.api.models import synapse_models as _synapse_models  # noqa: E402
 from spikesim.api.nodes import Create, NodeCollection  # noqa: E402
 from spikesim.api.random import CreateParameter  # noqa: E402
 from spikesim.api.simulation import (  # noqa: E402
+    _SETTABLE,
     Cleanup,
     GetKernelStatus,
     NumProcesses,
@@ -55,26 +56,36 @@ from spikesim.io.snapshot import load, save  # noqa: E402
 
 __version__ = "0.1.0"
 
-_KERNEL_ATTRIBUTES = (
-    "resolution", "rng_seed", "biological_time", "min_delay", "max_delay", "print_time",
-    "local_num_threads", "total_num_virtual_procs", "overwrite_files", "data_path",
-    "data_prefix", "network_size", "num_connections", "tics_per_ms", "tics_per_step",
-    "ms_per_tic", "connection_rules", "T_max", "T_min", "prepared", "rng_type", "rng_types",
-)
+class KernelAttribute:
+    """A kernel property as a module attribute (PyNEST's ``KernelAttribute``): reading it
+    reads the kernel status; setting it sets the kernel status; ``_default`` is its value in
+    a fresh kernel."""
+
+    def __init__(self, name: str, readonly: bool, default: Any) -> None:
+        self._name = name
+        self._readonly = readonly
+        self._default = default
+        self.__doc__ = f"Kernel property ``{name}``" + (" (read only)." if readonly else ".")
+
+    def __get__(self, instance: Any, cls: Any = None) -> Any:
+        if instance is None:
+            return self
+        return GetKernelStatus(self._name)
+
+    def __set__(self, instance: Any, value: Any) -> None:
+        if self._readonly:
+            raise AttributeError(f"`{self._name}` is a read only kernel attribute.")
+        SetKernelStatus({self._name: value})
 
 
 class _SpikesimModule(types.ModuleType):
     """Module type that exposes kernel properties as attributes (PyNEST 3 style)."""
 
     def __getattr__(self, name: str) -> Any:
-        if name in _KERNEL_ATTRIBUTES:
-            return GetKernelStatus(name)
         if name == "node_models":
             return _node_models()
         if name == "synapse_models":
             return _synapse_models()
-        if name == "verbosity":
-            return get_verbosity()
         if name == "build_info":
             return _build_info()
         if name == "kernel_status":
@@ -82,14 +93,16 @@ class _SpikesimModule(types.ModuleType):
         raise AttributeError(f"module 'spikesim' has no attribute '{name}'")
 
     def __setattr__(self, name: str, value: Any) -> None:
-        if name in _KERNEL_ATTRIBUTES:
-            SetKernelStatus({name: value})
-        elif name == "verbosity":
-            set_verbosity(value)
-        else:
-            super().__setattr__(name, value)
+        """Kernel attributes set the kernel; as in PyNEST, other public names of the module
+        cannot be replaced (``nest.get = 5``, a misspelt property) except by submodules."""
+        if (not name.startswith("_") and not isinstance(value, types.ModuleType)
+                and not isinstance(getattr(type(self), name, None), KernelAttribute)):
+            raise AttributeError(f"module 'spikesim' has no kernel attribute '{name}' to set.")
+        super().__setattr__(name, value)
 
 
+for _name, _default in GetKernelStatus().items():
+    setattr(_SpikesimModule, _name, KernelAttribute(_name, _name not in _SETTABLE, _default))
 sys.modules[__name__].__class__ = _SpikesimModule
 
 __all__ = [

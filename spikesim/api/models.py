@@ -9,8 +9,17 @@ import numpy as np
 
 from spikesim.api.output import check_output, to_json
 from spikesim.api.state import kernel
-from spikesim.errors import BadProperty, NESTError, UnknownParameter, did_you_mean
+from spikesim.errors import (
+    BadProperty,
+    KernelException,
+    NESTError,
+    UnknownParameter,
+    did_you_mean,
+)
 from spikesim.kernel.engine import KIND_CLASSES, NodeModel, SynapseModel
+
+#: NEST's largest number of synapse models (its connection ids hold 9 bits for the model)
+MAX_SYNAPSE_MODELS = 511
 
 
 def _model_dict(model: NodeModel | SynapseModel) -> dict[str, Any]:
@@ -112,6 +121,9 @@ def CopyModel(existing: str, new: str, params: dict[str, Any] | None = None) -> 
     if new in kernel.node_models or new in kernel.synapse_models:
         raise NESTError(f"CopyModel: a model called '{new}' already exists; choose another name.")
     entry = kernel.model_of_name(existing)
+    if not isinstance(entry, NodeModel) and len(kernel.synapse_models) >= MAX_SYNAPSE_MODELS:
+        raise KernelException(f"CopyModel: Synapse model count exceeded: at most "
+                              f"{MAX_SYNAPSE_MODELS} synapse models (NEST's limit).")
     if isinstance(entry, NodeModel):
         clone = NodeModel(new, entry.kind, copy.deepcopy(entry.defaults), builtin=False)
         kernel.node_models[new] = clone

@@ -24,7 +24,7 @@ from spikesim.kernel import kinds
 from spikesim.kernel.engine import NodeGroup
 
 _COMMON_KEYS = ("global_id", "model", "model_id", "element_type", "local", "thread", "vp",
-                "frozen")
+                "frozen", "node_uses_wfr", "thread_local_id")
 
 
 def Create(
@@ -232,9 +232,8 @@ class NodeCollection:
             return impl.model_names[i]
         if key == "model_id":
             return node_model_id(impl.model_names[i])
-        if key in ("thread", "vp"):
-            return kernel.vp_of(gid)
-        return {"element_type": impl.element_type, "local": True, "frozen": False}[key]
+        return {"element_type": impl.element_type, "local": True, "frozen": False,
+                "node_uses_wfr": False}[key]
 
     def get(self, *keys: Any, output: str = "") -> Any:
         """PyNEST ``get``: no key → dict of everything; one key → value (tuple for several
@@ -257,7 +256,7 @@ class NodeCollection:
             names: list[str] = []
             for group in self._groups():
                 impl = kernel.kinds[group.kind]
-                names += [k for k in [*impl.keys(), *_COMMON_KEYS, "recordables"]
+                names += [k for k in [*impl.keys(group.idx), *_COMMON_KEYS, "recordables"]
                           if k not in names and (k != "recordables" or impl.recordables)]
             return {k: self._scalar_or_tuple(self._values(k)) for k in sorted(names)}
         if len(keys) == 2 and isinstance(keys[0], str) and isinstance(keys[1], (str, list)):
@@ -314,6 +313,10 @@ def _kind_values(group: NodeGroup, key: str) -> list[Any]:
         vals = impl.read(idx, key)
         if isinstance(vals, np.ndarray) and vals.ndim == 1 and vals.dtype != object:
             return vals.tolist()  # the same as _plain on every element
+    elif key in ("thread", "vp"):
+        vals = kernel.thread_of(impl.gids[idx]).tolist()
+    elif key == "thread_local_id":
+        vals = kernel.thread_local_ids(impl.gids[idx]).tolist()
     elif key in _COMMON_KEYS:
         vals = [NodeCollection._common(impl, int(i), key) for i in idx]
     elif key == "events" and hasattr(impl, "kernel"):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import os
 import platform
 import sys
 import time
@@ -12,14 +13,17 @@ from typing import Any
 import numpy as np
 
 from spikesim.api.connections import CONNECTION_RULES
-from spikesim.api.models import node_models, synapse_models
+from spikesim.api.models import MAX_SYNAPSE_MODELS, node_models, synapse_models
 from spikesim.api.state import kernel
 from spikesim.errors import BadProperty, KernelException, UnknownParameter, did_you_mean
+from spikesim.kernel import scheduler
+from spikesim.kernel.rng import BIT_GENERATORS
 
-_SETTABLE = ("resolution", "rng_seed", "min_delay", "max_delay", "print_time",
+_SETTABLE = ("resolution", "rng_seed", "rng_type", "min_delay", "max_delay", "print_time",
              "local_num_threads", "total_num_virtual_procs", "overwrite_files", "data_path",
              "data_prefix", "tics_per_ms", "dict_miss_is_error", "keep_source_table",
-             "use_compressed_spikes", "verbosity")
+             "use_compressed_spikes", "verbosity", "use_wfr", "wfr_comm_interval", "wfr_tol",
+             "wfr_max_iterations", "wfr_interpolation_order")
 
 
 def Simulate(t: float) -> None:
@@ -158,8 +162,8 @@ def _status() -> dict[str, Any]:
         "tics_per_step": g.tics_per_step,
         "ms_per_tic": g.ms_per_tic,
         "rng_seed": kernel.rng_seed,
-        "rng_type": "xoshiro256**",
-        "rng_types": ["xoshiro256**"],
+        "rng_type": kernel.rng_type,
+        "rng_types": list(BIT_GENERATORS),
         "biological_time": kernel.biological_time,
         "min_delay": kernel.min_delay_ms,
         "max_delay": kernel.max_delay_ms,
@@ -167,6 +171,10 @@ def _status() -> dict[str, Any]:
         "local_num_threads": kernel.local_num_threads,
         "total_num_virtual_procs": kernel.local_num_threads,
         "num_processes": 1,
+        "local_spike_counter": int(kernel.ks[scheduler.K_SPIKES]),
+        "memory_size": _memory_size_kb(),
+        "max_num_syn_models": MAX_SYNAPSE_MODELS,
+        "to_do": 0,
         "mpi_rank": 0,
         "network_size": kernel.n_nodes,
         "num_connections": kernel.num_connections(),
@@ -184,13 +192,26 @@ def _status() -> dict[str, Any]:
         "T_max": g.steps_to_ms(2**62),
         "T_min": -g.steps_to_ms(2**62),
         "verbosity": get_verbosity(),
+        **kernel.waveform_relaxation,
         "version": __version__,
     }
+
+
+def _memory_size_kb() -> int:
+    """Resident memory of this process in kB (NEST's ``memory_size``), -1 if unknown."""
+    try:
+        with open("/proc/self/statm") as statm:
+            resident_pages = int(statm.read().split()[1])
+    except (OSError, IndexError, ValueError):
+        return -1
+    return resident_pages * os.sysconf("SC_PAGE_SIZE") // 1024
 
 
 def SetKernelStatus(params: dict[str, Any]) -> None:
     """Set kernel properties (``resolution``, ``rng_seed``, ``min_delay``/``max_delay``, ...)."""
     for key in params:
+        if key == "biological_time" and params[key] == 0.0 and kernel.biological_time == 0.0:
+            continue  # NEST accepts 0 (it resets the clock; at 0 there is nothing to reset)
         if key not in _SETTABLE:
             status = _status()
             if key in status:
@@ -206,6 +227,12 @@ def SetKernelStatus(params: dict[str, Any]) -> None:
         if "tics_per_ms" in params:
             kernel.grid.tics_per_ms = float(params["tics_per_ms"])
         kernel.set_resolution(params["resolution"])
+        wfr = kernel.waveform_relaxation
+        if wfr["wfr_comm_interval"] < kernel.grid.resolution or not wfr["use_wfr"]:
+            wfr["wfr_comm_interval"] = kernel.grid.resolution
+    _set_waveform_relaxation(params)
+    if "rng_type" in params:
+        kernel.set_rng_type(params["rng_type"])
     if "rng_seed" in params:
         kernel.set_seed(params["rng_seed"])
     if "min_delay" in params or "max_delay" in params:
@@ -220,6 +247,49 @@ def SetKernelStatus(params: dict[str, Any]) -> None:
         from spikesim.api.verbosity import set_verbosity
 
         set_verbosity(params["verbosity"])
+
+
+def _set_waveform_relaxation(params: dict[str, Any]) -> None:
+    """NEST's waveform-relaxation keys, with its rules and order (``use_wfr`` only before any
+    node exists; ``wfr_comm_interval`` only with ``use_wfr``, before any connection and not
+    below the resolution, and the resolution when ``use_wfr`` is off). spikesim has no model
+    that uses waveform relaxation, so the values change nothing but are kept."""
+    wfr = kernel.waveform_relaxation
+    if "use_wfr" in params:
+        if kernel.n_nodes > 0:
+            raise KernelException("Cannot enable/disable usage of waveform relaxation after "
+                                  "nodes have been created. Please call ResetKernel first.")
+        wfr["use_wfr"] = bool(params["use_wfr"])
+        if not wfr["use_wfr"]:
+            wfr["wfr_comm_interval"] = kernel.grid.resolution
+    if "wfr_comm_interval" in params:
+        interval = float(params["wfr_comm_interval"])
+        if not wfr["use_wfr"]:
+            raise KernelException("Cannot set waveform communication interval when usage of "
+                                  "waveform relaxation is disabled. Set use_wfr to true first.")
+        if kernel.num_connections():
+            raise KernelException("Cannot change waveform communication interval after "
+                                  "connections have been created. Please call ResetKernel first.")
+        if interval < kernel.grid.resolution:
+            raise KernelException(
+                f"wfr_comm_interval ({interval} ms) must be greater than or equal to the "
+                f"resolution ({kernel.grid.resolution} ms).")
+        wfr["wfr_comm_interval"] = interval
+    if "wfr_tol" in params:
+        if not float(params["wfr_tol"]) >= 0.0:
+            raise KernelException(f"wfr_tol must be zero or positive, got {params['wfr_tol']}.")
+        wfr["wfr_tol"] = float(params["wfr_tol"])
+    if "wfr_max_iterations" in params:
+        if int(params["wfr_max_iterations"]) <= 0:
+            raise KernelException("wfr_max_iterations must be positive, got "
+                                  f"{params['wfr_max_iterations']}. To disable waveform "
+                                  "relaxation set use_wfr instead.")
+        wfr["wfr_max_iterations"] = int(params["wfr_max_iterations"])
+    if "wfr_interpolation_order" in params:
+        if int(params["wfr_interpolation_order"]) not in (0, 1, 3):
+            raise KernelException("wfr_interpolation_order must be 0, 1 or 3, got "
+                                  f"{params['wfr_interpolation_order']}.")
+        wfr["wfr_interpolation_order"] = int(params["wfr_interpolation_order"])
 
 
 def _set_threads(params: dict[str, Any]) -> None:

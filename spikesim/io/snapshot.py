@@ -47,7 +47,7 @@ import numpy as np
 from spikesim.errors import KernelException, KernelStateError
 
 FORMAT = "spikesim-snapshot"
-VERSION = 2  # 2: the iaf_psc_alpha ring buffer is (ring, 3, n)
+VERSION = 3  # 2: the iaf_psc_alpha ring buffer is (ring, 3, n); 3: frozen, spike counter
 _SKIPPED = {"args"}  # rebuilt from the rest at the next run
 
 

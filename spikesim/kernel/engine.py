@@ -33,7 +33,13 @@ from spikesim.errors import (
 )
 from spikesim.kernel import archiving, kinds, scheduler
 from spikesim.kernel.connections import ConnectionTable, values_to_check
-from spikesim.kernel.rng import INVERSION_TABLE_LEN, connection_keys, construction_rng
+from spikesim.kernel.rng import (
+    BIT_GENERATORS,
+    DEFAULT_RNG_TYPE,
+    INVERSION_TABLE_LEN,
+    connection_keys,
+    construction_rng,
+)
 from spikesim.kernel.timeconv import STEPS_INF, TimeGrid
 from spikesim.models import iaf_psc_alpha
 from spikesim.models.base import NodeKind
@@ -122,6 +128,7 @@ class Kernel:
         """Forget every node, connection and setting (``ResetKernel``)."""
         self.grid = TimeGrid(0.1)
         self.rng_seed = DEFAULT_RNG_SEED
+        self.rng_type = DEFAULT_RNG_TYPE
         self.construction_calls = 0
         self.kinds: dict[int, NodeKind] = {k: cls() for k, cls in KIND_CLASSES.items()}
         for impl in self.kinds.values():
@@ -142,6 +149,8 @@ class Kernel:
         self.node_kind = np.full(1, -1, np.int64)
         self.node_local = np.full(1, -1, np.int64)
         self.n_nodes = 0
+        #: nodes that have a thread-local id (NEST assigns them at Connect and Prepare)
+        self.n_nodes_placed = 0
         self.tables: dict[str, ConnectionTable] = {
             "static": ConnectionTable(),
             "stdp": ConnectionTable(stdp_synapse.COLUMNS),
@@ -172,6 +181,12 @@ class Kernel:
         self.structure_dirty = True
         self.print_time = False
         self.overwrite_files = False
+        #: NEST's waveform-relaxation settings; no spikesim model iterates (no gap junctions,
+        #: no rate neurons), so they are only stored, with NEST's rules (api.simulation)
+        self.waveform_relaxation: dict[str, Any] = {
+            "use_wfr": True, "wfr_comm_interval": 1.0, "wfr_tol": 1e-4,
+            "wfr_max_iterations": 15, "wfr_interpolation_order": 3,
+        }
         self.data_path = ""
         self.data_prefix = ""
         self.local_spike_counter = 0
@@ -252,15 +267,18 @@ class Kernel:
 
     # ================================================================ kernel status
     def set_resolution(self, resolution: float) -> None:
-        """Change the resolution (only before any node exists or any simulation ran)."""
-        if self.simulated:
-            raise KernelException(
-                "Network has been simulated: time representation cannot be changed."
-            )
-        if self.n_nodes:
-            raise KernelException(
-                "Nodes have already been created: time representation cannot be changed."
-            )
+        """Change the resolution (NEST's rule: only before any node exists, any simulation ran
+        and any model default changed, ``CopyModel`` included)."""
+        errors = [text for condition, text in (
+            (self.n_nodes > 0, "Nodes have already been created"),
+            (self.simulated, "Network has been simulated"),
+            (self.model_defaults_modified, "Model defaults were modified"),
+        ) if condition]
+        if len(errors) == 1:
+            raise KernelException(f"{errors[0]}: time representation cannot be changed.")
+        if errors:
+            raise KernelException("Time representation unchanged. Error conditions: "
+                                  + " ".join(f"{e}." for e in errors))
         old = self.grid
         new = TimeGrid(float(resolution), old.tics_per_ms)
         if self.delay_extrema_set and self.min_delay_steps is not None:
@@ -324,10 +342,19 @@ class Kernel:
         self.construction_calls = 0
         self.structure_dirty = True
 
+    def set_rng_type(self, rng_type: str) -> None:
+        """Choose the bit generator of connection rules and random parameters (``rng_type``,
+        one of ``BIT_GENERATORS``) and restart its streams from ``rng_seed``."""
+        if rng_type not in BIT_GENERATORS:
+            raise BadProperty(f"'{rng_type}' is not a known RNG type. See rng_types for "
+                              f"available types: {', '.join(BIT_GENERATORS)}.")
+        self.rng_type = rng_type
+        self.construction_calls = 0
+
     def construction_generator(self) -> np.random.Generator:
         """A fresh numpy Generator for one randomised Create/Connect call."""
         self.construction_calls += 1
-        return construction_rng(self.rng_seed, self.construction_calls)
+        return construction_rng(self.rng_seed, self.construction_calls, self.rng_type)
 
     @property
     def biological_time(self) -> float:
@@ -436,6 +463,7 @@ class Kernel:
         the weight alone without its checks).
         """
         self.check_not_in_run("Connect")
+        self.n_nodes_placed = self.n_nodes
         if len(sources) == 0:
             return range(0)
         src_kind = self.kinds_of(sources)
@@ -671,6 +699,7 @@ class Kernel:
             self._build_structure()
             self.args = None
         self._open_ascii_files()
+        self.n_nodes_placed = self.n_nodes
         self.prepared = True
 
     def _ascii_recorders(self) -> Iterator[tuple[int, int]]:
@@ -881,11 +910,12 @@ class Kernel:
         d = self._derived(kinds.IAF_PSC_ALPHA)
         return scheduler.IafArrays(iaf.gids, iaf.packed, d["propagators"],
                                    iaf.cols["refractory_steps_left"], d["refractory_counts"],
-                                   self.buffers["iaf"])
+                                   iaf.cols["frozen"], self.buffers["iaf"])
 
     def _parrot_args(self) -> scheduler.ParrotArrays:
         self._derived(kinds.PARROT_NEURON)
-        return scheduler.ParrotArrays(self.kinds[kinds.PARROT_NEURON].gids,
+        parrots = self.kinds[kinds.PARROT_NEURON]
+        return scheduler.ParrotArrays(parrots.gids, parrots.cols["frozen"],
                                       self.buffers["parrot"])
 
     def _poisson_args(self) -> scheduler.PoissonArrays:
@@ -997,6 +1027,7 @@ class Kernel:
             # only rates changed: λ is updated in the arrays the arguments already hold
             self._new_rates_restart_streams(self._derived(kinds.POISSON_GENERATOR)["lam"])
         self.simulated = True
+        self.ks[scheduler.K_SPIKES] = 0
         start = int(self.ks[scheduler.K_STEP])
         end = start + n_steps
         slice_steps = n_steps if progress is None else max(1, -(-n_steps // 100))
@@ -1212,6 +1243,37 @@ class Kernel:
         """NEST's virtual process of node ids (round robin; one process, so also the thread).
         """
         return gids % self.local_num_threads
+
+    def is_device(self, gids: np.ndarray) -> np.ndarray:
+        """True for nodes that NEST replicates on every thread (all but the neurons)."""
+        return ~np.isin(self.node_kind[gids], list(kinds.NEURON_KINDS))
+
+    def thread_of(self, gids: np.ndarray) -> np.ndarray:
+        """The thread whose copy of a node ``get()`` reports: ``vp_of`` for neurons, 0 for
+        devices (NEST keeps one copy of a device per thread and reads the first)."""
+        return np.where(self.is_device(gids), 0, self.vp_of(gids))
+
+    def thread_local_ids(self, gids: np.ndarray) -> np.ndarray:
+        """NEST's ``thread_local_id``: position of a node among the nodes of its thread
+        (``thread_of``; devices are on every thread), in id order; -1 for nodes created
+        after the last ``Connect`` or ``Prepare``."""
+        gids = np.asarray(gids, np.int64)
+        placed = np.arange(1, self.n_nodes_placed + 1)
+        device = self.is_device(placed)
+        threads = self.thread_of(gids)
+        out = np.full(len(gids), -1, np.int64)
+        for t in np.unique(threads):
+            here = (threads == t) & (gids <= self.n_nodes_placed)
+            position = np.cumsum(device | (self.vp_of(placed) == t)) - 1
+            out[here] = position[gids[here] - 1]
+        return out
+
+    def last_spike_times(self, gids: np.ndarray) -> np.ndarray:
+        """Time (ms) of the last spike of neurons ``gids``, -1 if none (NEST's ``t_spike``)."""
+        last = self.history.last_spike
+        gids = np.asarray(gids, np.int64)
+        inside = gids < len(last)
+        return np.where(inside, last[np.where(inside, gids, 0)], -1.0)
 
     def ascii_filename(self, kind: int, i: int) -> str:
         """NEST's file of an ascii recorder: ``data_path/data_prefix`` + label (or model) +

@@ -8,6 +8,12 @@ connections does not change the spikes of existing connections. Poisson counts u
 by sequential search for small means (searched in a CDF table made the same way when a
 generator draws every step) and Hörmann's PTRS transformed rejection for means ≥ 10; gaps
 between non-empty steps are drawn from the geometric distribution (all exact).
+
+Connection rules and random parameters draw from a numpy ``Generator`` whose bit generator is
+the kernel's ``rng_type``: NEST's six types, the same algorithms (Random123's Philox and
+Threefry in 4x32 and 4x64, the 32- and 64-bit Mersenne Twister; from ``randomgen``), seeded
+from ``rng_seed`` through a numpy ``SeedSequence`` (so the draws are NEST's distributions,
+not NEST's numbers).
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import randomgen
 from numba import njit, uint64
 
 GAMMA = np.uint64(0x9E3779B97F4A7C15)
@@ -23,9 +30,23 @@ _M2 = np.uint64(0x94D049BB133111EB)
 STREAM_CONSTRUCTION = 1
 
 
-def construction_rng(seed: int, counter: int) -> np.random.Generator:
+#: NEST's ``rng_types`` and the bit generator of each
+BIT_GENERATORS = {
+    "Philox_32": lambda seq: randomgen.Philox(seq, number=4, width=32),
+    "Philox_64": lambda seq: randomgen.Philox(seq, number=4, width=64),
+    "Threefry_32": lambda seq: randomgen.ThreeFry(seq, number=4, width=32),
+    "Threefry_64": lambda seq: randomgen.ThreeFry(seq, number=4, width=64),
+    "mt19937": randomgen.MT19937,
+    "mt19937_64": randomgen.MT64,
+}
+DEFAULT_RNG_TYPE = "mt19937_64"
+
+
+def construction_rng(seed: int, counter: int, rng_type: str = DEFAULT_RNG_TYPE
+                     ) -> np.random.Generator:
     """Return the numpy Generator used for the ``counter``-th randomised network call."""
-    return np.random.default_rng(np.random.SeedSequence([int(seed), STREAM_CONSTRUCTION, counter]))
+    seq = np.random.SeedSequence([int(seed), STREAM_CONSTRUCTION, counter])
+    return np.random.Generator(BIT_GENERATORS[rng_type](seq))
 
 
 def _mix64_np(z: np.ndarray) -> np.ndarray:

@@ -56,12 +56,14 @@ K_MM_CAPACITY = 10
 K_STIM_UNTIL = 11  # stimulator events are generated up to this step
 K_HIST_FULL = 12  # set when a spike history row is full: the run stops to let it grow
 K_TICS_PER_STEP = 13
-K_SIZE = 14
+K_SPIKES = 14  # spikes (with multiplicity) the neurons emitted in this Run (NEST's counter)
+K_SIZE = 15
 
 IafArrays = namedtuple(
-    "IafArrays", ["gid", "state", "propagators", "refractory_left", "refractory_counts", "buf"]
+    "IafArrays",
+    ["gid", "state", "propagators", "refractory_left", "refractory_counts", "frozen", "buf"],
 )
-ParrotArrays = namedtuple("ParrotArrays", ["gid", "buf"])
+ParrotArrays = namedtuple("ParrotArrays", ["gid", "frozen", "buf"])
 PoissonArrays = namedtuple(
     "PoissonArrays",
     [
@@ -650,16 +652,18 @@ def _advance(
             stamp = step + 1
             # ---- neurons: iaf_psc_alpha first, then parrots
             n_spiked = iaf_psc_alpha.update(iaf.state, iaf.propagators, iaf.refractory_left,
-                                            iaf.refractory_counts, iaf.buf, slot, spiked)
+                                            iaf.refractory_counts, iaf.frozen, iaf.buf, slot,
+                                            spiked)
             for s in range(n_spiked):
                 spiked_gid[s] = iaf.gid[spiked[s]]
                 spiked_mult[s] = 1
-            n_spiked = parrot_neuron.update(parrot.buf, parrot.gid, slot, spiked_gid,
-                                            spiked_mult, n_spiked)
+            n_spiked = parrot_neuron.update(parrot.buf, parrot.gid, parrot.frozen, slot,
+                                            spiked_gid, spiked_mult, n_spiked)
             # ---- their spikes: slice register, spike recorders, histories of plastic targets
             for s in range(n_spiked):
                 gid = spiked_gid[s]
                 m = spiked_mult[s]
+                ks[K_SPIKES] += m
                 r = ks[K_N_REG]
                 reg.gid[r] = gid
                 reg.stamp[r] = stamp
@@ -676,6 +680,8 @@ def _advance(
                         sr.n_events[rec] += m
                 if hist.archiving[gid]:
                     _archive(ks, ms_per_tic, gid, stamp, m, hist, plastic_in, stdp, dopa)
+                else:
+                    hist.last_spike[gid] = stamp * tics * ms_per_tic
             # ---- volume transmitters: dopamine arriving in this step
             for v in range(vt.gid.shape[0]):
                 arrived = vt.buf[slot, v]
@@ -697,6 +703,8 @@ def _advance(
                     kind = node_kind[t]
                     li = node_local[t]
                     if kind == kinds.IAF_PSC_ALPHA:
+                        if iaf.frozen[li]:
+                            continue  # a frozen neuron is not updated, so it logs nothing
                         iaf_psc_alpha.sample(iaf.state, li, values)
                     elif kind == kinds.DC_GENERATOR:
                         active = dc.t_min[li] < stamp + 1 <= dc.t_max[li]

@@ -14,7 +14,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from spikesim.errors import BadProperty, UnknownParameter, did_you_mean
-from spikesim.params import Param
+from spikesim.params import Param, param
 
 _DTYPES = {"float": np.float64, "int": np.int64, "bool": np.bool_}
 
@@ -102,6 +102,9 @@ class NodeKind:
         out: dict[str, Any] = {}
         for key, value in updates.items():
             p = self.params.get(key)
+            if p is None and key == "frozen":
+                self._refuse_freezing(value, model)
+                continue
             if p is None:
                 raise self.unknown_key_error(key, model)
             if p.readonly:
@@ -150,6 +153,16 @@ class NodeKind:
 
     def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
         """Cross-parameter rules on the values a set would produce (override per model)."""
+
+    def _refuse_freezing(self, value: Any, model: str) -> None:
+        """``frozen`` of a kind that cannot be frozen (the devices): only False is accepted.
+        NEST refuses it for multimeters; spikesim freezes neurons only."""
+        values = value if isinstance(value, (list, tuple, np.ndarray)) else [value]
+        for v in values:
+            Param(False, kind="bool").convert(model, "frozen", v)
+            if v:
+                raise BadProperty(f"{model} cannot be frozen (frozen = True); spikesim "
+                                  "freezes neurons only (allowed here: False).")
 
     # ------------------------------------------------------------------ storage
     def create(self, gids: np.ndarray, model: str, values: dict[str, Any]) -> np.ndarray:
@@ -235,9 +248,33 @@ class NodeKind:
         lst = self.lists[key]
         return [lst[i] for i in idx]
 
-    def keys(self) -> list[str]:
-        """All keys ``get()`` reports for this kind."""
+    def keys(self, idx: np.ndarray | None = None) -> list[str]:
+        """All keys ``get()`` reports for nodes ``idx`` of this kind (default: any node)."""
         return list(self.params)
+
+
+#: what NEST's ``ArchivingNode`` gives every neuron model, and ``frozen``
+NEURON_PARAMS: dict[str, Param] = {
+    "tau_minus": param(20.0, "ms", "Time constant of the post-synaptic STDP trace", gt=0.0),
+    "tau_minus_triplet": param(110.0, "ms", "Time constant of the triplet STDP trace "
+                               "(NEST's stdp_triplet_synapse; no spikesim synapse reads it)",
+                               gt=0.0),
+    "t_spike": param(-1.0, "ms", "Time of the last spike (-1: none yet)", readonly=True),
+    "frozen": param(False, "", "A frozen neuron is not updated: its state stays, it neither "
+                    "spikes nor is sampled, and input arriving meanwhile waits in its buffer",
+                    kind="bool"),
+}
+
+
+class NeuronKind(NodeKind):
+    """A node kind with NEST's neuron keys (``NEURON_PARAMS``; ``t_spike`` read from the
+    kernel's spike history)."""
+
+    def read(self, idx: np.ndarray, key: str) -> Any:
+        """``t_spike`` from the kernel, everything else stored."""
+        if key == "t_spike":
+            return self.kernel.last_spike_times(self.gids[idx])
+        return super().read(idx, key)
 
 
 def _numbers_in_bounds(arr: np.ndarray, p: Param) -> bool:

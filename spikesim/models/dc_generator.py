@@ -15,7 +15,12 @@ import numpy as np
 
 from spikesim.kernel import kinds
 from spikesim.models.base import NodeKind
-from spikesim.models.device import WINDOW_PARAMS, check_window, window_steps
+from spikesim.models.device import (
+    STIMULATOR_PARAMS,
+    WINDOW_PARAMS,
+    check_stimulator,
+    window_steps,
+)
 from spikesim.params import Param, param
 
 
@@ -28,12 +33,13 @@ class DcGenerator(NodeKind):
     params: ClassVar[dict[str, Param]] = {
         "amplitude": param(0.0, "pA", "Amplitude of the current"),
         **WINDOW_PARAMS,
+        **STIMULATOR_PARAMS,
     }
     recordables = ("I",)
 
     def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
         """Window rule (start ≤ stop)."""
-        check_window(self, idx, new, model)
+        check_stimulator(self, idx, new, model)
 
     def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
         """Activity window in steps."""

@@ -1,4 +1,5 @@
-"""Common parameters of devices: the activity window ``origin``/``start``/``stop`` (ms)."""
+"""Common parameters of devices: the activity window ``origin``/``start``/``stop`` (ms), and
+the ``label`` and ``stimulus_source`` of stimulators."""
 
 from __future__ import annotations
 
@@ -18,6 +19,23 @@ WINDOW_PARAMS: dict[str, Param] = {
     "start": param(0.0, "ms", "Activation time, relative to origin"),
     "stop": param(NEVER_MS, "ms", "Deactivation time, relative to origin (default: never)"),
 }
+
+
+#: what NEST's stimulators add: a label and the input backend (none: stimulators are driven
+#: by their parameters only)
+STIMULATOR_PARAMS: dict[str, Param] = {
+    "label": param("", "", "A name for the device", kind="str"),
+    "stimulus_source": param("", "", "Input backend ('' only: none)", kind="str"),
+}
+
+
+def check_stimulator(kind: Any, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
+    """Window rule, and ``stimulus_source`` only '' (spikesim has no input backends)."""
+    check_window(kind, idx, new, model)
+    for source in new.get("stimulus_source", ()):
+        if source:
+            raise BadProperty(f"{model}: unknown input backend {source!r} for "
+                              "stimulus_source; spikesim has none (allowed: '').")
 
 
 def check_window(kind: Any, idx: np.ndarray, new: dict[str, Any], model: str) -> None:

@@ -23,7 +23,7 @@ import numpy as np
 from spikesim.errors import BadProperty
 from spikesim.kernel import kinds
 from spikesim.kernel.jit import nrt_free
-from spikesim.models.base import NodeKind
+from spikesim.models.base import NEURON_PARAMS, NeuronKind
 from spikesim.params import Param, param
 
 PARAMS: dict[str, Param] = {
@@ -37,7 +37,7 @@ PARAMS: dict[str, Param] = {
     "tau_syn_in": param(2.0, "ms", "Rise time of the inhibitory alpha PSC", gt=0.0),
     "I_e": param(0.0, "pA", "Constant input current"),
     "V_min": param(-math.inf, "mV", "Absolute lower bound of V_m"),
-    "tau_minus": param(20.0, "ms", "Time constant of the post-synaptic STDP trace", gt=0.0),
+    **NEURON_PARAMS,
     "V_m": param(-70.0, "mV", "Membrane potential (state)"),
     "I_syn_ex": param(0.0, "pA", "Excitatory synaptic current (state)", readonly=True),
     "I_syn_in": param(0.0, "pA", "Inhibitory synaptic current (state)", readonly=True),
@@ -88,7 +88,7 @@ def propagators(
     return p11, p21, p11.copy(), p31, p32
 
 
-class IafPscAlpha(NodeKind):
+class IafPscAlpha(NeuronKind):
     """Storage and semantics of ``iaf_psc_alpha`` nodes."""
 
     nest_name = "iaf_psc_alpha"
@@ -96,7 +96,7 @@ class IafPscAlpha(NodeKind):
     element_type = "neuron"
     params: ClassVar[dict[str, Param]] = PARAMS
     recordables = ("V_m", "I_syn_ex", "I_syn_in")
-    translated = frozenset((*_RELATIVE, "I_syn_ex", "I_syn_in"))
+    translated = frozenset((*_RELATIVE, "I_syn_ex", "I_syn_in", "t_spike"))
     packed_columns = (
         "y3", "i_ex", "di_ex", "i_in", "di_in", "y0", "v_th_rel", "v_reset_rel", "v_min_rel",
         "I_e", "E_L",
@@ -183,16 +183,21 @@ BUF_EX, BUF_IN, BUF_CUR = range(3)
 @nrt_free
 def update(
     s: np.ndarray, p: np.ndarray, refractory_left: np.ndarray, refractory_counts: np.ndarray,
-    buf: np.ndarray, slot: int, spiked: np.ndarray,
+    frozen: np.ndarray, buf: np.ndarray, slot: int, spiked: np.ndarray,
 ) -> int:
     """Advance every ``iaf_psc_alpha`` by one step reading ring-buffer ``slot``.
 
     ``s`` is the packed state (n, 11), ``p`` the propagators (n, 14), ``buf`` the input ring
     buffer (ring, 3, n). Writes the local indices of the neurons that spiked into
     ``spiked`` and returns their number. Order of operations as NEST's ``iaf_psc_alpha::update``.
+    A ``frozen`` neuron is skipped as in NEST: its state stays and its buffer slot is not
+    read, so input arriving meanwhile adds up there and is read when the slot comes round
+    after the neuron thaws.
     """
     n_spiked = 0
     for i in range(s.shape[0]):
+        if frozen[i]:
+            continue
         if refractory_left[i] == 0:
             y3 = (
                 p[i, P30] * (s[i, Y0] + s[i, I_E])

@@ -15,7 +15,12 @@ import numpy as np
 
 from spikesim.kernel import kinds
 from spikesim.models.base import NodeKind
-from spikesim.models.device import WINDOW_PARAMS, check_window, window_steps
+from spikesim.models.device import (
+    STIMULATOR_PARAMS,
+    WINDOW_PARAMS,
+    check_stimulator,
+    window_steps,
+)
 from spikesim.params import Param, param
 
 
@@ -28,13 +33,14 @@ class PoissonGenerator(NodeKind):
     params: ClassVar[dict[str, Param]] = {
         "rate": param(0.0, "Hz", "Mean firing rate", ge=0.0),
         **WINDOW_PARAMS,
+        **STIMULATOR_PARAMS,
     }
 
     refresh_keys = frozenset({"rate"})
 
     def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
         """Window rule (start ≤ stop)."""
-        check_window(self, idx, new, model)
+        check_stimulator(self, idx, new, model)
 
     def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
         """λ per step, exp(−λ) and the activity window in steps."""

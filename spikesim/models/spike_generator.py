@@ -20,7 +20,12 @@ import numpy as np
 from spikesim.errors import BadProperty
 from spikesim.kernel import kinds
 from spikesim.models.base import NodeKind
-from spikesim.models.device import WINDOW_PARAMS, check_window, window_steps
+from spikesim.models.device import (
+    STIMULATOR_PARAMS,
+    WINDOW_PARAMS,
+    check_stimulator,
+    window_steps,
+)
 from spikesim.params import Param, param
 
 _REWIND = ("spike_times", "spike_weights", "spike_multiplicities", "origin")
@@ -41,6 +46,7 @@ class SpikeGenerator(NodeKind):
         "shift_now_spikes": param(False, "", "Move a spike at the current time one step later",
                                   kind="bool"),
         **WINDOW_PARAMS,
+        **STIMULATOR_PARAMS,
     }
     internal: ClassVar[dict[str, tuple[Any, Any]]] = {"position": (np.int64, 0)}
 
@@ -60,7 +66,7 @@ class SpikeGenerator(NodeKind):
 
     def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
         """Validate the spike lists and convert ``spike_times`` to integer stamps."""
-        check_window(self, idx, new, model)
+        check_stimulator(self, idx, new, model)
         precise = self.current(idx, "precise_times", new)
         offgrid = self.current(idx, "allow_offgrid_times", new)
         shift = self.current(idx, "shift_now_spikes", new)

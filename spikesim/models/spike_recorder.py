@@ -32,6 +32,10 @@ RECORDER_PARAMS: dict[str, Param] = {
 }
 
 
+#: the keys of the ascii backend (NEST reports them only for recorders that use it)
+ASCII_KEYS = ("file_extension", "precision")
+
+
 def check_recorder(kind: NodeKind, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
     """Rules shared by recorders: window, backend name, n_events only settable to 0 (stored
     values always passed them, so only keys being set are checked)."""
@@ -62,9 +66,14 @@ class RecorderKind(NodeKind):
         if clear:
             self.kernel.clear_events(self.kind, idx)
 
-    def keys(self) -> list[str]:
-        """Parameters plus ``events``."""
-        return [*self.params, "events"]
+    def keys(self, idx: np.ndarray | None = None) -> list[str]:
+        """Parameters plus ``events``; as in NEST, the ascii backend's keys (and
+        ``filenames`` where there are files) only for nodes ``idx`` that record to ascii."""
+        ascii_nodes = idx is None or any(self.lists["record_to"][i] == "ascii" for i in idx)
+        if ascii_nodes:
+            files = ["filenames"] if self.kind in (kinds.SPIKE_RECORDER, kinds.MULTIMETER) else []
+            return [*self.params, "events", *files]
+        return [k for k in [*self.params, "events"] if k not in ASCII_KEYS]
 
 
 class SpikeRecorder(RecorderKind):

@@ -108,9 +108,15 @@ def test_set_read_only_kernel_key() -> None:
     with pytest.raises(nest.NESTErrors.BadProperty,
                        match="kernel property 'biological_time' is read-only"):
         nest.set(biological_time=5.0)
-    with pytest.raises(nest.NESTErrors.BadProperty,
-                       match="kernel property 'network_size' is read-only"):
-        nest.network_size = 3
+    with pytest.raises(AttributeError, match="`network_size` is a read only kernel attribute"):
+        nest.network_size = 3  # PyNEST's error for a module attribute
+    with pytest.raises(AttributeError, match="no kernel attribute 'network_sise'"):
+        nest.network_sise = 3
+    assert type(nest).keep_source_table._default is True
+    nest.set(biological_time=0.0)  # NEST accepts 0 (nothing to reset at 0)
+    nest.Simulate(1.0)
+    with pytest.raises(nest.NESTErrors.BadProperty, match="'biological_time' is read-only"):
+        nest.set(biological_time=0.0)
 
 
 @pytest.mark.parametrize("key", ["local_num_threads", "total_num_virtual_procs"])

@@ -105,7 +105,31 @@ def test_to_array_processes_and_rng_types() -> None:
     with pytest.raises(nest.NESTErrors.BadParameter, match="selection must be"):
         nodes._to_array("node")
     assert nest.NumProcesses() == 1 and nest.Rank() == 0
-    assert nest.rng_types == ["xoshiro256**"]
+    assert nest.rng_types == ["Philox_32", "Philox_64", "Threefry_32", "Threefry_64", "mt19937",
+                              "mt19937_64"]
+
+
+@pytest.mark.parametrize("rng_type", ["Philox_32", "Philox_64", "Threefry_32", "Threefry_64",
+                                      "mt19937", "mt19937_64"])
+def test_rng_type_picks_the_generator_of_random_parameters(rng_type: str) -> None:
+    assert nest.rng_type == "mt19937_64" and nest.rng_seed == 143202461  # NEST's defaults
+    nodes = nest.Create("iaf_psc_alpha", 2000, {"V_m": nest.random.uniform(-70.0, -60.0)})
+    default = np.asarray(nodes.V_m)
+    nest.ResetKernel()
+    nest.rng_type = rng_type
+    nodes = nest.Create("iaf_psc_alpha", 2000, {"V_m": nest.random.uniform(-70.0, -60.0)})
+    drawn = np.asarray(nodes.V_m)
+    assert nest.rng_type == rng_type
+    assert (rng_type == "mt19937_64") == np.array_equal(drawn, default)
+    assert drawn.min() >= -70.0 and drawn.max() < -60.0 and abs(drawn.mean() + 65.0) < 0.3
+    nest.ResetKernel()
+    assert nest.rng_type == "mt19937_64"
+
+
+def test_unknown_rng_type_is_refused() -> None:
+    with pytest.raises(nest.NESTErrors.BadProperty, match="'xoshiro' is not a known RNG type"):
+        nest.rng_type = "xoshiro"
+    assert nest.rng_type == "mt19937_64"
 
 
 def test_integers_beyond_64_bits_overflow_as_in_pynest() -> None:
