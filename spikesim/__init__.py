@@ -50,6 +50,7 @@ from spikesim.api.simulation import (  # noqa: E402
 )
 from spikesim.api.simulation import build_info as _build_info  # noqa: E402
 from spikesim.api.status import GetStatus, SetStatus  # noqa: E402
+from spikesim.api.tripartite import TripartiteConnect  # noqa: E402
 from spikesim.api.verbosity import VerbosityLevel, get_verbosity, set_verbosity  # noqa: E402
 from spikesim.errors import NESTError, NESTErrors  # noqa: E402
 from spikesim.io.snapshot import load, save  # noqa: E402
@@ -132,6 +133,7 @@ __all__ = [
     "SetStatus",
     "Simulate",
     "SynapseCollection",
+    "TripartiteConnect",
     "VerbosityLevel",
     "compilations",
     "get",

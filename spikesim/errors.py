@@ -50,12 +50,19 @@ class UnknownModelName(NESTError, KeyError):
     """No node or synapse model of that name exists."""
 
 
-class UnknownParameter(NESTError, KeyError):
-    """A dictionary key names no parameter of the model."""
+class UnknownParameter(NESTError, KeyError, ValueError):
+    """A key names no parameter or property (a KeyError when reading; PyNEST raises a
+    ValueError for an unknown kernel property)."""
 
 
 class UnaccessedDictionaryEntry(UnknownParameter):
-    """NEST's name for a key that no model consumed (kept for ported tests)."""
+    """A key given to set, Create, SetDefaults or Connect that nothing consumed (NEST's
+    error for an unknown parameter there)."""
+
+
+class DimensionMismatch(BadProperty, IndexError):
+    """A list of per-node or per-connection values has the wrong length (PyNEST raises an
+    IndexError)."""
 
 
 class IllegalConnection(NESTError, ValueError):
@@ -106,6 +113,7 @@ class _NESTErrorsNamespace:
     UnknownModelName = UnknownModelName
     UnknownParameter = UnknownParameter
     UnaccessedDictionaryEntry = UnaccessedDictionaryEntry
+    DimensionMismatch = DimensionMismatch
     IllegalConnection = IllegalConnection
     UnknownReceptorType = UnknownReceptorType
     NotImplemented = NotImplemented

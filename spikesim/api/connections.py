@@ -138,7 +138,7 @@ def _pairs(rule: str, spec: dict[str, Any], pre: np.ndarray, post: np.ndarray,
         order = np.lexsort((src, tgt))
         return src[order], tgt[order], (n,)
     if rule == "pairwise_bernoulli":
-        p = spec.get("p")
+        p = _constant(spec.get("p"), "p")
         if not isinstance(p, (int, float, np.floating, np.integer)) or not 0 <= p <= 1:
             raise BadProperty(f"pairwise_bernoulli: p must be a number in [0, 1], got {p!r}.")
         # each pair is tried once, so no multapses can arise
@@ -219,16 +219,27 @@ def _symmetric_pairwise_bernoulli(spec: dict[str, Any], pre: np.ndarray, post: n
     return src, tgt, (len(src),)
 
 
+def _constant(value: Any, key: str) -> Any:
+    """A conn_spec number given as a constant ``Parameter`` (NEST accepts them) is its value;
+    other parameters are refused (spikesim has no position- or node-dependent rules)."""
+    if not isinstance(value, sprandom.Parameter):
+        return value
+    if not value.is_constant:
+        raise errors.NotImplemented(f"conn_spec '{key}' as a random or node-dependent "
+                                    f"Parameter ({value!r}): only constant parameters.")
+    return value.GetValue()
+
+
 def _count(spec: dict[str, Any], key: str, pool: int, multapses: bool, autapses: bool) -> int:
-    value = spec.get(key)
+    value = _constant(spec.get(key), key)
     if value is None:
         raise BadParameter(f"rule '{spec['rule']}' needs '{key}' in conn_spec.")
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
         raise BadParameter(f"{key} must be a non-negative integer, got {value!r}.")
     if not multapses and value > pool - (0 if autapses else 1):
-        raise BadParameter(
-            f"{key} = {value} is larger than the number of possible partners without "
-            f"multapses ({pool - (0 if autapses else 1)})."
+        raise BadProperty(  # NEST's class and leading word
+            f"{key.capitalize()} = {value} is larger than the number of possible partners "
+            f"without multapses ({pool - (0 if autapses else 1)})."
         )
     return int(value)
 
@@ -315,8 +326,9 @@ def Connect(
     allowed = _RULE_KEYS[rule] | _RULE_OPTIONS
     for key in spec:
         if key not in allowed:
-            raise UnknownParameter(
-                f"conn_spec of rule '{rule}' has no key '{key}'.{did_you_mean(key, allowed)} "
+            raise errors.UnaccessedDictionaryEntry(
+                f"Unaccessed elements in conn_spec: rule '{rule}' has no key '{key}'."
+                f"{did_you_mean(key, allowed)} "
                 f"Allowed: {', '.join(sorted(allowed))}."
             )
     if spec.get("make_symmetric", False) and rule not in _SYMMETRIC_RULES:
@@ -386,8 +398,9 @@ def _syn_spec(syn_spec: str | dict[str, Any] | None) -> tuple[Any, dict[str, Any
                 "with SetDefaults or CopyModel."
             )
         if key not in model.params:
-            raise UnknownParameter(
-                f"{model.name} has no parameter '{key}'.{did_you_mean(key, model.params)} "
+            raise errors.UnaccessedDictionaryEntry(
+                f"Unaccessed elements in syn_spec: {model.name} has no parameter '{key}'."
+                f"{did_you_mean(key, model.params)} "
                 f"Allowed in syn_spec: {', '.join(sorted(model.params))}."
             )
     return model, syn
@@ -558,7 +571,7 @@ class SynapseCollection:
                 if arr.ndim == 0:
                     arr = np.full(n, float(arr))
                 elif arr.shape != (n_total,):
-                    raise BadParameter(
+                    raise errors.DimensionMismatch(
                         f"set: '{key}' needs one value or {n_total} values, got {arr.shape}."
                     )
                 else:

@@ -7,12 +7,14 @@ from typing import Any
 
 import numpy as np
 
+from spikesim.api import random as sprandom
 from spikesim.api.output import check_output, to_json
 from spikesim.api.state import kernel
 from spikesim.errors import (
     BadProperty,
     KernelException,
     NESTError,
+    UnaccessedDictionaryEntry,
     UnknownParameter,
     did_you_mean,
 )
@@ -62,9 +64,10 @@ def GetDefaults(model: str, keys: str | list[str] | None = None, output: str = "
     if keys is None:
         result: Any = d
     else:
-        names = [keys] if isinstance(keys, str) else list(keys)
+        names = [keys] if isinstance(keys, str) else list(keys) if isinstance(
+            keys, (list, tuple)) else [keys]
         for key in names:
-            if key not in d:
+            if not isinstance(key, str) or key not in d:
                 raise UnknownParameter(f"{model} has no parameter '{key}'."
                                        f"{did_you_mean(key, d)}")
         result = d[keys] if isinstance(keys, str) else [d[k] for k in names]
@@ -84,6 +87,11 @@ def SetDefaults(model: str, params: dict[str, Any] | str, val: Any = None) -> No
 
 
 def _set_node_defaults(entry: NodeModel, params: dict[str, Any]) -> None:
+    for key, value in params.items():
+        if isinstance(value, (sprandom.Parameter, list, tuple, np.ndarray)) and not isinstance(
+                entry.defaults.get(key), (list, tuple, np.ndarray)):
+            raise BadProperty(f"SetDefaults: {entry.name} {key} takes one value, not "
+                              f"{value!r} (random parameters and lists are for nodes).")
     impl = kernel.kinds[entry.kind]
     converted = impl.convert_updates(params, 1, entry.name)
     trial = type(impl)()
@@ -106,8 +114,9 @@ def _set_synapse_defaults(entry: SynapseModel, params: dict[str, Any]) -> None:
                 kernel.grid.check_delays(np.array([new_defaults[key]]))
         else:
             allowed = [*entry.params, *entry.common]
-            raise UnknownParameter(
-                f"{entry.name} has no parameter '{key}'.{did_you_mean(key, allowed)} "
+            raise UnaccessedDictionaryEntry(
+                f"Unaccessed elements in params: {entry.name} has no parameter '{key}'."
+                f"{did_you_mean(key, allowed)} "
                 f"Allowed: {', '.join(sorted(allowed))}."
             )
     kernel.validate_synapse_common(entry, new_common)

@@ -101,6 +101,11 @@ class NodeCollection:
         """Node id (single node) or tuple of ids."""
         return self._scalar_or_tuple(self._gids.tolist())
 
+    @property
+    def spatial(self) -> None:
+        """Spatial metadata: None, spikesim has no spatial networks (PyNEST's attribute)."""
+        return None
+
     def tolist(self) -> list[int]:
         """Node ids as a list."""
         return self._gids.tolist()
@@ -149,14 +154,37 @@ class NodeCollection:
                     f"size {n})"
                 )
             return NodeCollection._of_ids(self._gids[key])
+        return NodeCollection._of_ids(self._gids[self._positions(key)])
+
+    def _positions(self, key: Any) -> np.ndarray:
+        """Positions selected by a list or array of indices or of bools, with PyNEST's
+        errors: TypeError for mixed, nested or non-integer indices, IndexError for indices
+        out of range or a bool mask of the wrong length, ValueError for repeated indices."""
+        if isinstance(key, (list, tuple)):
+            kinds_ = {bool if isinstance(k, (bool, np.bool_)) else int
+                      if isinstance(k, (int, np.integer)) else None for k in key}
+            if None in kinds_ or len(kinds_) > 1:
+                raise TypeError("NodeCollection index lists must hold only ints or only "
+                                f"bools, got {key!r}")
         arr = np.asarray(key)
+        if arr.size == 0:
+            return np.zeros(0, np.int64)
+        if arr.dtype.kind not in "iub":
+            raise TypeError(f"NodeCollection indices must be int, slice or list of int, got "
+                            f"{key!r}")
+        if arr.ndim != 1:
+            raise TypeError(f"NodeCollection indices must be one-dimensional, got {arr.ndim} "
+                            "dimensions")
         if arr.dtype == bool:
-            return NodeCollection._of_ids(self._gids[arr])
-        if arr.dtype.kind in "iu":
-            if len(np.unique(arr)) != len(arr):
-                raise IndexError("NodeCollection index list must not contain duplicates")
-            return NodeCollection(self._gids[arr])
-        raise TypeError(f"NodeCollection indices must be int, slice or list of int, got {key!r}")
+            if len(arr) != len(self):
+                raise IndexError(f"a bool index must have one entry per node ({len(self)}), "
+                                 f"got {len(arr)}")
+            return np.flatnonzero(arr)
+        if ((arr < -len(self)) | (arr >= len(self))).any():
+            raise IndexError(f"index out of range for a NodeCollection of {len(self)}: {key!r}")
+        if len(np.unique(arr % len(self))) != len(arr):
+            raise ValueError("NodeCollection index list must not contain duplicates")
+        return arr
 
     def __contains__(self, item: Any) -> bool:
         if isinstance(item, NodeCollection):
@@ -172,7 +200,7 @@ class NodeCollection:
                 f"Cannot add object of type '{type(other).__name__}' to 'NodeCollection'"
             )
         if np.intersect1d(self._gids, other._gids).size:
-            raise BadParameter("NodeCollections to join must not overlap.")
+            raise BadProperty("NodeCollections to join must not overlap.")
         return NodeCollection._of_ids(np.sort(np.concatenate([self._gids, other._gids])))
 
     def __radd__(self, other: int) -> NodeCollection:

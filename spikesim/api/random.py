@@ -24,9 +24,12 @@ from spikesim.errors import NotImplemented as NESTNotImplemented
 class Parameter:
     """A value drawn when it is used, once per node or connection."""
 
-    def __init__(self, draw: Callable[[np.random.Generator, int], np.ndarray], text: str) -> None:
+    def __init__(self, draw: Callable[[np.random.Generator, int], np.ndarray], text: str,
+                 is_constant: bool = False) -> None:
         self._draw = draw
         self.text = text
+        #: the same value everywhere, drawing nothing (``constant`` and arithmetic on them)
+        self.is_constant = is_constant
 
     def evaluate(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """Return ``n`` float64 values."""
@@ -43,14 +46,16 @@ class Parameter:
                 return op(b, a) if reverse else op(a, b)
             a_text, b_text = (other.text, self.text) if reverse else (self.text, other.text)
             text = f"({a_text} {sym} {b_text})"
+            both_constant = self.is_constant and other.is_constant
         elif isinstance(other, (int, float, np.integer, np.floating)):
             def draw(rng: np.random.Generator, n: int) -> np.ndarray:
                 a = self.evaluate(rng, n)
                 return op(other, a) if reverse else op(a, other)
             text = f"({other} {sym} {self.text})" if reverse else f"({self.text} {sym} {other})"
+            both_constant = self.is_constant
         else:
             return NotImplemented
-        return Parameter(draw, text)
+        return Parameter(draw, text, both_constant)
 
     def __add__(self, o: Any) -> Parameter:
         return self._combine(o, operator.add, "+")
@@ -165,7 +170,7 @@ def constant(value: float) -> Parameter:
     """The same ``value`` everywhere."""
     _check(isinstance(value, int | float | np.integer | np.floating) and np.isfinite(value),
            f"constant: value must be a finite number, got {value!r}.")
-    return Parameter(lambda rng, n: np.full(n, float(value)), f"{value}")
+    return Parameter(lambda rng, n: np.full(n, float(value)), f"{value}", is_constant=True)
 
 
 _SPATIAL = ("distance", "position", "gaussian", "gaussian2D", "gamma", "exp_distribution",

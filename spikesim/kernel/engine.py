@@ -27,7 +27,6 @@ from spikesim.errors import (
     NumericalInstability,
     UnaccessedDictionaryEntry,
     UnknownModelName,
-    UnknownParameter,
     UnknownReceptorType,
     did_you_mean,
 )
@@ -642,8 +641,9 @@ class Kernel:
                 if key in ("source", "target", "receptor", "receptor_type", "synapse_model"):
                     raise BadProperty(f"{name}: '{key}' of an existing connection cannot be "
                                       "changed.")
-                raise UnknownParameter(
-                    f"{name} connections have no settable property '{key}'.{hint} "
+                raise UnaccessedDictionaryEntry(
+                    f"Unaccessed elements in params: {name} connections have no settable "
+                    f"property '{key}'.{hint} "
                     f"Settable: {', '.join(settable)}."
                 )
             if not np.isfinite(arr).all():

@@ -13,7 +13,12 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from spikesim.errors import BadProperty, UnknownParameter, did_you_mean
+from spikesim.errors import (
+    BadProperty,
+    DimensionMismatch,
+    UnaccessedDictionaryEntry,
+    did_you_mean,
+)
 from spikesim.params import Param, param
 
 _DTYPES = {"float": np.float64, "int": np.int64, "bool": np.bool_}
@@ -84,12 +89,13 @@ class NodeKind:
         self.packed = packed
 
     # ------------------------------------------------------------------ validation
-    def unknown_key_error(self, key: str, model: str) -> UnknownParameter:
-        """Return the error for a key that names no parameter of this model."""
+    def unknown_key_error(self, key: str, model: str) -> UnaccessedDictionaryEntry:
+        """Return the error for a key that names no parameter of this model (NEST's
+        ``UnaccessedDictionaryEntry``)."""
         choices = [k for k, p in self.params.items() if not p.readonly]
-        return UnknownParameter(
-            f"{model} has no parameter '{key}'.{did_you_mean(key, choices)} "
-            f"Settable parameters: {', '.join(sorted(choices))}."
+        return UnaccessedDictionaryEntry(
+            f"Unaccessed elements in params: {model} has no parameter '{key}'."
+            f"{did_you_mean(key, choices)} Settable parameters: {', '.join(sorted(choices))}."
         )
 
     def convert_updates(
@@ -126,7 +132,7 @@ class NodeKind:
             )
         elif isinstance(value, (list, tuple, np.ndarray)):
             if len(value) != n:
-                raise BadProperty(
+                raise DimensionMismatch(
                     f"{model}: {key} was given {len(value)} values for {n} nodes; "
                     "give one value or one per node."
                 )

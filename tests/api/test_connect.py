@@ -56,8 +56,8 @@ def test_fixed_indegree_counts(n_pre: int, n_post: int, k: int, multapses: bool)
     pre = nest.Create("iaf_psc_alpha", n_pre)
     post = nest.Create("iaf_psc_alpha", n_post)
     if not multapses and k > n_pre:
-        with pytest.raises(nest.NESTErrors.BadParameter,
-                           match=f"indegree = {k} is larger than the number of possible "
+        with pytest.raises(nest.NESTErrors.BadProperty,
+                           match=f"Indegree = {k} is larger than the number of possible "
                                  f"partners without multapses \\({n_pre}\\)"):
             nest.Connect(pre, post, {"rule": "fixed_indegree", "indegree": k,
                                      "allow_multapses": multapses})
@@ -82,8 +82,8 @@ def test_fixed_outdegree_counts(n_pre: int, n_post: int, k: int, multapses: bool
     post = nest.Create("iaf_psc_alpha", n_post)
     spec = {"rule": "fixed_outdegree", "outdegree": k, "allow_multapses": multapses}
     if not multapses and k > n_post:
-        with pytest.raises(nest.NESTErrors.BadParameter,
-                           match=rf"outdegree = {k} is larger than the number of possible "
+        with pytest.raises(nest.NESTErrors.BadProperty,
+                           match=rf"Outdegree = {k} is larger than the number of possible "
                                  rf"partners without multapses \({n_post}\)"):
             nest.Connect(pre, post, spec)
         return
@@ -125,9 +125,9 @@ def test_fixed_total_number(autapses: bool, multapses: bool) -> None:
 
 def test_fixed_total_number_too_many_without_multapses() -> None:
     a = nest.Create("iaf_psc_alpha", 3)
-    with pytest.raises(nest.NESTErrors.BadParameter,
-                       match=r"N = 10 is larger than the number of possible partners without "
-                             r"multapses \(9\)"):
+    with pytest.raises(nest.NESTErrors.BadProperty,
+                       match=r"N = 10 is larger than the number of possible partners "
+                             r"without multapses \(9\)"):
         nest.Connect(a, a, {"rule": "fixed_total_number", "N": 10, "allow_multapses": False})
     with pytest.raises(nest.NESTErrors.BadParameter,
                        match=r"fixed_total_number: N = 7 exceeds the number of allowed pairs "
@@ -248,7 +248,7 @@ def test_unknown_rule_did_you_mean() -> None:
 def test_conn_spec_unknown_key() -> None:
     a = nest.Create("iaf_psc_alpha", 2)
     with pytest.raises(nest.NESTErrors.UnknownParameter,
-                       match=r"conn_spec of rule 'fixed_indegree' has no key 'in_degree'\. Did "
+                       match=r"conn_spec: rule 'fixed_indegree' has no key 'in_degree'\. Did "
                              r"you mean 'indegree'\?"):
         nest.Connect(a, a, {"rule": "fixed_indegree", "in_degree": 1})
 

@@ -144,13 +144,23 @@ def test_index_errors() -> None:
         a[3]
     with pytest.raises(IndexError, match="NodeCollection slices need a positive step"):
         a[::-1]
-    with pytest.raises(IndexError, match="must not contain duplicates"):
+    with pytest.raises(ValueError, match="must not contain duplicates"):  # PyNEST's classes
         a[[0, 0]]
     with pytest.raises(TypeError, match="NodeCollection indices must be int, slice or list"):
         a["x"]
+    with pytest.raises(TypeError, match="only ints or only bools"):
+        a[[1, False, 1]]
+    with pytest.raises(TypeError, match="one-dimensional"):
+        a[np.array([[0, 1], [1, 2]])]
+    with pytest.raises(IndexError, match="one entry per node"):
+        a[[True, False]]
+    with pytest.raises(IndexError, match="index out of range"):
+        a[[0, 5]]
+    assert a[[]].tolist() == [] and a[np.array([], int)].tolist() == []
+    assert a[[True, False, True]].tolist() == [1, 3] and a[[-1, 0]].tolist() == [3, 1]
     with pytest.raises(ValueError, match="node 9 is not in this NodeCollection"):
         a.index(9)
-    with pytest.raises(nest.NESTErrors.BadParameter, match="must not overlap"):
+    with pytest.raises(nest.NESTErrors.BadProperty, match="must not overlap"):
         a + a[1]
 
 

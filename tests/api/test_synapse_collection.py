@@ -88,7 +88,7 @@ def test_set_errors(net) -> None:
                        match="static_synapse: 'source' of an existing connection cannot be "
                              "changed"):
         c.set(source=1)
-    with pytest.raises(nest.NESTErrors.BadParameter,
+    with pytest.raises(nest.NESTErrors.DimensionMismatch,
                        match=r"set: 'weight' needs one value or 8 values, got \(3,\)"):
         c.set(weight=[1.0, 2.0, 3.0])
     with pytest.raises(nest.NESTErrors.BadParameter, match="set: got 2 dicts for 8 connections"):

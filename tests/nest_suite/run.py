@@ -6,9 +6,12 @@ first on ``sys.path``; nothing named ``nest`` is installed). A test *counts* whe
 under NEST and uses only what spikesim implements. Not counted: tests that create a model
 spikesim does not have (``UnknownModelName``, also when a file fails to import for it, or a
 test parametrised over NEST's model list that spikesim's shorter list does not generate);
-tests that use ``nest.spatial`` or precise spike times; tests that skip themselves for a
-library spikesim does not link (GSL, MPI, MUSIC, HDF5, Boost); the MPI, spatial and
-structural-plasticity folders and the files that need external libraries (SONATA, conngen).
+tests that use ``nest.spatial`` or precise spike times; tests that use, when run under
+NEST (which records the models given to ``Create``, ``CopyModel``, ``SetDefaults``,
+``GetDefaults``, ``Connect`` and ``TripartiteConnect``), a model spikesim does not have;
+tests that skip themselves for a library spikesim does not link (GSL, MPI, MUSIC, HDF5,
+Boost); the MPI, spatial and structural-plasticity folders and the files that need
+external libraries (SONATA, conngen).
 Tests skipped for want of threads do count: NEST's scripts set them. The figure is
 
     passed under spikesim / counted
@@ -55,15 +58,26 @@ sys.modules[__name__] = spikesim
 '''
 
 PLUGIN = '''\
-"""Write every test's outcome to $NEST_SUITE_REPORT (written by tests/nest_suite/run.py)."""
+"""Write every test's outcome to $NEST_SUITE_REPORT (written by tests/nest_suite/run.py).
+
+With $NEST_SUITE_RECORD_MODELS set (the run under NEST), also the node and synapse models
+each test uses: the models given to Create, CopyModel (the model copied; a copy stands for
+it), SetDefaults, GetDefaults and the synapse models of Connect and TripartiteConnect.
+"""
 import json
 import os
 
+import pytest
+
 _results = {}
+_models = {}
+_current = [None]
+_copies = {}
 
 
 # what spikesim does not implement, recognised in a failure message or a skip reason
-FAILS_UNSUPPORTED = ("UnknownModelName", "has no attribute 'spatial'", "precise_times")
+FAILS_UNSUPPORTED = ("UnknownModelName", "has no attribute 'spatial'",
+                     "cannot import name 'spatial'", "precise_times")
 SKIPS_UNSUPPORTED = ("GSL", "MPI", "MUSIC", "HDF5", "Boost", "boost", "libneurosim")
 
 
@@ -84,6 +98,60 @@ def pytest_runtest_logreport(report):
             entry["unsupported"] = True
 
 
+@pytest.hookimpl(tryfirst=True)
+def pytest_runtest_setup(item):
+    _current[0] = item.nodeid
+
+
+def _use(name):
+    if isinstance(name, str) and _current[0] is not None:
+        _models.setdefault(_current[0], set()).add(_copies.get(name, name))
+
+
+def _use_syn_spec(spec):
+    if isinstance(spec, str):
+        _use(spec)
+    elif isinstance(spec, dict):
+        _use(spec.get("synapse_model", "static_synapse"))
+        for part in spec.values():
+            if isinstance(part, dict):
+                _use_syn_spec(part)
+    elif spec is not None and hasattr(spec, "syn_specs"):  # CollocatedSynapses
+        for part in spec.syn_specs:
+            _use_syn_spec(part)
+
+
+def _record_models(nest):
+    def wrap(name, note):
+        original = getattr(nest, name)
+
+        def recorded(*args, **kwargs):
+            note(*args, **kwargs)
+            return original(*args, **kwargs)
+
+        nest.__dict__[name] = recorded  # NEST's module refuses setattr
+
+    def copy_model(existing, new, *args, **kwargs):
+        _copies[new] = _copies.get(existing, existing)
+        _use(existing)
+
+    wrap("Create", lambda model, *a, **k: _use(model))
+    wrap("CopyModel", copy_model)
+    wrap("SetDefaults", lambda model, *a, **k: _use(model))
+    wrap("GetDefaults", lambda model, *a, **k: _use(model))
+    wrap("Connect", lambda *a, **k: _use_syn_spec(k.get("syn_spec", a[3] if len(a) > 3
+                                                        else None)))
+    wrap("TripartiteConnect", lambda *a, **k: _use_syn_spec(k.get("syn_specs", a[5] if len(a) > 5
+                                                                  else None)))
+
+
+def pytest_configure(config):
+    if os.environ.get("NEST_SUITE_RECORD_MODELS"):
+        import nest
+
+        _record_models(nest)
+
+
 def pytest_collectreport(report):
     if report.failed:
         unsupported = any(marker in report.longreprtext for marker in FAILS_UNSUPPORTED)
@@ -92,6 +160,9 @@ def pytest_collectreport(report):
 
 
 def pytest_sessionfinish(session, exitstatus):
+    for nodeid, models in _models.items():
+        if nodeid in _results:
+            _results[nodeid]["models"] = sorted(models)
     with open(os.environ["NEST_SUITE_REPORT"], "w") as f:
         json.dump(_results, f, indent=1)
 '''
@@ -152,6 +223,8 @@ def run_pytest(
     env["PYTHONPATH"] = os.pathsep.join([*paths, env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
     env["NEST_SUITE_REPORT"] = str(work / "report.json")
     env.setdefault("OMP_NUM_THREADS", "1")
+    if simulator == "nest":
+        env["NEST_SUITE_RECORD_MODELS"] = "1"
     cmd = [
         sys.executable, "-m", "pytest", "-q", "-p", "nest_suite_report", "-p", "no:cacheprovider",
         f"--rootdir={suite}", "-c", os.devnull, f"--timeout={timeout}", "-o", "addopts=",
@@ -167,8 +240,17 @@ def run_pytest(
     return json.loads(report.read_text()) if report.exists() else {}
 
 
-def summarize(nest: dict[str, dict], ours: dict[str, dict]) -> dict:
-    """Per-file and total counts of the tests that count and of those spikesim passes."""
+def spikesim_models() -> set[str]:
+    """Names of spikesim's node and synapse models."""
+    import spikesim
+
+    return {*spikesim.node_models, *spikesim.synapse_models}
+
+
+def summarize(nest: dict[str, dict], ours: dict[str, dict], models: set[str]) -> dict:
+    """Per-file and total counts of the tests that count and of those spikesim passes.
+
+    A test that used, under NEST, a model outside ``models`` does not count."""
     per_file: dict[str, dict[str, int]] = defaultdict(
         lambda: {"nest_passed": 0, "counted": 0, "passed": 0, "unsupported": 0}
     )
@@ -184,7 +266,7 @@ def summarize(nest: dict[str, dict], ours: dict[str, dict]) -> dict:
         # a missing model, is one parametrised over NEST's model list or one of such a file
         missing = {"outcome": "missing", "unsupported": file not in broken_files}
         mine = ours.get(nodeid, missing)
-        if mine["unsupported"]:
+        if mine["unsupported"] or set(result.get("models", ())) - models:
             row["unsupported"] += 1
             continue
         row["counted"] += 1
@@ -264,7 +346,7 @@ def main(argv: list[str] | None = None) -> int:
     else:
         nest_results = run_pytest("nest", suite, files, out, args.timeout)
     ours = run_pytest("spikesim", suite, files, out, args.timeout)
-    write_report(summarize(nest_results, ours), out)
+    write_report(summarize(nest_results, ours, spikesim_models()), out)
     return 0
 
 
