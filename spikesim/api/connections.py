@@ -227,7 +227,8 @@ def _constant(value: Any, key: str) -> Any:
     if not value.is_constant:
         raise errors.NotImplemented(f"conn_spec '{key}' as a random or node-dependent "
                                     f"Parameter ({value!r}): only constant parameters.")
-    return value.GetValue()
+    value = value.GetValue()
+    return int(value) if key != "p" and float(value).is_integer() else value
 
 
 def _count(spec: dict[str, Any], key: str, pool: int, multapses: bool, autapses: bool) -> int:
@@ -431,8 +432,17 @@ def _syn_values(model: Any, syn: dict[str, Any], shape: tuple[int, ...], n: int,
 class SynapseCollection:
     """A set of connections; ``get``/``set`` work on numpy arrays (one value per connection)."""
 
+    #: PyNEST's switch: print every connection, not the first and last 15 of a long one
+    print_full = False
+
     def __init__(self, ids: dict[str, np.ndarray]) -> None:
         self._ids = {k: np.asarray(v, np.int64) for k, v in ids.items() if len(v)}
+        self._kernel_token = kernel.layout_token  # a ResetKernel makes the collection empty
+
+    def _stale(self) -> bool:
+        """True after ResetKernel or load: the connections no longer exist (get gives
+        nothing and set does nothing, as in NEST)."""
+        return self._kernel_token is not kernel.layout_token
 
     def __len__(self) -> int:
         return sum(len(v) for v in self._ids.values())
@@ -460,6 +470,24 @@ class SynapseCollection:
     def __repr__(self) -> str:
         return f"SynapseCollection(size={len(self)})"
 
+    def __str__(self) -> str:
+        """PyNEST's table: source, target, synapse model, weight, delay (the first and last
+        15 rows of a long collection unless ``print_full``)."""
+        if len(self) == 0 or self._stale():
+            return "The synapse collection does not contain any connections."
+        cols = self.get(["source", "target", "synapse_model", "weight", "delay"], "numpy")
+        width = (max(8, len(str(max(cols["source"]))) - 1),
+                 max(8, len(str(max(cols["target"]))) - 1),
+                 max(15, *(len(m) for m in cols["synapse_model"])), 8, 7)
+        rows = [f"{s:>{width[0] - 1}d} {t:>{width[1]}d} {m:>{width[2]}s} {w:>#{width[3]}.4g} "
+                f"{d:>#{width[4]}.4g}" for s, t, m, w, d in zip(*cols.values(), strict=True)]
+        if len(rows) >= 35 and not self.print_full:
+            rows = [*rows[:15], "\u22ee", *rows[-15:]]
+        names = ("source", "target", "synapse model", "weight", "delay")
+        header = " ".join(f"{n:^{w}}" for n, w in zip(names, width, strict=True))
+        border = " ".join("-" * w for w in width)
+        return "\n".join([header, border, *rows])
+
     def _rows(self) -> list[tuple[Any, np.ndarray]]:
         out = []
         for impl, ids in self._ids.items():
@@ -486,12 +514,16 @@ class SynapseCollection:
                 parts.append(np.array([names[int(s)] for s in c["synapse_id"][rows]], object))
             elif key == "port":
                 parts.append(rows.astype(np.int64))
+            elif key == "synapse_id":  # the model's id (NEST's synapse_modelid)
+                parts.append(c["synapse_id"][rows].astype(np.int64))
             elif key in ("target_thread", "thread"):  # NEST's vp of the target
                 parts.append(kernel.vp_of(c["target"][rows].astype(np.int64)))
             elif key in c:
                 parts.append(c[key][rows].copy())
             elif key in _common_keys(table):
                 parts.append(_common_column(key, c["synapse_id"][rows]))
+            elif key in self._keys():  # a property of the other connections' models
+                parts.append(np.full(len(rows), None, object))
             else:
                 choices = self._keys()
                 raise UnknownParameter(
@@ -501,14 +533,17 @@ class SynapseCollection:
             return np.zeros(0)
         return np.concatenate(parts)
 
-    def _keys(self) -> list[str]:
-        keys = ["source", "target", "synapse_model", "weight", "delay", "receptor", "port",
-                "target_thread"]
+    def _keys(self, with_common: bool = True) -> list[str]:
+        """Every property of these connections; ``with_common``: also their models' common
+        properties (readable by name; NEST's ``get()`` of everything leaves them out)."""
+        keys = ["source", "target", "synapse_model", "synapse_id", "weight", "delay", "receptor",
+                "port", "target_thread"]
         for impl in self._ids:
             table = kernel.tables[impl]
             keys += [k for k in table.cols if k not in ("synapse_id", "source", "target",
                                                          "weight", "delay", "receptor")]
-            keys += list(_common_keys(table))
+            if with_common:
+                keys += list(_common_keys(table))
         return list(dict.fromkeys(keys))
 
     def get(self, keys: str | Sequence[str] | None = None, output: str = "") -> Any:
@@ -523,8 +558,9 @@ class SynapseCollection:
         check_output(output, (*FORMATS, "numpy"))
         if not (keys is None or isinstance(keys, str | Sequence)):
             raise TypeError("keys should be either a string or an iterable")
-        names = self._keys() if keys is None else [keys] if isinstance(keys, str) else keys
-        if len(self) == 0:
+        names = self._keys(with_common=False) if keys is None else [keys] if isinstance(
+            keys, str) else keys
+        if len(self) == 0 or self._stale():
             if output == "pandas":
                 import pandas
 
@@ -550,10 +586,19 @@ class SynapseCollection:
     def set(self, params: dict[str, Any] | Sequence[dict[str, Any]] | None = None,
             **kwargs: Any) -> None:
         """Set per-connection values: scalars, or arrays/lists with one value per connection."""
+        if self._stale():
+            return
         if isinstance(params, (list, tuple)):
             if len(params) != len(self):
                 raise BadParameter(f"set: got {len(params)} dicts for {len(self)} connections.")
             keys = sorted({k for d in params for k in d})
+            unknown = [k for k in keys if k not in self._keys()]
+            if unknown:
+                raise errors.UnaccessedDictionaryEntry(
+                    f"Unaccessed elements in params: connections have no property "
+                    f"'{unknown[0]}'.")
+            if any(set(d) != set(keys) for d in params):
+                raise BadParameter("set: every dict in the list must have the same keys.")
             updates = {k: [d[k] for d in params] for k in keys}
         else:
             updates = {**(params or {}), **kwargs}

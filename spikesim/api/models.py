@@ -64,12 +64,11 @@ def GetDefaults(model: str, keys: str | list[str] | None = None, output: str = "
     if keys is None:
         result: Any = d
     else:
-        names = [keys] if isinstance(keys, str) else list(keys) if isinstance(
-            keys, (list, tuple)) else [keys]
+        names = [keys] if isinstance(keys, str) or not hasattr(keys, "__iter__") else list(keys)
         for key in names:
             if not isinstance(key, str) or key not in d:
                 raise UnknownParameter(f"{model} has no parameter '{key}'."
-                                       f"{did_you_mean(key, d)}")
+                                       f"{did_you_mean(str(key), d)}")
         result = d[keys] if isinstance(keys, str) else [d[k] for k in names]
     return to_json(result) if output == "json" else result
 

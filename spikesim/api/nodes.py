@@ -154,7 +154,7 @@ class NodeCollection:
                     f"size {n})"
                 )
             return NodeCollection._of_ids(self._gids[key])
-        return NodeCollection._of_ids(self._gids[self._positions(key)])
+        return NodeCollection(self._gids[self._positions(key)])  # NEST: sorted, else BadProperty
 
     def _positions(self, key: Any) -> np.ndarray:
         """Positions selected by a list or array of indices or of bools, with PyNEST's

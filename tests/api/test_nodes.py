@@ -157,7 +157,9 @@ def test_index_errors() -> None:
     with pytest.raises(IndexError, match="index out of range"):
         a[[0, 5]]
     assert a[[]].tolist() == [] and a[np.array([], int)].tolist() == []
-    assert a[[True, False, True]].tolist() == [1, 3] and a[[-1, 0]].tolist() == [3, 1]
+    assert a[[True, False, True]].tolist() == [1, 3] and a[[0, -1]].tolist() == [1, 3]
+    with pytest.raises(nest.NESTErrors.BadProperty, match="sorted"):
+        a[[-1, 0]]
     with pytest.raises(ValueError, match="node 9 is not in this NodeCollection"):
         a.index(9)
     with pytest.raises(nest.NESTErrors.BadProperty, match="must not overlap"):
