@@ -11,6 +11,8 @@ connection rule, ``SetStatus`` calls between ``Simulate`` chunks, and a multimet
 connection rules draw different graphs in the two simulators (their RNGs differ), so the
 recurrent graph is made once by one simulator (the *donor*, alternating by seed) and copied
 into the other connection by connection; the comparison then checks the dynamics exactly.
+``differences(ref, ours)`` lists what differs between two runs (spike trains on the grid,
+multimeter samples within ``TOL``/``RTOL``, the kernel's delay extrema and time).
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ from typing import Any
 import numpy as np
 
 RECORDABLES = ["V_m", "I_syn_ex", "I_syn_in"]
+TOL = 1e-9  # mV, pA
+RTOL = 1e-13  # large currents (1e4 pA): summation order moves the last bits
 RULES = [
     "all_to_all", "one_to_one", "fixed_indegree", "fixed_outdegree", "fixed_total_number",
     "pairwise_bernoulli",
@@ -262,3 +266,31 @@ def run_network(sim: Any, spec: dict[str, Any], graph: dict[str, np.ndarray]) ->
     for key in RECORDABLES:
         traces[key] = np.asarray(mev[key], float)[keep][order]
     return {"spikes": spikes, "traces": traces, "kernel": kernel}
+
+
+def differences(ref: dict[str, Any], ours: dict[str, Any]) -> list[str]:
+    """Human-readable list of what differs between NEST's run (``ref``) and spikesim's."""
+    out = []
+    for key, value in ref["kernel"].items():
+        if not np.isclose(value, ours["kernel"][key], rtol=0, atol=1e-12):
+            out.append(f"kernel {key}: NEST {value} vs spikesim {ours['kernel'][key]}")
+    a, b = set(ref["spikes"]), set(ours["spikes"])
+    if a != b:
+        out.append(f"spikes only in NEST (node, step): {sorted(a - b)[:10]}; "
+                   f"only in spikesim: {sorted(b - a)[:10]}")
+    elif ref["spikes"] != ours["spikes"]:
+        out.append("spike multiplicities differ")
+    rt, ot = ref["traces"], ours["traces"]
+    for key in ("senders", "steps"):
+        if not np.array_equal(rt[key], ot[key]):
+            out.append(f"multimeter {key} differ: NEST {len(rt[key])} samples, "
+                       f"spikesim {len(ot[key])}")
+            return out
+    for key in RECORDABLES:
+        err = np.abs(rt[key] - ot[key]) - RTOL * np.abs(rt[key])
+        if err.size and not err.max() <= TOL:
+            i = int(np.argmax(err))
+            err = np.abs(rt[key] - ot[key])
+            out.append(f"{key}: max |diff| {err.max():.3g} at node {rt['senders'][i]} step "
+                       f"{rt['steps'][i]} (NEST {rt[key][i]!r}, spikesim {ot[key][i]!r})")
+    return out

@@ -7,59 +7,36 @@ resolution, heterogeneous ``iaf_psc_alpha`` parameters, ``spike_generator`` and
 Spike trains must be identical on the grid (sender, step) and V_m, I_syn_ex, I_syn_in within
 1e-9 (mV, pA) at every multimeter sample.
 
-To look at one seed by hand: ``python tests/nest_crosscheck/netgen_compare.py SEED``.
+To look at seeds by hand, or run thousands and shrink what fails:
+``python tests/nest_crosscheck/fuzz.py --seeds SEED ... -v`` (see fuzz.py).
 """
 
 from __future__ import annotations
 
+import contextlib
+import copy
+import io
+import runpy
+from pathlib import Path
 from typing import Any
 
-import numpy as np
 import pytest
 
 nest = pytest.importorskip("nest")
 
-from netgen import RECORDABLES, make_graph, random_spec, run_network  # noqa: E402
+import fuzz  # noqa: E402
+from netgen import differences, make_graph, random_spec, run_network  # noqa: E402
+from shrink import NEST_DEFAULTS, load_case, read_output, save_case  # noqa: E402
 
 import spikesim  # noqa: E402
 
 pytestmark = pytest.mark.nest
-TOL = 1e-9  # mV, pA
-RTOL = 1e-13  # large currents (1e4 pA): summation order moves the last bits
 SEEDS = range(60)
 # seeds whose networks hit a known disagreement between spikesim and NEST (see the report in
 # the commit message); kept out of the suite until the engine is fixed
 KNOWN_DISAGREEMENTS: set[int] = set()
 
 nest.verbosity = nest.VerbosityLevel.ERROR
-
-
-def differences(ref: dict[str, Any], ours: dict[str, Any]) -> list[str]:
-    """Human-readable list of what differs between NEST's run (``ref``) and spikesim's."""
-    out = []
-    for key, value in ref["kernel"].items():
-        if not np.isclose(value, ours["kernel"][key], rtol=0, atol=1e-12):
-            out.append(f"kernel {key}: NEST {value} vs spikesim {ours['kernel'][key]}")
-    a, b = set(ref["spikes"]), set(ours["spikes"])
-    if a != b:
-        out.append(f"spikes only in NEST (node, step): {sorted(a - b)[:10]}; "
-                   f"only in spikesim: {sorted(b - a)[:10]}")
-    elif ref["spikes"] != ours["spikes"]:
-        out.append("spike multiplicities differ")
-    rt, ot = ref["traces"], ours["traces"]
-    for key in ("senders", "steps"):
-        if not np.array_equal(rt[key], ot[key]):
-            out.append(f"multimeter {key} differ: NEST {len(rt[key])} samples, "
-                       f"spikesim {len(ot[key])}")
-            return out
-    for key in RECORDABLES:
-        err = np.abs(rt[key] - ot[key]) - RTOL * np.abs(rt[key])
-        if err.size and not err.max() <= TOL:
-            i = int(np.argmax(err))
-            err = np.abs(rt[key] - ot[key])
-            out.append(f"{key}: max |diff| {err.max():.3g} at node {rt['senders'][i]} step "
-                       f"{rt['steps'][i]} (NEST {rt[key][i]!r}, spikesim {ot[key][i]!r})")
-    return out
 
 
 def crosscheck(seed: int) -> tuple[dict[str, Any], dict[str, Any], list[str]]:
@@ -89,3 +66,42 @@ def test_the_seeds_exercise_spikes_and_rules() -> None:
     assert sum(s["dmin"] > s["resolution"] for s in specs) >= len(specs) // 2
     assert any(s["kernel_delays"] for s in specs)
     assert any(len(s["chunks"]) > 1 for s in specs)
+
+
+def test_shrink_defaults_are_nest_defaults() -> None:
+    defaults = nest.GetDefaults("iaf_psc_alpha")
+    assert {k: defaults[k] for k in NEST_DEFAULTS} == NEST_DEFAULTS
+
+
+def test_the_case_script_runs_in_nest_as_run_network(tmp_path: Path) -> None:
+    spec = random_spec(17)
+    graph = make_graph(nest, spec)
+    save_case(tmp_path / "case", spec, graph, [])
+    text = io.StringIO()
+    with contextlib.redirect_stdout(text):
+        runpy.run_path(str(tmp_path / "case.py"), run_name="__main__")
+    printed = read_output(text.getvalue())
+    ran = run_network(nest, spec, graph)
+    assert ran["spikes"] and printed["spikes"] == ran["spikes"]
+    assert printed["kernel"] == ran["kernel"]
+    assert len(printed["samples"]) == len(ran["traces"]["steps"]) > 0
+
+
+def test_the_fuzzer_finds_and_shrinks_a_planted_bug(tmp_path: Path,
+                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    """spikesim with every dc_generator amplitude 1 % off: seed 45 mismatches, 2 and 3 do not."""
+    def planted(sim: Any, spec: dict[str, Any], graph: dict[str, Any]) -> dict[str, Any]:
+        if sim is spikesim:
+            spec = copy.deepcopy(spec)
+            for dc in spec["dcs"]:
+                dc["params"]["amplitude"] *= 1.01
+        return run_network(sim, spec, graph)
+
+    monkeypatch.setattr(fuzz, "run_network", planted)
+    assert fuzz.main(["--seeds", "2:4", "45", "--shrink", "--out", str(tmp_path)]) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "seed45-min.json", "seed45-min.py", "seed45.json", "seed45.py"]
+    spec, graph = load_case(tmp_path / "seed45-min.json")
+    assert spec["n"] == 1 and len(graph["source"]) == 0 and len(spec["dcs"]) == 1
+    assert spec["gens"] == [] and len(spec["dcs"][0]["targets"]) == 1
+    assert fuzz.parse_seeds(["3", "7:10"]) == [3, 7, 8, 9]
