@@ -18,7 +18,7 @@ from spikesim.errors import (
     UnknownParameter,
     did_you_mean,
 )
-from spikesim.kernel.engine import KIND_CLASSES, NodeModel, SynapseModel
+from spikesim.kernel.engine import KIND_CLASSES, NodeModel, SynapseModel, check_same_sign
 
 #: NEST's largest number of synapse models (its connection ids hold 9 bits for the model)
 MAX_SYNAPSE_MODELS = 511
@@ -119,6 +119,9 @@ def _set_synapse_defaults(entry: SynapseModel, params: dict[str, Any]) -> None:
                 f"Allowed: {', '.join(sorted(allowed))}."
             )
     kernel.validate_synapse_common(entry, new_common)
+    if entry.implementation == "stdp":  # NEST checks its default connection like any other
+        check_same_sign(entry.name, np.array([new_defaults["weight"]]),
+                        np.array([new_defaults["Wmax"]]))
     entry.defaults, entry.common = new_defaults, new_common
 
 

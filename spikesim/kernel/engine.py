@@ -285,6 +285,12 @@ class Kernel:
             mx_ms = old.steps_to_ms(self.max_delay_steps)
             self.min_delay_steps = max(1, math.floor(md_ms / new.resolution + 1e-9))
             self.max_delay_steps = math.ceil(mx_ms / new.resolution - 1e-9)
+        for model in self.synapse_models.values():
+            # NEST's calibration of the default delay: steps at the old resolution, as time,
+            # rounded up to the new grid (1.0 ms at h = 0.3 becomes 1.2 ms)
+            steps = max(1, new.duration_steps(old.steps_to_ms(old.delay_steps(
+                model.defaults["delay"]))))
+            model.defaults["delay"] = new.steps_to_ms(steps)
         self.grid = new
         for impl in self.kinds.values():
             impl.grid = new
@@ -371,7 +377,12 @@ class Kernel:
         gids = np.arange(self.n_nodes + 1, self.n_nodes + 1 + int(n), dtype=np.int64)
         if model.kind == kinds.SPIKE_GENERATOR:
             impl.now_step = int(self.ks[scheduler.K_STEP])
-        values = {**copy.deepcopy(model.defaults), **params}
+        # NEST copies its prototype unchecked: a built-in default that is only valid there
+        # (the multimeter's 1 ms interval at any resolution) is not checked either
+        values = {k: copy.deepcopy(v) for k, v in model.defaults.items()
+                  if k not in impl.unchecked_defaults
+                  or not _same_value(v, impl.params[k].default)}
+        values.update(params)
         local = impl.create(gids, model.name, values)
         self.node_kind = np.concatenate([self.node_kind, np.full(n, model.kind, np.int64)])
         self.node_local = np.concatenate([self.node_local, local.astype(np.int64)])
@@ -528,7 +539,7 @@ class Kernel:
         """Per-connection state columns of a plastic synapse, checked."""
         if syn.implementation == "stdp":
             if params_given:
-                _check_same_sign(syn.name, weights, extra["Wmax"])
+                check_same_sign(syn.name, weights, extra["Wmax"])
             extra["t_lastspike"] = np.zeros(n)
         elif syn.implementation == "dopa":
             if syn.common.get("volume_transmitter") is None:
@@ -652,7 +663,7 @@ class Kernel:
                 other = "Wmax" if key == "weight" else "weight"
                 current = updates.get(other, table.cols[other][rows])
                 weights, wmax = (arr, current) if key == "weight" else (current, arr)
-                _check_same_sign(name, weights, wmax)
+                check_same_sign(name, weights, wmax)
             if key == "delay":
                 steps = self.grid.check_delays(arr)
                 self.check_delay_in_range(steps, arr)
@@ -701,6 +712,16 @@ class Kernel:
         self._open_ascii_files()
         self.n_nodes_placed = self.n_nodes
         self.prepared = True
+        self._preparing = True  # the derived constants of this Prepare (NEST's pre_run_hook)
+        try:
+            if self.args is None or any(impl.dirty or impl.deferred
+                                        for impl in self.kinds.values()):
+                self._build_args()
+        except BaseException:
+            self.prepared = False
+            raise
+        finally:
+            self._preparing = False
 
     def _ascii_recorders(self) -> Iterator[tuple[int, int]]:
         """(kind, local index) of every spike recorder and multimeter that records to ascii."""
@@ -867,8 +888,15 @@ class Kernel:
         """Derived constants of a kind: made anew if dirty, refreshed in place if stale."""
         impl = self.kinds[kind]
         cache = self._derived_cache
-        if impl.dirty or kind not in cache:
-            cache[kind] = impl.derive(self.grid.resolution, self.grid)
+        if impl.dirty or kind not in cache or (self._preparing and impl.deferred):
+            fresh = impl.derive(self.grid.resolution, self.grid)
+            impl.deferred = False
+            if self.prepared and not self._preparing and kind in cache and impl.prepare_derived:
+                # NEST makes these in pre_run_hook: a change between Run calls of one
+                # Prepare takes effect at the next Prepare
+                fresh.update({key: cache[kind][key] for key in impl.prepare_derived})
+                impl.deferred = True
+            cache[kind] = fresh
             impl.dirty = False
         elif impl.stale:
             impl.refresh(self.grid.resolution, cache[kind])
@@ -876,6 +904,7 @@ class Kernel:
         return cache[kind]
 
     _derived_cache: dict[int, dict[str, np.ndarray]]
+    _preparing = False
     _arg_parts: dict[Any, Any]
 
     def _build_args(self) -> None:
@@ -885,7 +914,8 @@ class Kernel:
         if full:
             self._derived_cache = {}
             self._arg_parts = {}
-        dirty = {kind for kind, impl in self.kinds.items() if impl.dirty or impl.stale or full}
+        dirty = {kind for kind, impl in self.kinds.items()
+                 if impl.dirty or impl.stale or full or (self._preparing and impl.deferred)}
         parts = self._arg_parts
         for kind, build in ((kinds.IAF_PSC_ALPHA, self._iaf_args),
                             (kinds.PARROT_NEURON, self._parrot_args),
@@ -967,8 +997,8 @@ class Kernel:
 
     def _multimeter_args(self) -> scheduler.MultimeterArrays:
         d = self._derived(kinds.MULTIMETER)
-        return scheduler.MultimeterArrays(d["interval"], d["offset"], d["t_min"], d["t_max"],
-                                          self.mm_targets[0], self.mm_targets[1])
+        return scheduler.MultimeterArrays(d["interval"], d["offset"], d["skip"], d["t_min"],
+                                          d["t_max"], self.mm_targets[0], self.mm_targets[1])
 
     def _synapse_args(self) -> tuple[Any, ...]:
         """Connection tables, volume transmitters, weight recorders and spike histories."""
@@ -990,17 +1020,17 @@ class Kernel:
         st = self.tables["static"]
         conns = scheduler.StaticConns(st.ptr, st.cols["target"], st.cols["weight"],
                                       st.cols["delay"], st.cols["receptor"],
-                                      st.cols["synapse_id"], st.conn_id, self.static_tgt_kind,
+                                      st.cols["synapse_id"], self.static_tgt_kind,
                                       self.static_tgt_local)
         pt = self.tables["stdp"]
         c = pt.cols
         stdp = scheduler.StdpConns(pt.ptr, c["target"], c["weight"], c["delay"], c["receptor"],
-                                   c["synapse_id"], pt.conn_id, c["Kplus"], c["t_lastspike"],
+                                   c["synapse_id"], c["Kplus"], c["t_lastspike"],
                                    c["tau_plus"], c["lambda"], c["alpha"], c["mu_plus"],
                                    c["mu_minus"], c["Wmax"])
         c = dt.cols
         dopa = scheduler.DopaConns(dt.ptr, c["target"], c["weight"], c["delay"], c["receptor"],
-                                   c["synapse_id"], dt.conn_id, c["c"], c["n"], c["Kplus"],
+                                   c["synapse_id"], c["c"], c["n"], c["Kplus"],
                                    c["t_last_update"], c["dopa_index"], common, vt_of)
         hist = self.history
         tau_minus = hist.tau_minus
@@ -1021,6 +1051,7 @@ class Kernel:
         if n_steps == 0:
             return
         # parameters may have changed since prepare (e.g. rates in a closed loop)
+        self._start_multimeters()
         if self.args is None or any(impl.dirty for impl in self.kinds.values()):
             self._build_args()
         elif self.kinds[kinds.POISSON_GENERATOR].stale:
@@ -1098,8 +1129,22 @@ class Kernel:
             )
         return tics // self.grid.tics_per_step
 
+    def _start_multimeters(self) -> None:
+        """Note the step at which connected multimeters first run (NEST starts a data
+        logger at the first update after its connection; see ``Multimeter.derive``)."""
+        mm = self.kinds[kinds.MULTIMETER]
+        if not mm.n:
+            return
+        connected = np.diff(self.mm_targets[0]) > 0
+        fresh = connected & (mm.cols["first_run_step"] < 0)
+        if fresh.any():
+            mm.cols["first_run_step"][fresh] = int(self.ks[scheduler.K_STEP])
+            mm.dirty = True
+
     def cleanup(self) -> None:
         """End a run phase (NEST ``Cleanup``): write ascii recorder files."""
+        if not self.prepared:
+            raise KernelStateError("Cleanup() called without Prepare().")
         self.prepared = False
         self._write_ascii()
 
@@ -1313,7 +1358,7 @@ class Kernel:
                 fh.write("\n".join(lines) + "\n")
 
 
-def _check_same_sign(model: str, weights: np.ndarray, wmax: np.ndarray) -> None:
+def check_same_sign(model: str, weights: np.ndarray, wmax: np.ndarray) -> None:
     """stdp_synapse: weight and Wmax must have the same sign (0 counts as positive)."""
     bad = (np.asarray(weights) >= 0) != (np.asarray(wmax) >= 0)
     if np.any(bad):
@@ -1322,6 +1367,14 @@ def _check_same_sign(model: str, weights: np.ndarray, wmax: np.ndarray) -> None:
             f"{model}: weight ({np.asarray(weights)[i]}) and Wmax ({np.asarray(wmax)[i]}) "
             "must have the same sign."
         )
+
+
+def _same_value(a: Any, b: Any) -> bool:
+    """True if a model default still has its built-in value."""
+    try:
+        return bool(np.array_equal(np.asarray(a, dtype=object), np.asarray(b, dtype=object)))
+    except (TypeError, ValueError):
+        return False
 
 
 def _select(value: Any, sel: np.ndarray, n: int) -> Any:

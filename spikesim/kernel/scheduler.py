@@ -84,22 +84,23 @@ SpikeGenArrays = namedtuple(
 DcArrays = namedtuple("DcArrays", ["gid", "amplitude", "t_min", "t_max"])
 RecorderArrays = namedtuple("RecorderArrays", ["t_min", "t_max", "n_events"])
 MultimeterArrays = namedtuple(
-    "MultimeterArrays", ["interval", "offset", "t_min", "t_max", "tgt_ptr", "tgt_gid"]
+    "MultimeterArrays",
+    ["interval", "offset", "skip", "t_min", "t_max", "tgt_ptr", "tgt_gid"]
 )
 StaticConns = namedtuple(
     "StaticConns",
     # tgt_kind/tgt_local: the target's kind and local index per row, read in row order
-    ["ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "conn_id", "tgt_kind",
+    ["ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "tgt_kind",
      "tgt_local"],
 )
 StdpConns = namedtuple(
     "StdpConns",
-    ["ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "conn_id", "Kplus",
+    ["ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "Kplus",
      "t_lastspike", "tau_plus", "lam", "alpha", "mu_plus", "mu_minus", "Wmax"],
 )
 DopaConns = namedtuple(
     "DopaConns",
-    ["ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "conn_id", "c", "n", "Kplus",
+    ["ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "c", "n", "Kplus",
      "t_last_update", "dopa_index", "common", "vt_of_model"],
 )
 VtArrays = namedtuple(
@@ -444,7 +445,8 @@ def devices_feed_recorders(node_kind: np.ndarray, pg: Any, sg: Any, conns: Any) 
 def _weight_row(cols: Any, n_wr: int, wr: Any, model: int, src: int, tgt: int, stamp: int,
                 receptor: int, port: int, w: float) -> int:
     """Weight-recorder row for a transmitted spike, if the synapse model has a recorder
-    whose window and filters accept it; returns the new row count."""
+    whose window and filters accept it; returns the new row count. ``port`` is the
+    connection's row in its table, the ``port`` GetConnections reports (as NEST)."""
     rec = wr.of_model[model]
     if rec >= 0 and wr.t_min[rec] < stamp <= wr.t_max[rec] and wr.sender_ok[rec, src] \
             and wr.target_ok[rec, tgt]:
@@ -496,7 +498,7 @@ def deliver_register(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
                                parrot_buf, vt.buf)
                 if any_wr:
                     n_wr = _weight_row(cols, n_wr, wr, conns.synapse_id[j], src, conns.tgt[j],
-                                       stamp, conns.receptor[j], conns.conn_id[j], w)
+                                       stamp, conns.receptor[j], j, w)
             for j in range(stdp.ptr[src], stdp.ptr[src + 1]):
                 t = stdp.tgt[j]
                 w = stdp_synapse.send(
@@ -512,7 +514,7 @@ def deliver_register(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
                            parrot_buf, vt.buf)
                 if any_wr:
                     n_wr = _weight_row(cols, n_wr, wr, stdp.synapse_id[j], src, t, stamp,
-                                       stdp.receptor[j], stdp.conn_id[j], w)
+                                       stdp.receptor[j], j, w)
             for j in range(dopa.ptr[src], dopa.ptr[src + 1]):
                 t = dopa.tgt[j]
                 model = dopa.synapse_id[j]
@@ -530,7 +532,7 @@ def deliver_register(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
                            parrot_buf, vt.buf)
                 if any_wr:
                     n_wr = _weight_row(cols, n_wr, wr, model, src, t, stamp, dopa.receptor[j],
-                                       dopa.conn_id[j], w)
+                                       j, w)
     ks[K_N_REG] = 0
     ks[K_N_WR] = n_wr
 
@@ -695,6 +697,8 @@ def _advance(
             # room for every sample of the run)
             for g in range(mm.interval.shape[0]):
                 if stamp < mm.offset[g] or (stamp - mm.offset[g]) % mm.interval[g] != 0:
+                    continue
+                if stamp == mm.skip[g]:
                     continue
                 if not (mm.t_min[g] < stamp <= mm.t_max[g]):
                     continue

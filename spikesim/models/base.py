@@ -50,12 +50,19 @@ class NodeKind:
     #: (:meth:`refresh`; ``Kernel.run`` does it for poisson_generator); a change of any other
     #: key makes the kind ``dirty``
     refresh_keys: ClassVar[frozenset[str]] = frozenset()
+    #: derived constants NEST makes at Prepare (``pre_run_hook``, device ``calibrate``): a
+    #: parameter change between Run calls reaches them only at the next Prepare
+    prepare_derived: ClassVar[tuple[str, ...]] = ()
+    #: built-in defaults not checked at Create (NEST copies its prototype unchecked)
+    unchecked_defaults: ClassVar[tuple[str, ...]] = ()
 
     #: the owning kernel and its time grid (set by the kernel)
     kernel: Any = None
     grid: Any = None
     #: only ``refresh_keys`` changed since the derived constants were made or refreshed
     stale: bool = False
+    #: ``prepare_derived`` constants wait for the next Prepare (changed between Run calls)
+    deferred: bool = False
 
     def __init__(self) -> None:
         self.n = 0

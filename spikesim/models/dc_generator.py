@@ -30,6 +30,7 @@ class DcGenerator(NodeKind):
     nest_name = "dc_generator"
     kind = kinds.DC_GENERATOR
     element_type = "stimulator"
+    prepare_derived = ("t_min", "t_max")
     params: ClassVar[dict[str, Param]] = {
         "amplitude": param(0.0, "pA", "Amplitude of the current"),
         **WINDOW_PARAMS,

@@ -96,6 +96,7 @@ class IafPscAlpha(NeuronKind):
     element_type = "neuron"
     params: ClassVar[dict[str, Param]] = PARAMS
     recordables = ("V_m", "I_syn_ex", "I_syn_in")
+    prepare_derived = ("propagators", "refractory_counts")
     translated = frozenset((*_RELATIVE, "I_syn_ex", "I_syn_in", "t_spike"))
     packed_columns = (
         "y3", "i_ex", "di_ex", "i_in", "di_in", "y0", "v_th_rel", "v_reset_rel", "v_min_rel",

@@ -33,23 +33,35 @@ class Multimeter(RecorderKind):
                                    "grid)", ge=0.0),
         **RECORDER_PARAMS,
     }
+    unchecked_defaults = ("interval",)
+    #: step at which the first run after the multimeter was connected began (-1: none yet)
+    internal: ClassVar[dict[str, tuple[Any, Any]]] = {"first_run_step": (np.int64, -1)}
 
     def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
-        """Recorder rules; interval and offset on the grid; record_from fixed after connect."""
+        """Recorder rules; a set interval is a multiple of the resolution and a set offset 0
+        or at least one step (NEST's rules; the default interval of 1 ms is kept at any
+        resolution and sampled every ceil(1 ms / h) steps); interval, offset and record_from
+        are fixed once the multimeter is connected."""
         check_recorder(self, idx, new, model)
-        if "interval" in new:
-            for v in np.atleast_1d(new["interval"]):
-                if not self.grid.is_on_grid(float(v)):
-                    raise BadProperty(
-                        f"{model}: interval ({v} ms) must be a multiple of the resolution "
-                        f"({self.grid.resolution} ms)."
-                    )
-        if "record_from" in new and self.kernel is not None:
+        h = self.grid.resolution
+        for v in np.atleast_1d(new.get("interval", [])):
+            if self.grid.ms_to_tics(float(v)) < self.grid.tics_per_step:
+                raise BadProperty(f"{model}: interval ({v} ms) must be at least as long as the "
+                                  f"resolution ({h} ms).")
+            if not self.grid.is_on_grid(float(v)):
+                raise BadProperty(f"{model}: interval ({v} ms) must be a multiple of the "
+                                  f"resolution ({h} ms).")
+        for v in np.atleast_1d(new.get("offset", [])):
+            if v != 0 and self.grid.ms_to_tics(float(v)) < self.grid.tics_per_step:
+                raise BadProperty(f"{model}: offset ({v} ms) must be 0 or at least as long as "
+                                  f"the resolution ({h} ms).")
+        fixed = [k for k in ("interval", "offset", "record_from") if k in new]
+        if fixed and self.kernel is not None:
             for i in idx:
                 if i < len(self.gids) and self.kernel.has_outgoing(int(self.gids[i])):
                     raise BadProperty(
-                        f"{model}: record_from cannot be changed after the multimeter has been "
-                        "connected."
+                        f"{model}: {', '.join(fixed)} cannot be changed after the multimeter "
+                        "has been connected."
                     )
 
     def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
@@ -57,12 +69,17 @@ class Multimeter(RecorderKind):
         from spikesim.models.device import window_steps
 
         t_min, t_max = window_steps(self, grid)
+        offset = np.array([grid.duration_steps(float(v)) for v in self.cols["offset"]],
+                          dtype=np.int64)
+        init = self.cols["first_run_step"]
         return {
-            "interval": np.array([grid.time_steps(float(v)) for v in self.cols["interval"]],
+            "interval": np.array([grid.duration_steps(float(v)) for v in self.cols["interval"]],
                                  dtype=np.int64),
             # an off-grid offset moves up to the next grid point, as in NEST
-            "offset": np.array([grid.duration_steps(float(v)) for v in self.cols["offset"]],
-                               dtype=np.int64),
+            "offset": offset,
+            # NEST's data logger starts after the first step of the first run: with an offset
+            # it skips the sample due at that step's end
+            "skip": np.where((offset != 0) & (init >= 0), init + 1, -1),
             "t_min": t_min,
             "t_max": t_max,
         }

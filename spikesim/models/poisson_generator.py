@@ -30,6 +30,7 @@ class PoissonGenerator(NodeKind):
     nest_name = "poisson_generator"
     kind = kinds.POISSON_GENERATOR
     element_type = "stimulator"
+    prepare_derived = ("t_min", "t_max")
     params: ClassVar[dict[str, Param]] = {
         "rate": param(0.0, "Hz", "Mean firing rate", ge=0.0),
         **WINDOW_PARAMS,

@@ -37,6 +37,7 @@ class SpikeGenerator(NodeKind):
     nest_name = "spike_generator"
     kind = kinds.SPIKE_GENERATOR
     element_type = "stimulator"
+    prepare_derived = ("t_min", "t_max")
     params: ClassVar[dict[str, Param]] = {
         "spike_times": param([], "ms", "Spike times relative to origin", kind="floats"),
         "spike_weights": param([], "", "Weight factor per spike (empty: 1)", kind="floats"),
@@ -85,27 +86,35 @@ class SpikeGenerator(NodeKind):
         stamps = []
         for j in range(len(idx)):
             t = np.asarray(times[j], dtype=np.float64)
-            if len(weights[j]) not in (0, len(t)):
-                raise BadProperty(
-                    f"{model}: spike_weights must be empty or have one entry per spike "
-                    f"({len(t)}), got {len(weights[j])}."
-                )
-            if len(mults[j]) not in (0, len(t)):
-                raise BadProperty(
-                    f"{model}: spike_multiplicities must be empty or have one entry per spike "
-                    f"({len(t)}), got {len(mults[j])}."
-                )
+            for key, values in (("spike_weights", weights[j]),
+                                ("spike_multiplicities", mults[j])):
+                # as NEST: checked when set; lists kept from before a new spike_times are
+                # used from their start, so they must not be shorter
+                if key in new and len(values) not in (0, len(t)):
+                    raise BadProperty(f"{model}: {key} must be empty or have one entry per "
+                                      f"spike ({len(t)}), got {len(values)}.")
+                if 0 < len(values) < len(t):
+                    raise BadProperty(
+                        f"{model}: the {len(values)} {key} kept from before are fewer than the "
+                        f"{len(t)} spike_times; set {key} too (or [] to clear it).")
             if len(mults[j]) and np.min(mults[j]) < 0:
                 raise BadProperty(f"{model}: spike_multiplicities must be >= 0.")
             if np.any(np.diff(t) < 0):
                 raise BadProperty(f"{model}: spike_times must be sorted in non-decreasing order.")
             if "spike_times" in new or "allow_offgrid_times" in new or "shift_now_spikes" in new:
-                stamps.append(self._to_stamps(t, bool(offgrid[j]), bool(shift[j]), model))
+                origin = self.grid.time_steps(float(np.broadcast_to(
+                    self.current(idx, "origin", new), idx.shape)[j]))
+                stamps.append(self._to_stamps(t, bool(offgrid[j]), bool(shift[j]), origin,
+                                              model))
             else:
                 stamps.append(self.lists["spike_stamps"][idx[j]])
         new["spike_stamps"] = stamps
 
-    def _to_stamps(self, times: np.ndarray, offgrid: bool, shift: bool, model: str) -> np.ndarray:
+    def _to_stamps(self, times: np.ndarray, offgrid: bool, shift: bool, origin: int,
+                   model: str) -> np.ndarray:
+        """Stamps of spike times (relative to ``origin``, steps) with NEST's rules: 0 only
+        with ``shift_now_spikes``; off-grid times only with ``allow_offgrid_times`` (rounded
+        up); with ``shift_now_spikes`` a spike due now (origin + t) moves one step on."""
         grid = self.grid
         out = np.empty(len(times), dtype=np.int64)
         for i, t in enumerate(times):
@@ -121,12 +130,12 @@ class SpikeGenerator(NodeKind):
                 steps = tics // grid.tics_per_step + 1
             else:
                 steps = tics // grid.tics_per_step
-            if steps == self.now_step and shift:
+            if origin + steps == self.now_step and shift:
                 steps += 1
-            if steps == 0:
+            if t == 0.0 and not shift:  # NEST refuses 0; a time that rounds to 0 is never sent
                 raise BadProperty(
-                    f"{model}: spike time cannot be set to 0 (got {t}); the earliest spike time "
-                    f"is the resolution {grid.resolution} ms."
+                    f"{model}: spike time cannot be set to 0; the earliest spike time is the "
+                    f"resolution {grid.resolution} ms."
                 )
             out[i] = steps
         return out
@@ -154,11 +163,11 @@ class SpikeGenerator(NodeKind):
         flat = np.concatenate([s + o for s, o in zip(stamps, origin, strict=True)]) \
             if self.n else np.zeros(0, np.int64)
         weights = np.concatenate(
-            [w if len(w) else np.ones(len(s)) for w, s in
+            [w[:len(s)] if len(w) else np.ones(len(s)) for w, s in
              zip(self.lists["spike_weights"], stamps, strict=True)]
         ) if self.n else np.zeros(0)
         mults = np.concatenate(
-            [m.astype(np.int64) if len(m) else np.ones(len(s), np.int64) for m, s in
+            [m[:len(s)].astype(np.int64) if len(m) else np.ones(len(s), np.int64) for m, s in
              zip(self.lists["spike_multiplicities"], stamps, strict=True)]
         ) if self.n else np.zeros(0, np.int64)
         return {

@@ -59,6 +59,14 @@ class RecorderKind(NodeKind):
         """Recorder rules."""
         check_recorder(self, idx, new, model)
 
+    def validate(self, idx: np.ndarray, updates: dict[str, Any], model: str) -> dict[str, Any]:
+        """As NEST, a recorder cannot be changed between Prepare and Cleanup (inside a
+        ``RunManager``), ``n_events = 0`` included."""
+        if self.kernel is not None and self.kernel.prepared and updates:
+            raise BadProperty(f"{model}: recorder parameters cannot be changed while inside a "
+                              "Prepare/Run/Cleanup context (a RunManager block).")
+        return super().validate(idx, updates, model)
+
     def _store_values(self, idx: np.ndarray, new: dict[str, Any], creating: bool) -> None:
         clear = "n_events" in new and not creating
         new.pop("n_events", None)
