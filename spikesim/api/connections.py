@@ -506,7 +506,7 @@ class SynapseCollection:
             elif key == "target":
                 parts.append(c["target"][rows].astype(np.int64))
             elif key == "delay":
-                parts.append(kernel.grid.steps_to_ms(c["delay"][rows].astype(np.int64)))
+                parts.append(kernel.grid.delay_steps_to_ms(c["delay"][rows].astype(np.int64)))
             elif key in ("receptor", "receptor_type"):
                 parts.append(c["receptor"][rows].astype(np.int64))
             elif key == "synapse_model":

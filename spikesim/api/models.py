@@ -38,7 +38,7 @@ def _model_dict(model: NodeModel | SynapseModel) -> dict[str, Any]:
         return d
     d = {**copy.deepcopy(model.defaults), **copy.deepcopy(model.common)}
     grid = kernel.grid
-    d["delay"] = grid.steps_to_ms(grid.delay_steps(d["delay"]))  # as stored: whole steps
+    d["delay"] = grid.delay_steps_to_ms(grid.delay_steps(d["delay"]))  # as stored: steps
     d.update(synapse_model=model.name, receptor_type=d.get("receptor_type", 0),
              synapse_modelid=model.synapse_id, num_connections=_count_connections(model))
     return d

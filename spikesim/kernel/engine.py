@@ -290,7 +290,7 @@ class Kernel:
             # rounded up to the new grid (1.0 ms at h = 0.3 becomes 1.2 ms)
             steps = max(1, new.duration_steps(old.steps_to_ms(old.delay_steps(
                 model.defaults["delay"]))))
-            model.defaults["delay"] = new.steps_to_ms(steps)
+            model.defaults["delay"] = new.delay_steps_to_ms(steps)
         self.grid = new
         for impl in self.kinds.values():
             impl.grid = new

@@ -57,6 +57,13 @@ class TimeGrid:
         return np.asarray(steps, dtype=np.int64) * self.tics_per_step * self.ms_per_tic \
             if isinstance(steps, np.ndarray) else steps * self.tics_per_step * self.ms_per_tic
 
+    def delay_steps_to_ms(self, steps: int | np.ndarray) -> float | np.ndarray:
+        """A delay in steps as NEST reports it: ``steps · (tics_per_step / tics_per_ms)``
+        (``Time::delay_steps_to_ms``; 12 steps at h = 0.1 read 1.2000000000000002)."""
+        ms_per_step = self.tics_per_step / self.tics_per_ms
+        return np.asarray(steps, dtype=np.int64) * ms_per_step \
+            if isinstance(steps, np.ndarray) else steps * ms_per_step
+
     def duration_steps(self, ms: float) -> int:
         """Convert a duration (``t_ref``-like) to steps, rounding up after tic rounding."""
         if math.isinf(ms):
