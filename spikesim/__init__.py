@@ -32,6 +32,7 @@ from spikesim.api.models import CopyModel, GetDefaults, SetDefaults  # noqa: E40
 from spikesim.api.models import node_models as _node_models  # noqa: E402
 from spikesim.api.models import synapse_models as _synapse_models  # noqa: E402
 from spikesim.api.nodes import Create, NodeCollection  # noqa: E402
+from spikesim.api.output import to_json  # noqa: E402
 from spikesim.api.random import CreateParameter  # noqa: E402
 from spikesim.api.simulation import (  # noqa: E402
     _SETTABLE,
@@ -145,6 +146,7 @@ __all__ = [
     "save",
     "set",
     "set_verbosity",
+    "to_json",
     "voltage_trace",
     "weight_matrix",
 ]

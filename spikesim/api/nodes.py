@@ -287,11 +287,13 @@ class NodeCollection:
                 names += [k for k in [*impl.keys(group.idx), *_COMMON_KEYS, "recordables"]
                           if k not in names and (k != "recordables" or impl.recordables)]
             return {k: self._scalar_or_tuple(self._values(k)) for k in sorted(names)}
-        if len(keys) == 2 and isinstance(keys[0], str) and isinstance(keys[1], (str, list)):
+        if len(keys) >= 2 and isinstance(keys[0], str) and isinstance(keys[-1], (str, list)):
+            # PyNEST's hierarchical addressing: the first key is the path, the last the
+            # name(s) inside it (keys in between are ignored, as there)
             outer = self._values(keys[0])
-            if isinstance(keys[1], str):
-                return self._scalar_or_tuple([v[keys[1]] for v in outer])
-            return {k: self._scalar_or_tuple([v[k] for v in outer]) for k in keys[1]}
+            if isinstance(keys[-1], str):
+                return self._scalar_or_tuple([v[keys[-1]] for v in outer])
+            return {k: self._scalar_or_tuple([v[k] for v in outer]) for k in keys[-1]}
         if len(keys) == 1 and isinstance(keys[0], str):
             return self._scalar_or_tuple(self._values(keys[0]))
         flat = list(keys[0]) if len(keys) == 1 else list(keys)

@@ -479,7 +479,8 @@ class Kernel:
         src_kind = self.kinds_of(sources)
         tgt_kind = self.kinds_of(targets)
         self._check_kinds(syn, src_kind, tgt_kind, receptors)
-        self._check_multimeter_connections(np.asarray(sources), np.asarray(targets), src_kind)
+        receptors = self._multimeter_connections(np.asarray(sources), np.asarray(targets),
+                                                 src_kind, receptors)
         probe = values_to_check(weights)
         if not np.all(np.isfinite(probe)):
             bad = probe[~np.isfinite(probe)][0]
@@ -499,20 +500,23 @@ class Kernel:
         self.structure_dirty = True
         return ids
 
-    def _check_multimeter_connections(self, sources: np.ndarray, targets: np.ndarray,
-                                      src_kind: np.ndarray) -> None:
-        """A multimeter may be connected to a given node only once, and records only what
-        its targets have (NEST refuses both at Connect)."""
+    def _multimeter_connections(self, sources: np.ndarray, targets: np.ndarray,
+                                src_kind: np.ndarray, receptors: np.ndarray) -> np.ndarray:
+        """Check the connections from multimeters (NEST refuses a second connection of a
+        multimeter to the same node, and recordables the target lacks) and return the
+        receptors with NEST's for them: the k-th multimeter connected to a node is its
+        receptor k (its data logger)."""
         mm = src_kind == kinds.MULTIMETER
         if not np.any(mm):
-            return
+            return receptors
         table = self.tables["static"]
         old = [np.stack([table.cols["source"], table.cols["target"]], axis=1)]
         old += [np.stack([b["source"], b["target"]], axis=1) for b in table.pending]
         old_pairs = np.concatenate(old).astype(np.int64)
         new_pairs = np.stack([sources[mm], targets[mm]], axis=1).astype(np.int64)
-        pairs = np.concatenate([old_pairs[self.node_kind[old_pairs[:, 0]] == kinds.MULTIMETER]
-                                if len(old_pairs) else old_pairs.reshape(0, 2), new_pairs])
+        old_mm = old_pairs[self.node_kind[old_pairs[:, 0]] == kinds.MULTIMETER] \
+            if len(old_pairs) else old_pairs.reshape(0, 2)
+        pairs = np.concatenate([old_mm, new_pairs])
         uniq, counts = np.unique(pairs, axis=0, return_counts=True)
         if np.any(counts > 1):
             src, tgt = uniq[np.argmax(counts > 1)]
@@ -532,6 +536,12 @@ class Kernel:
                         f"unknown recordable {name} (the target records "
                         f"{', '.join(have) or 'nothing'})."
                     )
+        loggers = np.bincount(old_mm[:, 1], minlength=self.n_nodes + 1)
+        receptors = np.array(np.broadcast_to(receptors, np.shape(sources)), dtype=np.int64)
+        for j in np.flatnonzero(mm):
+            loggers[targets[j]] += 1
+            receptors[j] = loggers[targets[j]]
+        return receptors
 
     def _plastic_columns(self, syn: SynapseModel, weights: np.ndarray, n: int,
                          extra: dict[str, np.ndarray], params_given: bool,
@@ -1206,7 +1216,14 @@ class Kernel:
         return cols, evf[scheduler.EVF_WR_WEIGHT][:n]
 
     def recorder_events(self, kind: int, i: int) -> dict[str, np.ndarray]:
-        """``events`` dict of recorder ``i`` (local index) of ``kind``."""
+        """``events`` dict of recorder ``i`` (local index) of ``kind``; with
+        ``time_in_steps`` also NEST's ``offsets`` (ms before the step's end; 0 on the grid)."""
+        events = self._recorder_events(kind, i)
+        if self.kinds[kind].cols["time_in_steps"][i]:
+            events["offsets"] = np.zeros(len(events["times"]))
+        return events
+
+    def _recorder_events(self, kind: int, i: int) -> dict[str, np.ndarray]:
         impl = self.kinds[kind]
         in_steps = bool(impl.cols["time_in_steps"][i])
         if kind == kinds.WEIGHT_RECORDER:
@@ -1338,7 +1355,7 @@ class Kernel:
 
         for kind, i in self._ascii_recorders():
             impl = self.kinds[kind]
-            events = self.recorder_events(kind, i)
+            events = self._recorder_events(kind, i)  # the offset column is time_offset
             in_steps = bool(impl.cols["time_in_steps"][i])
             digits = int(impl.cols["precision"][i])
             values = [k for k in events if k not in ("senders", "times")]

@@ -45,6 +45,10 @@ def check_recorder(kind: NodeKind, idx: np.ndarray, new: dict[str, Any], model: 
             raise BadProperty(
                 f"{model}: record_to must be 'memory' or 'ascii', got {str(backend)!r}."
             )
+    if ("time_in_steps" in new and kind.kernel is not None and kind.kernel.simulated
+            and np.any(np.asarray(new["time_in_steps"]) != kind.cols["time_in_steps"][idx])):
+        raise BadProperty(f"{model}: time_in_steps cannot be changed after Simulate has been "
+                          "called.")
     if "n_events" in new and np.asarray(new["n_events"]).any():
         raise BadProperty(f"{model}: n_events can only be set to 0 (to clear the events).")
 

@@ -169,3 +169,23 @@ def test_synapse_model_limit_and_fixed_tic_base_after_copy_model() -> None:
     with pytest.raises(nest.NESTErrors.KernelException,
                        match="Model defaults were modified: time representation"):
         nest.set(resolution=0.5, tics_per_ms=1000.0)
+
+
+def test_multimeters_get_receptors_by_logger_and_steps_carry_offsets() -> None:
+    nrn = nest.Create("iaf_psc_alpha")
+    meters = [nest.Create("multimeter", params={"record_from": ["V_m"], "time_in_steps": s})
+              for s in (False, True)]
+    for mm in meters:
+        nest.Connect(mm, nrn)
+    assert [nest.GetConnections(mm).receptor for mm in meters] == [1, 2]  # NEST's loggers
+    nest.Simulate(3.0)
+    assert "offsets" not in meters[0].events
+    assert meters[1].events["times"].tolist() == [10, 20] and \
+        meters[1].events["offsets"].tolist() == [0.0, 0.0]
+    with pytest.raises(nest.NESTErrors.BadProperty, match="time_in_steps cannot be changed"):
+        meters[1].time_in_steps = False
+    meters[1].time_in_steps = True  # unchanged: accepted
+    # PyNEST's hierarchical get: the first key is the path, the last the name(s)
+    np.testing.assert_array_equal(meters[0].get("events", "times", "V_m"),
+                                  meters[0].get("events", "V_m"))
+    assert isinstance(nest.to_json(nest.GetDefaults("iaf_psc_alpha")), str)
