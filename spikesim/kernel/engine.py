@@ -719,19 +719,21 @@ class Kernel:
         if self.structure_dirty:
             self._build_structure()
             self.args = None
-        self._open_ascii_files()
         self.n_nodes_placed = self.n_nodes
-        self.prepared = True
         self._preparing = True  # the derived constants of this Prepare (NEST's pre_run_hook)
+        self.prepared = True
         try:
             if self.args is None or any(impl.dirty or impl.deferred
                                         for impl in self.kinds.values()):
                 self._build_args()
         except BaseException:
-            self.prepared = False
+            self.prepared = False  # as NEST: a failing pre_run_hook leaves it unprepared
             raise
         finally:
             self._preparing = False
+        # as NEST, a recording backend that fails to open its files leaves the kernel
+        # prepared (Cleanup() ends it)
+        self._open_ascii_files()
 
     def _ascii_recorders(self) -> Iterator[tuple[int, int]]:
         """(kind, local index) of every spike recorder and multimeter that records to ascii."""
