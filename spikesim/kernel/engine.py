@@ -578,8 +578,9 @@ class Kernel:
                 )
             if tk == kinds.MULTIMETER:
                 raise IllegalConnection(
-                    "a multimeter must be the source of its connection: use "
-                    "Connect(multimeter, neurons), not Connect(neurons, multimeter)."
+                    "Creation of connection is not possible because a multimeter must be the "
+                    "source of its connection: use Connect(multimeter, neurons), not "
+                    "Connect(neurons, multimeter)."
                 )
             if sk == kinds.MULTIMETER and tk not in (kinds.IAF_PSC_ALPHA, kinds.DC_GENERATOR):
                 raise IllegalConnection(

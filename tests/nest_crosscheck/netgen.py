@@ -48,9 +48,8 @@ def random_spec(seed: int) -> dict[str, Any]:
     def delays(k: int) -> list[float]:
         steps = dmin_steps + rng.integers(0, 3 * dmin_steps + 10, size=k)
         # some delays off the grid (never below dmin): NEST rounds them to the nearest step.
-        # Exact halves are left out: NEST rounds d * (1/h) and spikesim d / h, which differ
-        # at ties such as 0.35 ms at h = 0.1 (NEST 4 steps, spikesim 3); see the report.
-        frac = rng.choice([0.0, 0.0, 0.0, 0.0, 0.25, 0.4, -0.25, -0.4], size=k)
+        # exact halves included: both round ties as NEST does (0.35 ms at h = 0.1 is 4 steps)
+        frac = rng.choice([0.0, 0.0, 0.0, 0.0, 0.25, 0.4, 0.5, -0.25, -0.4, -0.5], size=k)
         frac = np.where(steps > dmin_steps, frac, 0.0)
         return [round(float(d), 6) for d in (steps + frac) * h]
 
@@ -152,11 +151,7 @@ def random_spec(seed: int) -> dict[str, Any]:
     kernel_delays = None
     if rng.random() < 0.25:
         md_steps = int(rng.integers(1, dmin_steps + 1))
-        # NEST turns some hand-set min_delay values into one step less (0.7 ms at h = 0.1
-        # reads back as 0.6; all of them have floor(ms / h) < ms / h in doubles), spikesim
-        # does not; see the report. Keep to values both read back unchanged.
-        while md_steps > 1 and math.floor(round(md_steps * h, 6) / h) != md_steps:
-            md_steps -= 1
+        # any value: NEST's read-back (0.7 ms at h = 0.1 reads 0.6) is reproduced
         kernel_delays = {"min_delay": round(md_steps * h, 6), "max_delay": 100.0}
 
     return {
