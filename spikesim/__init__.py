@@ -31,7 +31,7 @@ from spikesim.api.connections import (  # noqa: E402
 from spikesim.api.models import CopyModel, GetDefaults, SetDefaults  # noqa: E402
 from spikesim.api.models import node_models as _node_models  # noqa: E402
 from spikesim.api.models import synapse_models as _synapse_models  # noqa: E402
-from spikesim.api.nodes import Create, NodeCollection  # noqa: E402
+from spikesim.api.nodes import Create, GetNodes, NodeCollection, PrintNodes  # noqa: E402
 from spikesim.api.output import to_json  # noqa: E402
 from spikesim.api.random import CreateParameter  # noqa: E402
 from spikesim.api.simulation import (  # noqa: E402
@@ -119,12 +119,14 @@ __all__ = [
     "GetConnections",
     "GetDefaults",
     "GetKernelStatus",
+    "GetNodes",
     "GetStatus",
     "NESTError",
     "NESTErrors",
     "NodeCollection",
     "NumProcesses",
     "Prepare",
+    "PrintNodes",
     "Rank",
     "ResetKernel",
     "Run",

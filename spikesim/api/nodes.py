@@ -56,6 +56,47 @@ def Create(
     return NodeCollection(gids)
 
 
+def GetNodes(properties: dict[str, Any] | None = None, local_only: bool = False
+             ) -> NodeCollection:
+    """All nodes whose status has every value in ``properties`` (PyNEST's ``GetNodes``);
+    a node without one of the keys does not match. ``local_only`` changes nothing: spikesim
+    runs in one process."""
+    everything = NodeCollection._of_ids(np.arange(1, kernel.n_nodes + 1))
+    if not properties or not len(everything):
+        return everything
+    keep = np.ones(len(everything), bool)
+    for group in everything._groups():
+        impl = kernel.kinds[group.kind]
+        known = {*impl.keys(group.idx), *_COMMON_KEYS}
+        for key, wanted in properties.items():
+            if key not in known:
+                keep[group.sel] = False
+                continue
+            values = _kind_values(group, key)
+            keep[group.sel] &= np.array([_equal(v, wanted) for v in values], bool)
+    return NodeCollection._of_ids(everything._gids[keep])
+
+
+def PrintNodes() -> None:
+    """Print the id ranges of consecutive nodes of one model (PyNEST's ``PrintNodes``)."""
+    rows: list[tuple[str, str]] = []
+    first = 1
+    for gid in range(1, kernel.n_nodes + 1):
+        model = kernel.model_name_of(gid)
+        if gid == kernel.n_nodes or kernel.model_name_of(gid + 1) != model:
+            rows.append((f"{first} .. {gid}" if gid > first else f"{first}", model))
+            first = gid + 1
+    width = max((len(r) for r, _ in rows), default=0)
+    print("\n".join(f"{r:<{width}} {model}" for r, model in rows))
+
+
+def _equal(value: Any, wanted: Any) -> bool:
+    try:
+        return bool(np.array_equal(np.asarray(value), np.asarray(wanted)))
+    except (TypeError, ValueError):
+        return False
+
+
 class NodeCollection:
     """An ordered set of node ids with PyNEST's indexing, ``get`` and ``set``."""
 

@@ -189,3 +189,24 @@ def test_multimeters_get_receptors_by_logger_and_steps_carry_offsets() -> None:
     np.testing.assert_array_equal(meters[0].get("events", "times", "V_m"),
                                   meters[0].get("events", "V_m"))
     assert isinstance(nest.to_json(nest.GetDefaults("iaf_psc_alpha")), str)
+
+
+def test_get_nodes_and_print_nodes(capsys: pytest.CaptureFixture[str]) -> None:
+    nest.Create("iaf_psc_alpha", 3, {"V_m": [-70.0, -60.0, -70.0]})
+    nest.Create("spike_recorder")
+    nest.Create("iaf_psc_alpha", 2)
+    nest.Create("parrot_neuron")
+    nest.PrintNodes()
+    assert capsys.readouterr().out == ("1 .. 3 iaf_psc_alpha\n4      spike_recorder\n"
+                                       "5 .. 6 iaf_psc_alpha\n7      parrot_neuron\n")
+    assert nest.GetNodes().tolist() == list(range(1, 8))
+    assert nest.GetNodes({"model": "iaf_psc_alpha"}).tolist() == [1, 2, 3, 5, 6]
+    assert nest.GetNodes({"V_m": -70.0}).tolist() == [1, 3, 5, 6]  # NEST 3.10's answers
+    assert len(nest.GetNodes({"foo": 1})) == 0 and len(nest.GetNodes({"model": "x"})) == 0
+
+
+def test_cleanup_without_prepare_raises() -> None:
+    with pytest.raises(nest.NESTErrors.KernelException, match="without Prepare"):
+        nest.Cleanup()
+    nest.Prepare()
+    nest.Cleanup()
