@@ -574,20 +574,23 @@ class Kernel:
             s_name, t_name = name[sk], name[tk]
             if sk in (kinds.SPIKE_RECORDER, kinds.WEIGHT_RECORDER):
                 raise IllegalConnection(
-                    f"{s_name} cannot be the source of a connection (it only records)."
+                    f"{_NOT_POSSIBLE}{s_name} cannot be the source of a connection (it only "
+                    "records)."
                 )
             if tk == kinds.MULTIMETER:
                 raise IllegalConnection(
-                    "Creation of connection is not possible because a multimeter must be the "
+                    f"{_NOT_POSSIBLE}a multimeter must be the "
                     "source of its connection: use Connect(multimeter, neurons), not "
                     "Connect(neurons, multimeter)."
                 )
             if sk == kinds.MULTIMETER and tk not in (kinds.IAF_PSC_ALPHA, kinds.DC_GENERATOR):
                 raise IllegalConnection(
-                    f"multimeter cannot record from {t_name}: it has no recordables."
+                    f"{_NOT_POSSIBLE}multimeter cannot record from {t_name}: it has no "
+                    "recordables."
                 )
             if tk in kinds.STIMULATOR_KINDS and sk != kinds.MULTIMETER:
-                raise IllegalConnection(f"{t_name} cannot receive spikes or currents.")
+                raise IllegalConnection(f"{_NOT_POSSIBLE}{t_name} cannot receive spikes or "
+                                        "currents.")
             if tk == kinds.VOLUME_TRANSMITTER and (sk not in kinds.NEURON_KINDS
                                                    or syn.implementation != "static"):
                 raise IllegalConnection(
@@ -604,7 +607,8 @@ class Kernel:
                     "CopyModel(..., {'weight_recorder': wr}) or SetDefaults."
                 )
             if sk == kinds.DC_GENERATOR and tk != kinds.IAF_PSC_ALPHA:
-                raise IllegalConnection(f"dc_generator cannot send current to {t_name}.")
+                raise IllegalConnection(f"{_NOT_POSSIBLE}dc_generator cannot send current to "
+                                        f"{t_name}.")
             if sk in kinds.STIMULATOR_KINDS and syn.implementation != "static":
                 raise IllegalConnection(
                     f"{s_name} cannot be the source of a {syn.name} connection: devices cannot "
@@ -1387,6 +1391,10 @@ def check_same_sign(model: str, weights: np.ndarray, wmax: np.ndarray) -> None:
             f"{model}: weight ({np.asarray(weights)[i]}) and Wmax ({np.asarray(wmax)[i]}) "
             "must have the same sign."
         )
+
+
+#: the opening of NEST's message for a connection between models that cannot be connected
+_NOT_POSSIBLE = "Creation of connection is not possible because: "
 
 
 def _same_value(a: Any, b: Any) -> bool:
