@@ -6,7 +6,7 @@ a third-factor node drawn from the pool of its target: a connection third → po
 time the target needs one: ``pool_size`` distinct third-factor nodes drawn at random
 (``pool_type = "random"``, the default; in the order of the third-factor collection), or a
 block of consecutive ones (``"block"``: target i gets nodes i·pool_size ... (i+1)·pool_size−1,
-or with ``pool_size = 1`` node i // (|post| / |third|)). NEST's rule
+or with ``pool_size = 1`` node i // (len(post) / len(third))). NEST's rule
 ``third_factor_bernoulli_with_pool``; the draws come from spikesim's streams, so the graphs
 are NEST's distribution, not NEST's graphs.
 """

@@ -362,6 +362,11 @@ class Kernel:
         return construction_rng(self.rng_seed, self.construction_calls, self.rng_type)
 
     @property
+    def current_step(self) -> int:
+        """The kernel's time in steps."""
+        return int(self.ks[scheduler.K_STEP])
+
+    @property
     def biological_time(self) -> float:
         """Current time in ms."""
         return self.grid.steps_to_ms(int(self.ks[scheduler.K_STEP]))
@@ -725,6 +730,7 @@ class Kernel:
             self._build_structure()
             self.args = None
         self.n_nodes_placed = self.n_nodes
+        self._restart_stale_loggers()
         self._preparing = True  # the derived constants of this Prepare (NEST's pre_run_hook)
         self.prepared = True
         try:
@@ -1145,6 +1151,46 @@ class Kernel:
                 f"(got {t_ms} ms, resolution {self.grid.resolution} ms)."
             )
         return tics // self.grid.tics_per_step
+
+    def _restart_stale_loggers(self) -> None:
+        """NEST's data logger of a neuron restarts at Prepare when the neuron was frozen over
+        the step of its next sample before the current slice began: samples it took but had
+        not yet handed to the multimeter (the last, unfinished slice) are lost then."""
+        iaf = self.kinds[kinds.IAF_PSC_ALPHA]
+        mm = self.kinds[kinds.MULTIMETER]
+        frozen_at = iaf.cols["frozen_at"]
+        if not mm.n or not (frozen_at >= 0).any():
+            return
+        origin = self.current_step // int(self.ks[scheduler.K_MIN_DELAY]) * int(
+            self.ks[scheduler.K_MIN_DELAY])
+        drop = []
+        ptr, tgt = self.mm_targets
+        for g in range(mm.n):
+            interval = self.grid.duration_steps(float(mm.cols["interval"][g]))
+            offset = self.grid.duration_steps(float(mm.cols["offset"][g]))
+            for t in tgt[ptr[g]:ptr[g + 1]]:
+                if self.node_kind[t] != kinds.IAF_PSC_ALPHA:
+                    continue
+                since = int(frozen_at[self.node_local[t]])
+                if since < 0:
+                    continue
+                # the first sample step (stamp - 1) at or after the freeze
+                first = since + (-(since + 1 - offset)) % interval
+                if first < origin:
+                    drop.append((g, int(t)))
+        if drop:
+            recs, senders, stamps, vals = self._sample_rows()
+            pending = stamps > self.ks[scheduler.K_MM_VISIBLE]
+            lost = np.zeros(len(recs), bool)
+            for g, t in drop:
+                lost |= pending & (recs == g) & (senders == t)
+            keep = ~lost
+            m = int(keep.sum())
+            for col in (recs, senders, stamps):
+                col[:m] = col[keep]
+            vals[:m] = vals[keep]
+            self.ks[scheduler.K_N_MM] = m
+        frozen_at[~iaf.cols["frozen"]] = -1  # thawed: it takes samples again from now
 
     def _start_multimeters(self) -> None:
         """Note the step at which connected multimeters first run (NEST starts a data

@@ -289,6 +289,14 @@ class NeuronKind(NodeKind):
             return self.kernel.last_spike_times(self.gids[idx])
         return super().read(idx, key)
 
+    def _store_values(self, idx: np.ndarray, new: dict[str, Any], creating: bool) -> None:
+        """Note the step at which a neuron is frozen (``frozen_at``, where the kind keeps
+        it: the kernel's multimeters need it, see ``Kernel._restart_stale_loggers``)."""
+        if "frozen" in new and "frozen_at" in self.cols and not creating:
+            newly = np.asarray(new["frozen"], bool) & ~self.cols["frozen"][idx]
+            self.cols["frozen_at"][idx[newly]] = self.kernel.current_step
+        super()._store_values(idx, new, creating)
+
 
 def _numbers_in_bounds(arr: np.ndarray, p: Param) -> bool:
     """True if no value is nan and all satisfy the bounds of ``p`` (one pass per bound)."""

@@ -113,6 +113,7 @@ class IafPscAlpha(NeuronKind):
         "di_in": (np.float64, 0.0),
         "y0": (np.float64, 0.0),
         "refractory_steps_left": (np.int64, 0),
+        "frozen_at": (np.int64, -1),  # step at which it was frozen (-1: not since Prepare)
     }
 
     def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:

@@ -210,3 +210,28 @@ def test_cleanup_without_prepare_raises() -> None:
         nest.Cleanup()
     nest.Prepare()
     nest.Cleanup()
+
+
+@pytest.mark.parametrize(("frozen_at", "frozen_for", "kept"), [
+    (4, 2, [1, 2, 3]),  # thawed at a slice boundary: the unfinished slice's sample is lost
+    (4, 1, [1, 2, 3, 4]),
+    (4, 3, [1, 2, 3, 4]),  # handed over at step 6 while frozen: kept
+    (2, 1, []),
+    (1, 1, [1]),
+])
+def test_samples_of_an_unfinished_slice_before_a_freeze(frozen_at: int, frozen_for: int,
+                                                        kept: list[int]) -> None:
+    """NEST 3.10's numbers (h = 0.5 ms, min_delay 3 steps): its data logger restarts at a
+    Prepare when the neuron was frozen over its next sample before the slice began."""
+    nest.resolution = 0.5
+    n = nest.Create("iaf_psc_alpha")
+    mm = nest.Create("multimeter", params={"record_from": ["V_m"], "interval": 0.5})
+    nest.Connect(mm, n, syn_spec={"delay": 1.5})
+    nest.Connect(n, nest.Create("spike_recorder"), syn_spec={"delay": 1.5})
+    nest.Simulate(frozen_at * 0.5)
+    n.frozen = True
+    nest.Simulate(frozen_for * 0.5)
+    n.frozen = False
+    nest.Simulate(5.0)
+    steps = np.rint(mm.events["times"] / 0.5).astype(int)
+    assert steps[steps <= frozen_at + 1].tolist() == kept

@@ -85,7 +85,11 @@ def random_spec(seed: int) -> dict[str, Any]:
     for i in range(1, n_chunks):
         if rng.random() < 0.6:
             who = sorted(rng.choice(n, size=int(rng.integers(1, n + 1)), replace=False).tolist())
-            key = str(rng.choice(["I_e", "I_e", "E_L", "V_m"]))
+            key = str(rng.choice(["I_e", "I_e", "E_L", "V_m", "frozen"]))
+            if key == "frozen":  # freeze some, thaw the others (their input waits meanwhile)
+                between[i] = {"nodes": who, "key": key,
+                              "values": [bool(v) for v in rng.random(len(who)) < 0.5]}
+                continue
             if key == "I_e":
                 vals = rng.uniform(-100.0, 800.0, len(who))
             elif key == "E_L":

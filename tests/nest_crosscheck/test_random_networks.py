@@ -89,7 +89,7 @@ def test_the_case_script_runs_in_nest_as_run_network(tmp_path: Path) -> None:
 
 def test_the_fuzzer_finds_and_shrinks_a_planted_bug(tmp_path: Path,
                                                     monkeypatch: pytest.MonkeyPatch) -> None:
-    """spikesim with every dc_generator amplitude 1 % off: seed 45 mismatches, 2 and 3 do not."""
+    """spikesim with every dc_generator amplitude 1 % off: seed 12 mismatches, 2 and 3 do not."""
     def planted(sim: Any, spec: dict[str, Any], graph: dict[str, Any]) -> dict[str, Any]:
         if sim is spikesim:
             spec = copy.deepcopy(spec)
@@ -98,10 +98,10 @@ def test_the_fuzzer_finds_and_shrinks_a_planted_bug(tmp_path: Path,
         return run_network(sim, spec, graph)
 
     monkeypatch.setattr(fuzz, "run_network", planted)
-    assert fuzz.main(["--seeds", "2:4", "45", "--shrink", "--out", str(tmp_path)]) == 1
+    assert fuzz.main(["--seeds", "2:4", "12", "--shrink", "--out", str(tmp_path)]) == 1
     assert sorted(p.name for p in tmp_path.iterdir()) == [
-        "seed45-min.json", "seed45-min.py", "seed45.json", "seed45.py"]
-    spec, graph = load_case(tmp_path / "seed45-min.json")
+        "seed12-min.json", "seed12-min.py", "seed12.json", "seed12.py"]
+    spec, graph = load_case(tmp_path / "seed12-min.json")
     assert spec["n"] == 1 and len(graph["source"]) == 0 and len(spec["dcs"]) == 1
     assert spec["gens"] == [] and len(spec["dcs"][0]["targets"]) == 1
     assert fuzz.parse_seeds(["3", "7:10"]) == [3, 7, 8, 9]

@@ -92,7 +92,7 @@ def assert_valid(spec: Spec, graph: Graph) -> None:
 
 
 def test_a_dc_amplitude_bug_shrinks_to_one_dc_generator() -> None:
-    spec, graph = case(45)
+    spec, graph = case(12)
     fails = against(scaled_dc_amplitudes)
     assert spec["n"] > 10 and len(graph["source"]) > 10 and len(spec["gens"]) > 1
     assert spec["dcs"] and spec["between"] and spec["kernel_delays"]
