@@ -10,7 +10,8 @@ import numpy as np
 from spikesim._plot import pyplot, read_ascii
 from spikesim.errors import BadParameter
 
-__all__ = ["extract_events", "from_data", "from_device", "from_file"]
+__all__ = ["extract_events", "from_data", "from_device", "from_file", "from_file_numpy",
+           "from_file_pandas"]
 
 
 def extract_events(data: Any, time: tuple[float, float] | None = None,
@@ -38,6 +39,21 @@ def from_data(data: Any, sel: Any = None, **kwargs: Any) -> Any:
 def from_file(fname: Any, **kwargs: Any) -> Any:
     """Raster plot of one or several ASCII files of a spike_recorder (``sender time_ms``)."""
     return from_data(read_ascii(fname)[:, :2], **kwargs)
+
+
+def from_file_numpy(fname: Any, **kwargs: Any) -> Any:
+    """:func:`from_file` under PyNEST's name for reading the files with numpy."""
+    return from_file(fname, **kwargs)
+
+
+def from_file_pandas(fname: Any, **kwargs: Any) -> Any:
+    """:func:`from_file`, reading the files with pandas (PyNEST's ``from_file_pandas``)."""
+    import pandas
+
+    names = [fname] if isinstance(fname, str) else list(fname)
+    data = np.concatenate([pandas.read_table(f, header=2, skipinitialspace=True).to_numpy()
+                           for f in names])
+    return from_data(data[:, :2], **kwargs)
 
 
 def from_device(detec: Any, **kwargs: Any) -> Any:

@@ -98,5 +98,8 @@ def test_plot_modules_read_devices_files_and_data(tmp_path: Path, pyplot) -> Non
     ax = nest.voltage_trace.from_device(mem, neurons=n[1:], timeunit="s")
     assert len(ax.lines) == 1 and ax.lines[0].get_xdata().max() < 0.06
     assert len(nest.raster_plot.extract_events(data, time=(0.0, 20.0))) < len(data)
+    for reader in (nest.raster_plot.from_file_numpy, nest.raster_plot.from_file_pandas):
+        ax = reader(sr.filenames)  # PyNEST's two readers of a list of files
+        assert len(ax.lines[0].get_xdata()) == len(data)
     with pytest.raises(nest.NESTErrors.BadParameter, match="needs a spike_recorder"):
         nest.raster_plot.from_device(mem)
