@@ -1,6 +1,6 @@
 """Say once, when it starts, that Numba is compiling spikesim's kernels.
 
-The first run on a machine compiles the simulation loop for a minute or two; later runs load
+The first run on a machine compiles the simulation loop for about half a minute; later runs load
 it from Numba's on-disk cache in well under a second. So that a first run is not a silent
 wait, a listener on Numba's ``numba:compile`` event (Numba triggers it only for a real
 compilation, never for a load from the cache) prints one line to stderr when the first
@@ -20,7 +20,7 @@ from numba.core import event
 __all__ = ["NOTICE", "announce_if_cold", "compilations", "install"]
 
 NOTICE = (
-    "[spikesim] compiling the Numba kernels for this machine (about 1-2 minutes, once; later "
+    "[spikesim] compiling the Numba kernels for this machine (about 30-60 s, once; later "
     "runs load them from the cache)"
 )
 

@@ -169,7 +169,9 @@ def event_column(holder: Any, i: int) -> np.ndarray:
 
 @njit(cache=True)
 def _column(holder: Any, i: int, need: int) -> np.ndarray:
-    """Column ``i`` of an event holder with room for ``need`` entries (grown if needed)."""
+    """Column ``i`` of an event holder with room for ``need`` entries (grown if needed).
+    Callers pass ``i`` as ``np.int64``: a constant would make Numba compile one version per
+    literal column number."""
     arr = holder[i]
     if need > arr.shape[0]:
         out = np.empty(max(need, 2 * arr.shape[0]), dtype=arr.dtype)
@@ -183,9 +185,9 @@ def _column(holder: Any, i: int, need: int) -> np.ndarray:
 def record_spikes(ev_i: Any, n: int, rec: int, sender: int, stamp: int, m: int) -> int:
     """Append ``m`` spike-recorder rows; return the new row count."""
     need = n + m
-    recs = _column(ev_i, EV_SR_REC, need)
-    senders = _column(ev_i, EV_SR_SENDER, need)
-    stamps = _column(ev_i, EV_SR_STAMP, need)
+    recs = _column(ev_i, np.int64(EV_SR_REC), need)
+    senders = _column(ev_i, np.int64(EV_SR_SENDER), need)
+    stamps = _column(ev_i, np.int64(EV_SR_STAMP), need)
     for r in range(n, need):
         recs[r] = rec
         senders[r] = sender
@@ -197,23 +199,23 @@ def record_spikes(ev_i: Any, n: int, rec: int, sender: int, stamp: int, m: int) 
 def reserve_weight_rows(ev_i: Any, ev_f: Any, need: int) -> None:
     """Make room for ``need`` rows in every weight-recorder column."""
     for c in (EV_WR_REC, EV_WR_SENDER, EV_WR_TARGET, EV_WR_STAMP, EV_WR_RECEPTOR, EV_WR_PORT):
-        _column(ev_i, c, need)
-    _column(ev_f, EVF_WR_WEIGHT, need)
+        _column(ev_i, np.int64(c), need)
+    _column(ev_f, np.int64(EVF_WR_WEIGHT), need)
 
 
 @njit(cache=True)
 def reserve_spike_rows(ev_i: Any, need: int) -> None:
     """Make room for ``need`` rows in every spike-recorder column."""
     for c in (EV_SR_REC, EV_SR_SENDER, EV_SR_STAMP):
-        _column(ev_i, c, need)
+        _column(ev_i, np.int64(c), need)
 
 
 @njit(cache=True)
 def reserve_sample_rows(ev_i: Any, ev_f: Any, need: int) -> None:
     """Make room for ``need`` rows in every multimeter column."""
     for c in (EV_MM_REC, EV_MM_SENDER, EV_MM_STAMP):
-        _column(ev_i, c, need)
-    _column(ev_f, EVF_MM_VALS, need * MM_VALUES_PER_ROW)
+        _column(ev_i, np.int64(c), need)
+    _column(ev_f, np.int64(EVF_MM_VALS), need * MM_VALUES_PER_ROW)
 
 
 @njit(cache=True)
@@ -767,7 +769,8 @@ def run(
     end = ks[K_STEP] + n_steps
     n_iaf = iaf.state.shape[0]
     n_parrot = parrot.buf.shape[1]
-    iaf_rows = 0  # spike-recorder rows the iaf neurons can write per step
+    iaf_rows = np.int64(0)  # spike-recorder rows the iaf neurons can write per step (not a
+    # literal 0: Numba would compile _advance a second time for Literal[int](0))
     for i in range(n_iaf):
         iaf_rows += rec_links.ptr[iaf.gid[i] + 1] - rec_links.ptr[iaf.gid[i]]
     n_linked = 0
