@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 from numba import njit, uint64
+from numba.typed import List
 
 from spikesim.kernel import archiving, kinds
 from spikesim.kernel.jit import nrt_free, nrt_free_inline
@@ -152,11 +153,19 @@ Scratch = namedtuple(
 
 def new_event_buffers() -> tuple[Any, Any]:
     """Empty event buffers (typed Lists of int64 and float64 arrays)."""
-    from numba import typed
+    return _new_event_buffers(N_EV_INT, 1024, MM_VALUES_PER_ROW)
 
-    ints = typed.List([np.zeros(1024, np.int64) for _ in range(N_EV_INT)])
-    floats = typed.List([np.zeros(1024 * MM_VALUES_PER_ROW, np.float64),
-                         np.zeros(1024, np.float64)])
+
+@njit(cache=True)
+def _new_event_buffers(n_int: int, rows: int, values_per_row: int) -> tuple[Any, Any]:
+    """The typed Lists, made in compiled code: building them from Python would compile
+    the typed List's own methods again in every process (about half a second)."""
+    ints = List()
+    for _ in range(n_int):
+        ints.append(np.zeros(rows, np.int64))
+    floats = List()
+    floats.append(np.zeros(rows * values_per_row, np.float64))
+    floats.append(np.zeros(rows, np.float64))
     return ints, floats
 
 
