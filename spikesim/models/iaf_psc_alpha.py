@@ -23,6 +23,7 @@ import numpy as np
 from spikesim.errors import BadProperty
 from spikesim.kernel import kinds
 from spikesim.kernel.jit import nrt_free
+from spikesim.kernel.numerics import nest_expm1, nest_expm1_array
 from spikesim.models.base import NEURON_PARAMS, NeuronKind
 from spikesim.params import Param, param
 
@@ -73,7 +74,7 @@ def propagators(
             beta = ts * tm / (tm - ts)
             inv_beta = (tm - ts) / (ts * tm)
         gamma = beta / c
-        m = math.expm1(h * inv_beta)
+        m = nest_expm1(h * inv_beta)
         with np.errstate(all="ignore"):
             reg32 = gamma * e * m if math.isfinite(beta) else math.nan
         if math.isfinite(reg32) and reg32 >= tiny:
@@ -159,8 +160,8 @@ class IafPscAlpha(NeuronKind):
         inh = propagators(tau_m, c["tau_syn_in"], c_m, h)
         columns = [
             *ex, *inh,
-            -tau_m / c_m * np.expm1(-h / tau_m),
-            np.expm1(-h / tau_m),
+            -tau_m / c_m * nest_expm1_array(-h / tau_m),
+            nest_expm1_array(-h / tau_m),
             math.e / c["tau_syn_ex"],
             math.e / c["tau_syn_in"],
         ]

@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from spikesim.kernel import archiving
+from spikesim.kernel.numerics import nest_expm1
 from spikesim.params import Param, param
 
 KIND = "dopa"
@@ -65,8 +66,8 @@ def _weight_step(w: float, c0: float, n0: float, minus_dt: float, cp: np.ndarray
     tau_c = cp[model, TAU_C]
     tau_n = cp[model, TAU_N]
     taus = (tau_c + tau_n) / (tau_c * tau_n)
-    w = w - c0 * (n0 / taus * math.expm1(taus * minus_dt)
-                  - cp[model, B] * tau_c * math.expm1(minus_dt / tau_c))
+    w = w - c0 * (n0 / taus * nest_expm1(taus * minus_dt)
+                  - cp[model, B] * tau_c * nest_expm1(minus_dt / tau_c))
     if w < cp[model, W_MIN]:
         w = cp[model, W_MIN]
     if w > cp[model, W_MAX]:
@@ -217,8 +218,8 @@ def trigger_all(rows: np.ndarray, t_trig: float, tics: int, ms_per_tic: float,
                 end = ht[post, e] + d_ms if e < last else t_trig
                 minus_dt = start - end
                 f_n0[n_pieces] = math.exp((dopa_t[v, i] - start) / tau_n)
-                e_w[n_pieces] = math.expm1(taus * minus_dt)
-                e_b[n_pieces] = math.expm1(minus_dt / tau_c)
+                e_w[n_pieces] = nest_expm1(taus * minus_dt)
+                e_b[n_pieces] = nest_expm1(minus_dt / tau_c)
                 f_c[n_pieces] = math.exp((start - end) / tau_c)
                 if e < last:
                     f_fac[n_pieces] = math.exp((t0 - end) / tau_plus)
