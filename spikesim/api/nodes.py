@@ -21,7 +21,7 @@ from spikesim.errors import (
     did_you_mean,
 )
 from spikesim.kernel import kinds
-from spikesim.kernel.engine import NodeGroup
+from spikesim.kernel.engine import NodeGroup, values_equal
 
 _COMMON_KEYS = ("global_id", "model", "model_id", "element_type", "local", "thread", "vp",
                 "frozen", "node_uses_wfr", "thread_local_id")
@@ -73,7 +73,7 @@ def GetNodes(properties: dict[str, Any] | None = None, local_only: bool = False
                 keep[group.sel] = False
                 continue
             values = _kind_values(group, key)
-            keep[group.sel] &= np.array([_equal(v, wanted) for v in values], bool)
+            keep[group.sel] &= np.array([values_equal(v, wanted) for v in values], bool)
     return NodeCollection._of_ids(everything._gids[keep])
 
 
@@ -88,13 +88,6 @@ def PrintNodes() -> None:
             first = gid + 1
     width = max((len(r) for r, _ in rows), default=0)
     print("\n".join(f"{r:<{width}} {model}" for r, model in rows))
-
-
-def _equal(value: Any, wanted: Any) -> bool:
-    try:
-        return bool(np.array_equal(np.asarray(value), np.asarray(wanted)))
-    except (TypeError, ValueError):
-        return False
 
 
 class NodeCollection:

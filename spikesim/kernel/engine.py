@@ -386,7 +386,7 @@ class Kernel:
         # (the multimeter's 1 ms interval at any resolution) is not checked either
         values = {k: copy.deepcopy(v) for k, v in model.defaults.items()
                   if k not in impl.unchecked_defaults
-                  or not _same_value(v, impl.params[k].default)}
+                  or not values_equal(v, impl.params[k].default)}
         values.update(params)
         local = impl.create(gids, model.name, values)
         self.node_kind = np.concatenate([self.node_kind, np.full(n, model.kind, np.int64)])
@@ -1165,9 +1165,9 @@ class Kernel:
             self.ks[scheduler.K_MIN_DELAY])
         drop = []
         ptr, tgt = self.mm_targets
+        intervals, offsets = mm.sampling_steps(self.grid)
         for g in range(mm.n):
-            interval = self.grid.duration_steps(float(mm.cols["interval"][g]))
-            offset = self.grid.duration_steps(float(mm.cols["offset"][g]))
+            interval, offset = int(intervals[g]), int(offsets[g])
             for t in tgt[ptr[g]:ptr[g + 1]]:
                 if self.node_kind[t] != kinds.IAF_PSC_ALPHA:
                     continue
@@ -1179,17 +1179,12 @@ class Kernel:
                 if first < origin:
                     drop.append((g, int(t)))
         if drop:
-            recs, senders, stamps, vals = self._sample_rows()
+            recs, senders, stamps, _ = self._sample_rows()
             pending = stamps > self.ks[scheduler.K_MM_VISIBLE]
             lost = np.zeros(len(recs), bool)
             for g, t in drop:
                 lost |= pending & (recs == g) & (senders == t)
-            keep = ~lost
-            m = int(keep.sum())
-            for col in (recs, senders, stamps):
-                col[:m] = col[keep]
-            vals[:m] = vals[keep]
-            self.ks[scheduler.K_N_MM] = m
+            self._keep_sample_rows(~lost)
         frozen_at[~iaf.cols["frozen"]] = -1  # thawed: it takes samples again from now
 
     def _start_multimeters(self) -> None:
@@ -1345,14 +1340,18 @@ class Kernel:
                 col[:m] = col[keep]
             self.ks[scheduler.K_N_WR] = m
         else:
-            recs, senders, stamps, vals = self._sample_rows()
+            recs, _, stamps, _ = self._sample_rows()
             visible = stamps <= self.ks[scheduler.K_MM_VISIBLE]
-            keep = ~(cleared[recs] & visible)
-            m = int(keep.sum())
-            for col in (recs, senders, stamps):
-                col[:m] = col[keep]
-            vals[:m] = vals[keep]
-            self.ks[scheduler.K_N_MM] = m
+            self._keep_sample_rows(~(cleared[recs] & visible))
+
+    def _keep_sample_rows(self, keep: np.ndarray) -> None:
+        """Keep only the multimeter rows where ``keep`` is True (in order)."""
+        recs, senders, stamps, vals = self._sample_rows()
+        m = int(keep.sum())
+        for col in (recs, senders, stamps):
+            col[:m] = col[keep]
+        vals[:m] = vals[keep]
+        self.ks[scheduler.K_N_MM] = m
 
     def vp_of(self, gids: Any) -> Any:
         """NEST's virtual process of node ids (round robin; one process, so also the thread).
@@ -1443,8 +1442,8 @@ def check_same_sign(model: str, weights: np.ndarray, wmax: np.ndarray) -> None:
 _NOT_POSSIBLE = "Creation of connection is not possible because: "
 
 
-def _same_value(a: Any, b: Any) -> bool:
-    """True if a model default still has its built-in value."""
+def values_equal(a: Any, b: Any) -> bool:
+    """True if two parameter values are equal (numbers, lists, arrays; never raises)."""
     try:
         return bool(np.array_equal(np.asarray(a, dtype=object), np.asarray(b, dtype=object)))
     except (TypeError, ValueError):

@@ -64,18 +64,22 @@ class Multimeter(RecorderKind):
                         "has been connected."
                     )
 
+    def sampling_steps(self, grid: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Interval and offset of every multimeter in steps, both rounded up to the grid
+        (an off-grid offset moves to the next grid point, the default 1 ms interval is
+        ceil(1 ms / h) steps, as in NEST)."""
+        return tuple(np.array([grid.duration_steps(float(v)) for v in self.cols[key]],
+                              dtype=np.int64) for key in ("interval", "offset"))
+
     def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
         """Sampling interval, offset and window in steps."""
         from spikesim.models.device import window_steps
 
         t_min, t_max = window_steps(self, grid)
-        offset = np.array([grid.duration_steps(float(v)) for v in self.cols["offset"]],
-                          dtype=np.int64)
+        interval, offset = self.sampling_steps(grid)
         init = self.cols["first_run_step"]
         return {
-            "interval": np.array([grid.duration_steps(float(v)) for v in self.cols["interval"]],
-                                 dtype=np.int64),
-            # an off-grid offset moves up to the next grid point, as in NEST
+            "interval": interval,
             "offset": offset,
             # NEST's data logger starts after the first step of the first run: with an offset
             # it skips the sample due at that step's end

@@ -38,6 +38,15 @@ def _rounded(value: Any) -> Any:
     return value
 
 
+def _recorded_through_parrot(sim: Any, generator: Any) -> Any:
+    """generator → parrot_neuron → spike_recorder; returns the recorder."""
+    parrot = sim.Create("parrot_neuron")
+    recorder = sim.Create("spike_recorder")
+    sim.Connect(generator, parrot)
+    sim.Connect(parrot, recorder)
+    return recorder
+
+
 @case
 def default_delay_at_h_not_dividing_1ms(sim: Any) -> Any:
     sim.resolution = 0.3
@@ -155,10 +164,7 @@ def recorder_set_inside_run_manager(sim: Any) -> Any:
 @case
 def shift_now_spikes_with_origin(sim: Any) -> Any:
     sg = sim.Create("spike_generator", params={"shift_now_spikes": True, "origin": 3.0})
-    p = sim.Create("parrot_neuron")
-    sr = sim.Create("spike_recorder")
-    sim.Connect(sg, p)
-    sim.Connect(p, sr)
+    sr = _recorded_through_parrot(sim, sg)
     sim.Simulate(5.0)
     sg.spike_times = [1.0, 2.0, 4.0]  # 2.0 + origin 3.0 is now: moved one step on
     sim.Simulate(10.0)
@@ -168,10 +174,7 @@ def shift_now_spikes_with_origin(sim: Any) -> Any:
 @case
 def spike_time_rounding_to_zero(sim: Any) -> Any:
     sg = sim.Create("spike_generator", params={"spike_times": [0.0004, 1.0]})
-    p = sim.Create("parrot_neuron")
-    sr = sim.Create("spike_recorder")
-    sim.Connect(sg, p)
-    sim.Connect(p, sr)
+    sr = _recorded_through_parrot(sim, sg)
     sim.Simulate(5.0)
     return [sr.events["times"], sg.spike_times]
 
@@ -186,10 +189,7 @@ def spike_times_reset_keeps_multiplicities(sim: Any) -> Any:
     sg = sim.Create("spike_generator", params={"spike_times": [1.0, 2.0, 3.0],
                                                 "spike_multiplicities": [3, 2, 1]})
     sg.spike_times = [4.0]
-    p = sim.Create("parrot_neuron")
-    sr = sim.Create("spike_recorder")
-    sim.Connect(sg, p)
-    sim.Connect(p, sr)
+    sr = _recorded_through_parrot(sim, sg)
     sim.Simulate(8.0)
     return [sr.events["times"], sg.spike_multiplicities]
 
