@@ -8,9 +8,21 @@ cache. A user-set ``NUMBA_CACHE_DIR`` is respected.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 from pathlib import Path
+
+
+@functools.cache
+def package_digest() -> str:
+    """SHA-1 of the paths and contents of every ``.py`` file of the package."""
+    package = Path(__file__).resolve().parent
+    digest = hashlib.sha1()
+    for path in sorted(package.rglob("*.py")):
+        digest.update(path.relative_to(package).as_posix().encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()
 
 
 def configure() -> None:
@@ -19,10 +31,5 @@ def configure() -> None:
         return
     import numba
 
-    package = Path(__file__).resolve().parent
-    digest = hashlib.sha1()
-    for path in sorted(package.rglob("*.py")):
-        digest.update(path.relative_to(package).as_posix().encode())
-        digest.update(path.read_bytes())
     base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "spikesim" / "numba"
-    numba.config.CACHE_DIR = str(base / digest.hexdigest()[:16])
+    numba.config.CACHE_DIR = str(base / package_digest()[:16])

@@ -166,3 +166,15 @@ def node_models() -> tuple[str, ...]:
 def synapse_models() -> tuple[str, ...]:
     """Names of all synapse models."""
     return tuple(sorted(kernel.synapse_models))
+
+
+def register_model(cls: Any) -> Any:
+    """Make a neuron model defined outside spikesim usable (``Create(cls.nest_name)``):
+    ``cls`` is a :class:`spikesim.models.base.NeuronKind` subclass whose module defines
+    its Numba kernels (``spikesim/kernel/README.md``, "Neuron models as plug-ins"). Usable
+    as a class decorator; registering the same class again does nothing."""
+    from spikesim.models.registry import register_model as register
+
+    register(cls)
+    kernel.add_model(cls)
+    return cls

@@ -47,7 +47,8 @@ import numpy as np
 from spikesim.errors import KernelException, KernelStateError
 
 FORMAT = "spikesim-snapshot"
-VERSION = 3  # 2: the iaf_psc_alpha ring buffer is (ring, 3, n); 3: frozen, spike counter
+VERSION = 4  # 2: the iaf_psc_alpha ring buffer is (ring, 3, n); 3: frozen, spike counter;
+# 4: neuron models as plug-ins (kind codes with model names, ring buffers by kind)
 _SKIPPED = {"args"}  # rebuilt from the rest at the next run
 
 
@@ -86,7 +87,8 @@ class _Writer:
         if isinstance(value, NodeKind):
             state = {k: v for k, v in vars(value).items()
                      if not k.startswith("_") and k not in ("kernel", "grid", "packed")}
-            return {"__node_kind__": value.kind, "state": self.encode(state)}
+            return {"__node_kind__": value.kind, "model": value.nest_name,
+                    "state": self.encode(state)}
         if isinstance(value, ConnectionTable):
             return {"__table__": self.encode(dict(vars(value)))}
         if isinstance(value, NodeModel):
@@ -133,7 +135,14 @@ class _Reader:
         if "__node_kind__" in value:
             from spikesim.kernel.engine import KIND_CLASSES
 
-            cls = KIND_CLASSES[int(value["__node_kind__"])]
+            kind, name = int(value["__node_kind__"]), value["model"]
+            cls = KIND_CLASSES.get(kind)
+            if cls is None or cls.nest_name != name:
+                raise KernelException(
+                    f"load: the file holds nodes of model '{name}' (kind {kind}), which this "
+                    "process does not know under that kind; register the same models "
+                    "(spikesim.register_model) in the same order before loading."
+                )
             obj = cls.__new__(cls)
             vars(obj).update(self.decode(value["state"]))
             return obj

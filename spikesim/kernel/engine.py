@@ -30,7 +30,7 @@ from spikesim.errors import (
     UnknownReceptorType,
     did_you_mean,
 )
-from spikesim.kernel import archiving, kinds, scheduler
+from spikesim.kernel import archiving, assemble, kinds, scheduler
 from spikesim.kernel.connections import ConnectionTable, values_to_check
 from spikesim.kernel.rng import (
     BIT_GENERATORS,
@@ -40,33 +40,13 @@ from spikesim.kernel.rng import (
     construction_rng,
 )
 from spikesim.kernel.timeconv import STEPS_INF, TimeGrid
-from spikesim.models import iaf_psc_alpha
-from spikesim.models.base import NodeKind
-from spikesim.models.dc_generator import DcGenerator
-from spikesim.models.iaf_psc_alpha import IafPscAlpha
-from spikesim.models.multimeter import Multimeter
-from spikesim.models.parrot_neuron import ParrotNeuron
-from spikesim.models.poisson_generator import PoissonGenerator
-from spikesim.models.spike_generator import SpikeGenerator
-from spikesim.models.spike_recorder import SpikeRecorder
-from spikesim.models.volume_transmitter import VolumeTransmitter
-from spikesim.models.weight_recorder import WeightRecorder
+from spikesim.models.base import NeuronKind, NodeKind
+from spikesim.models.registry import KIND_CLASSES
 from spikesim.params import Param
 from spikesim.synapses import static_synapse, stdp_dopamine_synapse, stdp_synapse
 
 DEFAULT_RNG_SEED = 143202461
 
-KIND_CLASSES: dict[int, type[NodeKind]] = {
-    kinds.IAF_PSC_ALPHA: IafPscAlpha,
-    kinds.PARROT_NEURON: ParrotNeuron,
-    kinds.POISSON_GENERATOR: PoissonGenerator,
-    kinds.SPIKE_GENERATOR: SpikeGenerator,
-    kinds.DC_GENERATOR: DcGenerator,
-    kinds.SPIKE_RECORDER: SpikeRecorder,
-    kinds.MULTIMETER: Multimeter,
-    kinds.VOLUME_TRANSMITTER: VolumeTransmitter,
-    kinds.WEIGHT_RECORDER: WeightRecorder,
-}
 HISTORY_START_CAPACITY = 16
 IMPLEMENTATION_PARAMS: dict[str, dict[str, Param]] = {
     static_synapse.KIND: static_synapse.PARAMS,
@@ -106,11 +86,13 @@ class NodeGroup(NamedTuple):
     idx: np.ndarray  #: their local indices within the kind
 
 
+def _node_model_of(cls: type[NodeKind]) -> NodeModel:
+    defaults = {k: copy.deepcopy(p.default) for k, p in cls.params.items() if not p.readonly}
+    return NodeModel(cls.nest_name, cls.kind, defaults)
+
+
 def _builtin_node_models() -> dict[str, NodeModel]:
-    models = {}
-    for kind, cls in KIND_CLASSES.items():
-        defaults = {k: copy.deepcopy(p.default) for k, p in cls.params.items() if not p.readonly}
-        models[cls.nest_name] = NodeModel(cls.nest_name, kind, defaults)
+    models = {cls.nest_name: _node_model_of(cls) for cls in KIND_CLASSES.values()}
     vm_defaults = dict(models["multimeter"].defaults, record_from=["V_m"], interval=1.0)
     models["voltmeter"] = NodeModel("voltmeter", kinds.MULTIMETER, vm_defaults)
     return dict(sorted(models.items()))
@@ -129,10 +111,9 @@ class Kernel:
         self.rng_seed = DEFAULT_RNG_SEED
         self.rng_type = DEFAULT_RNG_TYPE
         self.construction_calls = 0
-        self.kinds: dict[int, NodeKind] = {k: cls() for k, cls in KIND_CLASSES.items()}
-        for impl in self.kinds.values():
-            impl.kernel = self
-            impl.grid = self.grid
+        self.kinds: dict[int, NodeKind] = {}
+        for cls in KIND_CLASSES.values():
+            self._add_kind(cls)
         self.node_models = _builtin_node_models()
         self.synapse_models: dict[str, SynapseModel] = {}
         self._register_synapse("static_synapse", static_synapse.KIND, static_synapse.PARAMS,
@@ -167,9 +148,11 @@ class Kernel:
         self.in_run_manager = False
         self._ascii_opened: set[str] = set()  # files of ascii recorders this kernel writes
         self.ks = np.zeros(scheduler.K_SIZE, np.int64)
-        self.buffers: dict[str, np.ndarray] = {}
+        self.ks[scheduler.K_MM_WIDTH] = _sample_width()
+        self.buffers: dict[Any, np.ndarray] = {}
         self.ring_len = 0
-        self.ev_int, self.ev_float = scheduler.new_event_buffers()
+        self.ev_int, self.ev_float = scheduler.new_event_buffers(int(
+            self.ks[scheduler.K_MM_WIDTH]))
         self._ev_views: tuple[list[np.ndarray], list[np.ndarray]] | None = None
         self._run_entry: tuple[Any, Any] | None = None
         self.register: Any = None
@@ -192,6 +175,32 @@ class Kernel:
         # a new token whenever node ids may name other nodes (reset, load): callers that
         # cache ``node_groups`` results compare it
         self._layout_token = object()
+
+    def _add_kind(self, cls: type[NodeKind]) -> None:
+        impl = cls()
+        impl.kernel = self
+        impl.grid = self.grid
+        self.kinds[cls.kind] = impl
+
+    def add_model(self, cls: type[NodeKind]) -> None:
+        """Make a model registered after this kernel was made known to it (its kinds and
+        node models); the multimeter rows widen if it has more recordables than any other."""
+        if cls.kind in self.kinds:
+            return
+        self._add_kind(cls)
+        self.node_models[cls.nest_name] = _node_model_of(cls)
+        self.node_models = dict(sorted(self.node_models.items()))
+        width = _sample_width()
+        old = int(self.ks[scheduler.K_MM_WIDTH])
+        if width > old:
+            n = int(self.ks[scheduler.K_N_MM])
+            vals = self._sample_rows()[3]
+            wide = np.zeros((max(n, 1), width))
+            wide[:n, :old] = vals
+            self.ev_float[scheduler.EVF_MM_VALS] = wide.ravel()
+            self.ks[scheduler.K_MM_WIDTH] = width
+            self._ev_views = None
+            self.args = None
 
     def _register_synapse(self, name: str, implementation: str, params: dict[str, Param],
                           common: dict[str, Any] | None = None, builtin: bool = True) -> None:
@@ -570,12 +579,13 @@ class Kernel:
     def _check_kinds(self, syn: SynapseModel, src_kind: np.ndarray, tgt_kind: np.ndarray,
                      receptors: np.ndarray) -> None:
         name = {k: cls.nest_name for k, cls in KIND_CLASSES.items()}
+        n_kinds = max(KIND_CLASSES) + 1
         if src_kind.min() == src_kind.max() and tgt_kind.min() == tgt_kind.max():
-            pair_codes = np.array([int(src_kind[0]) * kinds.N_KINDS + int(tgt_kind[0])])
+            pair_codes = np.array([int(src_kind[0]) * n_kinds + int(tgt_kind[0])])
         else:
-            pair_codes = np.unique(src_kind.astype(np.int16) * kinds.N_KINDS + tgt_kind)
-        for sk, tk in zip((pair_codes // kinds.N_KINDS).tolist(),
-                          (pair_codes % kinds.N_KINDS).tolist(), strict=True):
+            pair_codes = np.unique(src_kind.astype(np.int32) * n_kinds + tgt_kind)
+        for sk, tk in zip((pair_codes // n_kinds).tolist(),
+                          (pair_codes % n_kinds).tolist(), strict=True):
             s_name, t_name = name[sk], name[tk]
             if sk in (kinds.SPIKE_RECORDER, kinds.WEIGHT_RECORDER):
                 raise IllegalConnection(
@@ -588,7 +598,7 @@ class Kernel:
                     "source of its connection: use Connect(multimeter, neurons), not "
                     "Connect(neurons, multimeter)."
                 )
-            if sk == kinds.MULTIMETER and tk not in (kinds.IAF_PSC_ALPHA, kinds.DC_GENERATOR):
+            if sk == kinds.MULTIMETER and not KIND_CLASSES[tk].recordables:
                 raise IllegalConnection(
                     f"{_NOT_POSSIBLE}multimeter cannot record from {t_name}: it has no "
                     "recordables."
@@ -596,7 +606,7 @@ class Kernel:
             if tk in kinds.STIMULATOR_KINDS and sk != kinds.MULTIMETER:
                 raise IllegalConnection(f"{_NOT_POSSIBLE}{t_name} cannot receive spikes or "
                                         "currents.")
-            if tk == kinds.VOLUME_TRANSMITTER and (sk not in kinds.NEURON_KINDS
+            if tk == kinds.VOLUME_TRANSMITTER and (not kinds.is_neuron(sk)
                                                    or syn.implementation != "static"):
                 raise IllegalConnection(
                     f"{s_name} cannot be connected to a volume_transmitter through {syn.name}: "
@@ -611,7 +621,8 @@ class Kernel:
                     "a weight_recorder is not connected: assign it to a synapse model with "
                     "CopyModel(..., {'weight_recorder': wr}) or SetDefaults."
                 )
-            if sk == kinds.DC_GENERATOR and tk != kinds.IAF_PSC_ALPHA:
+            if sk == kinds.DC_GENERATOR and not getattr(KIND_CLASSES[tk], "receives_current",
+                                                        False):
                 raise IllegalConnection(f"{_NOT_POSSIBLE}dc_generator cannot send current to "
                                         f"{t_name}.")
             if sk in kinds.STIMULATOR_KINDS and syn.implementation != "static":
@@ -621,15 +632,23 @@ class Kernel:
                 )
         if not np.any(values_to_check(receptors)):
             return  # receptor 0 exists on every target
-        bad_rec = (tgt_kind == kinds.IAF_PSC_ALPHA) & (receptors != 0)
-        bad_rec |= (tgt_kind == kinds.PARROT_NEURON) & (receptors != 0) & (receptors != 1)
-        if np.any(bad_rec):
-            i = int(np.argmax(bad_rec))
-            allowed = "0 or 1" if tgt_kind[i] == kinds.PARROT_NEURON else "0"
-            raise UnknownReceptorType(
-                f"receptor_type {int(receptors[i])} does not exist on {name[int(tgt_kind[i])]} "
-                f"(allowed: {allowed})."
-            )
+        receptors = np.broadcast_to(receptors, tgt_kind.shape)
+        current = src_kind == kinds.DC_GENERATOR
+        for tk in np.unique(tgt_kind).tolist():
+            cls = KIND_CLASSES[tk]
+            if not kinds.is_neuron(tk):
+                continue  # devices: the receptor is the multimeter's logger or unused
+            mine = tgt_kind == tk
+            bad = mine & ~current & ~np.isin(receptors, cls.receptor_types)
+            bad |= mine & current & ~np.isin(receptors, cls.current_receptor_types)
+            if np.any(bad):
+                i = int(np.argmax(bad))
+                allowed = cls.current_receptor_types if current[i] else cls.receptor_types
+                what = "for currents " if current[i] else ""
+                raise UnknownReceptorType(
+                    f"receptor_type {int(receptors[i])} does not exist {what}on {name[tk]} "
+                    f"(allowed: {' or '.join(str(r) for r in allowed)})."
+                )
 
     def _update_delay_extrema(self, steps: np.ndarray, ms: np.ndarray) -> None:
         lo, hi = int(steps.min()), int(steps.max())
@@ -782,18 +801,17 @@ class Kernel:
             self.ring_len = ring
             self.buffers = {}
         self.ks[scheduler.K_RING] = ring
-        n_iaf = self.kinds[kinds.IAF_PSC_ALPHA].n
-        n_parrot = self.kinds[kinds.PARROT_NEURON].n
-        n_vt = self.kinds[kinds.VOLUME_TRANSMITTER].n
-        for name, shape, dtype in (("iaf", (ring, 3, n_iaf), np.float64),
-                                   ("parrot", (ring, n_parrot), np.int64),
-                                   ("vt", (ring, n_vt), np.int64)):
+        shapes = [("vt", (ring, self.kinds[kinds.VOLUME_TRANSMITTER].n), np.int64)]
+        n_neurons = 0
+        for impl in self._neuron_kinds():
+            shapes.append((impl.kind, (ring, impl.buffer_channels, impl.n), impl.buffer_dtype))
+            n_neurons += impl.n
+        for name, shape, dtype in shapes:
             old = self.buffers.get(name)
             new = np.zeros(shape, dtype)
             if old is not None:
                 new[..., : old.shape[-1]] = old  # nodes are the last axis
             self.buffers[name] = new
-        n_neurons = n_iaf + n_parrot
         reg_cap = max(1, n_neurons * md)
         if self.register is None or len(self.register.gid) < reg_cap:
             old = self.register
@@ -811,8 +829,8 @@ class Kernel:
         tgt_kind = self.node_kind[tgt] if len(tgt) else np.zeros(0, np.int64)
         src_kind = self.node_kind[src] if len(src) else np.zeros(0, np.int64)
         rec = np.flatnonzero(tgt_kind == kinds.SPIKE_RECORDER)
-        rec = rec[np.isin(src_kind[rec], kinds.NEURON_KINDS)]
-        self.rec_links = _csr(src[rec], self.node_local[tgt[rec]], self.n_nodes)
+        rec = rec[src_kind[rec] >= kinds.FIRST_NEURON_KIND]
+        self.rec_links = self._recorder_links(src[rec], self.node_local[tgt[rec]])
         mm_rows = src_kind == kinds.MULTIMETER
         if mm_rows.any():  # a multimeter recording nothing takes no samples (as in NEST)
             record_from = self.kinds[kinds.MULTIMETER].lists["record_from"]
@@ -830,6 +848,39 @@ class Kernel:
         self.structure_dirty = False
         for impl in self.kinds.values():
             impl.dirty = True
+
+    def _features(self) -> dict[str, bool]:
+        """What the network uses, for the assembled loop (``assemble.FEATURES``)."""
+        static = self.tables["static"]
+        src_kind = self.node_kind[static.cols["source"]]
+        tgt_kind = self.node_kind[static.cols["target"]]
+        to_recorders = np.isin(src_kind, (kinds.POISSON_GENERATOR, kinds.SPIKE_GENERATOR)) \
+            & (tgt_kind == kinds.SPIKE_RECORDER)
+        stdp = len(self.tables["stdp"].conn_id) > 0
+        dopamine = len(self.tables["dopa"].conn_id) > 0 or self.kinds[
+            kinds.VOLUME_TRANSMITTER].n > 0
+        return {"STDP": stdp, "DOPAMINE": dopamine, "PLASTIC": stdp or dopamine,
+                "WEIGHT_RECORDERS": self.kinds[kinds.WEIGHT_RECORDER].n > 0,
+                "MULTIMETERS": self.kinds[kinds.MULTIMETER].n > 0,
+                "DEVICES_TO_RECORDERS": bool(to_recorders.any())}
+
+    def _neuron_kinds(self) -> list[NeuronKind]:
+        """The neuron kinds of this kernel in kind order (empty ones included)."""
+        return [impl for kind, impl in sorted(self.kinds.items()) if kinds.is_neuron(kind)]
+
+    def _recorder_links(self, src: np.ndarray, rec: np.ndarray) -> scheduler.RecorderLinks:
+        """The spike recorders of every neuron, with the bound of the rows they can take
+        per step (see ``scheduler.RecorderLinks``)."""
+        ptr, rec = _csr(src, rec, self.n_nodes)
+        links = np.diff(ptr)
+        linked = np.flatnonzero(links[:self.n_nodes + 1])
+        linked_kind = self.node_kind[linked]
+        by_input = np.array([self.kinds[int(k)].multiplicity_from_input
+                             for k in linked_kind.tolist()], dtype=bool)
+        by_input = by_input.reshape(len(linked))
+        return scheduler.RecorderLinks(
+            ptr, rec, int(links[linked[~by_input]].sum()), linked_kind[by_input].copy(),
+            self.node_local[linked[by_input]].copy(), links[linked[by_input]].copy())
 
     def _build_plastic_structure(self, ring: int, md: int) -> None:
         """Spike histories of plastic targets, incoming-plastic index, dopamine lists."""
@@ -940,36 +991,32 @@ class Kernel:
         dirty = {kind for kind, impl in self.kinds.items()
                  if impl.dirty or impl.stale or full or (self._preparing and impl.deferred)}
         parts = self._arg_parts
-        for kind, build in ((kinds.IAF_PSC_ALPHA, self._iaf_args),
-                            (kinds.PARROT_NEURON, self._parrot_args),
-                            (kinds.POISSON_GENERATOR, self._poisson_args),
+        used = []
+        for impl in self._neuron_kinds():
+            if not impl.n:  # not in the loop; Create makes it dirty again
+                impl.dirty = impl.stale = impl.deferred = False
+                continue
+            used.append(impl)
+            if impl.kind in dirty:
+                parts[impl.kind] = impl.kernel_arrays(self._derived(impl.kind),
+                                                      self.buffers[impl.kind])
+        for kind, build in ((kinds.POISSON_GENERATOR, self._poisson_args),
                             (kinds.SPIKE_GENERATOR, self._spike_generator_args),
                             (kinds.DC_GENERATOR, self._dc_args),
                             (kinds.SPIKE_RECORDER, self._spike_recorder_args),
                             (kinds.MULTIMETER, self._multimeter_args)):
             if kind in dirty:
                 parts[kind] = build()
-        if dirty & {kinds.VOLUME_TRANSMITTER, kinds.WEIGHT_RECORDER, *kinds.NEURON_KINDS}:
+        if dirty & {kinds.VOLUME_TRANSMITTER, kinds.WEIGHT_RECORDER} or any(
+                kinds.is_neuron(kind) for kind in dirty):
             parts["synapses"] = self._synapse_args()
         vt, conns, stdp, dopa, wr, hist = parts["synapses"]
-        self.args = (parts[kinds.IAF_PSC_ALPHA], parts[kinds.PARROT_NEURON],
+        self._loop = assemble.loop_module([type(impl) for impl in used], self._features())
+        self.args = (tuple(parts[impl.kind] for impl in used),
                      parts[kinds.POISSON_GENERATOR], parts[kinds.SPIKE_GENERATOR],
                      parts[kinds.DC_GENERATOR], parts[kinds.SPIKE_RECORDER],
                      parts[kinds.MULTIMETER], vt, conns, stdp, dopa, wr, hist, self.plastic_in,
                      self.rec_links, self.register)
-
-    def _iaf_args(self) -> scheduler.IafArrays:
-        iaf = self.kinds[kinds.IAF_PSC_ALPHA]
-        d = self._derived(kinds.IAF_PSC_ALPHA)
-        return scheduler.IafArrays(iaf.gids, iaf.packed, d["propagators"],
-                                   iaf.cols["refractory_steps_left"], d["refractory_counts"],
-                                   iaf.cols["frozen"], self.buffers["iaf"])
-
-    def _parrot_args(self) -> scheduler.ParrotArrays:
-        self._derived(kinds.PARROT_NEURON)
-        parrots = self.kinds[kinds.PARROT_NEURON]
-        return scheduler.ParrotArrays(parrots.gids, parrots.cols["frozen"],
-                                      self.buffers["parrot"])
 
     def _poisson_args(self) -> scheduler.PoissonArrays:
         pgk = self.kinds[kinds.POISSON_GENERATOR]
@@ -1057,8 +1104,7 @@ class Kernel:
                                    c["t_last_update"], c["dopa_index"], common, vt_of)
         hist = self.history
         tau_minus = hist.tau_minus
-        for kind in kinds.NEURON_KINDS:
-            impl = k[kind]
+        for impl in self._neuron_kinds():
             tau_minus[impl.gids] = impl.cols["tau_minus"]
         return vt, conns, stdp, dopa, wr, hist
 
@@ -1100,7 +1146,7 @@ class Kernel:
         self._check_finite()
 
     def _compiled_run(self) -> Any:
-        """``scheduler.run`` compiled for the current argument types.
+        """The assembled loop's ``run`` compiled for the current argument types.
 
         Calling the compiled entry point skips Numba's per-call type dispatch (about 25 us
         for the ~110 arrays of the arguments, more than a whole closed-loop step of the
@@ -1113,13 +1159,14 @@ class Kernel:
             return cached[1]
         args = (self.ks, self.grid.ms_per_tic, self.node_kind, self.node_local, *self.args,
                 self.ev_int, self.ev_float, 0)
-        scheduler.run(*args)  # compiles (or loads) this signature; advances no step
-        overloads = scheduler.run.overloads
+        run = self._loop.run
+        run(*args)  # compiles (or loads) this signature; advances no step
+        overloads = run.overloads
         if len(overloads) == 1:  # the one just used: no need to type the ~110 arrays
             compiled = next(iter(overloads.values()))
         else:
             compiled = overloads.get(tuple(numba.typeof(a) for a in args))
-        entry = compiled.entry_point if compiled is not None else scheduler.run
+        entry = compiled.entry_point if compiled is not None else run
         self._run_entry = (self.args, entry)
         return entry
 
@@ -1156,10 +1203,9 @@ class Kernel:
         """NEST's data logger of a neuron restarts at Prepare when the neuron was frozen over
         the step of its next sample before the current slice began: samples it took but had
         not yet handed to the multimeter (the last, unfinished slice) are lost then."""
-        iaf = self.kinds[kinds.IAF_PSC_ALPHA]
+        neurons = self._neuron_kinds()
         mm = self.kinds[kinds.MULTIMETER]
-        frozen_at = iaf.cols["frozen_at"]
-        if not mm.n or not (frozen_at >= 0).any():
+        if not mm.n or not any((impl.cols["frozen_at"] >= 0).any() for impl in neurons):
             return
         origin = self.current_step // int(self.ks[scheduler.K_MIN_DELAY]) * int(
             self.ks[scheduler.K_MIN_DELAY])
@@ -1169,9 +1215,10 @@ class Kernel:
         for g in range(mm.n):
             interval, offset = int(intervals[g]), int(offsets[g])
             for t in tgt[ptr[g]:ptr[g + 1]]:
-                if self.node_kind[t] != kinds.IAF_PSC_ALPHA:
+                kind = int(self.node_kind[t])
+                if not kinds.is_neuron(kind):
                     continue
-                since = int(frozen_at[self.node_local[t]])
+                since = int(self.kinds[kind].cols["frozen_at"][self.node_local[t]])
                 if since < 0:
                     continue
                 # the first sample step (stamp - 1) at or after the freeze
@@ -1185,7 +1232,8 @@ class Kernel:
             for g, t in drop:
                 lost |= pending & (recs == g) & (senders == t)
             self._keep_sample_rows(~lost)
-        frozen_at[~iaf.cols["frozen"]] = -1  # thawed: it takes samples again from now
+        for impl in neurons:  # thawed: it takes samples again from now
+            impl.cols["frozen_at"][~impl.cols["frozen"]] = -1
 
     def _start_multimeters(self) -> None:
         """Note the step at which connected multimeters first run (NEST starts a data
@@ -1207,19 +1255,15 @@ class Kernel:
         self._write_ascii()
 
     def _check_finite(self) -> None:
-        iaf = self.kinds[kinds.IAF_PSC_ALPHA]
-        if not iaf.n:
-            return
-        # one check of the packed columns y3, i_ex, di_ex, i_in first; only if it fails are
-        # the three state columns checked one by one
-        if np.isfinite(iaf.packed[:, iaf_psc_alpha.Y3:iaf_psc_alpha.I_IN + 1]).all():
-            return
-        c = iaf.cols
-        bad = ~(np.isfinite(c["y3"]) & np.isfinite(c["i_ex"]) & np.isfinite(c["i_in"]))
-        if np.any(bad):
-            ids = iaf.gids[bad][:10].tolist()
+        for impl in self._neuron_kinds():
+            if not impl.n:
+                continue
+            bad = impl.non_finite()
+            if not len(bad):
+                continue
+            ids = impl.gids[bad][:10].tolist()
             raise NumericalInstability(
-                f"iaf_psc_alpha: non-finite state after the run at t = "
+                f"{impl.nest_name}: non-finite state after the run at t = "
                 f"{self.biological_time} ms in node(s) {ids}; check the parameters and "
                 "input of these neurons."
             )
@@ -1251,9 +1295,10 @@ class Kernel:
     def _sample_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         n = int(self.ks[scheduler.K_N_MM])
         ev, evf = self._event_views()
-        vals = evf[scheduler.EVF_MM_VALS][: n * scheduler.MM_VALUES_PER_ROW]
+        width = int(self.ks[scheduler.K_MM_WIDTH])
+        vals = evf[scheduler.EVF_MM_VALS][: n * width]
         return (ev[scheduler.EV_MM_REC][:n], ev[scheduler.EV_MM_SENDER][:n],
-                ev[scheduler.EV_MM_STAMP][:n], vals.reshape(n, scheduler.MM_VALUES_PER_ROW))
+                ev[scheduler.EV_MM_STAMP][:n], vals.reshape(n, width))
 
     def _weight_rows(self) -> tuple[list[np.ndarray], np.ndarray]:
         n = int(self.ks[scheduler.K_N_WR])
@@ -1360,7 +1405,7 @@ class Kernel:
 
     def is_device(self, gids: np.ndarray) -> np.ndarray:
         """True for nodes that NEST replicates on every thread (all but the neurons)."""
-        return ~np.isin(self.node_kind[gids], list(kinds.NEURON_KINDS))
+        return self.node_kind[gids] < kinds.FIRST_NEURON_KIND
 
     def thread_of(self, gids: np.ndarray) -> np.ndarray:
         """The thread whose copy of a node ``get()`` reports: ``vp_of`` for neurons, 0 for
@@ -1457,13 +1502,18 @@ def _select(value: Any, sel: np.ndarray, n: int) -> Any:
     return [value[i] for i in sel]
 
 
-def _csr(src: np.ndarray, payload: np.ndarray, n_nodes: int) -> scheduler.RecorderLinks:
+def _csr(src: np.ndarray, payload: np.ndarray, n_nodes: int) -> tuple[np.ndarray, np.ndarray]:
     order = np.argsort(src, kind="stable")
     counts = np.bincount(src, minlength=n_nodes + 1)[: n_nodes + 1] if len(src) else np.zeros(
         n_nodes + 1, np.int64)
     ptr = np.zeros(n_nodes + 2, np.int64)
     np.cumsum(counts, out=ptr[1:])
-    return scheduler.RecorderLinks(ptr, payload[order].astype(np.int64))
+    return ptr, payload[order].astype(np.int64)
+
+
+def _sample_width() -> int:
+    """Values per multimeter row: the most recordables of any registered model."""
+    return max(len(cls.recordables) for cls in KIND_CLASSES.values())
 
 
 def _csr_local(owner: np.ndarray, payload: np.ndarray,

@@ -1,18 +1,22 @@
-"""Integer codes of the node kinds the compiled kernel knows (one per model implementation)."""
+"""Integer codes of the node kinds: the devices the kernel implements itself, then the neuron
+models, numbered from :data:`FIRST_NEURON_KIND` on in the order they are registered
+(:mod:`spikesim.models.registry`; the built-in ones first)."""
 
-IAF_PSC_ALPHA = 0
-PARROT_NEURON = 1
-POISSON_GENERATOR = 2
-SPIKE_GENERATOR = 3
-DC_GENERATOR = 4
-SPIKE_RECORDER = 5
-MULTIMETER = 6
-VOLUME_TRANSMITTER = 7
-WEIGHT_RECORDER = 8
-N_KINDS = 9
+POISSON_GENERATOR = 0
+SPIKE_GENERATOR = 1
+DC_GENERATOR = 2
+SPIKE_RECORDER = 3
+MULTIMETER = 4
+VOLUME_TRANSMITTER = 5
+WEIGHT_RECORDER = 6
+#: the first kind code of a neuron model; every kind from here on is a neuron model
+FIRST_NEURON_KIND = 7
 
-#: kinds whose spikes go through the slice register (neurons)
-NEURON_KINDS = (IAF_PSC_ALPHA, PARROT_NEURON)
 #: kinds that send events straight to their targets during their own update
 STIMULATOR_KINDS = (POISSON_GENERATOR, SPIKE_GENERATOR, DC_GENERATOR)
 RECORDER_KINDS = (SPIKE_RECORDER, MULTIMETER, WEIGHT_RECORDER)
+
+
+def is_neuron(kind: int) -> bool:
+    """Whether ``kind`` is a neuron model (its spikes go through the slice register)."""
+    return kind >= FIRST_NEURON_KIND

@@ -280,8 +280,59 @@ NEURON_PARAMS: dict[str, Param] = {
 
 
 class NeuronKind(NodeKind):
-    """A node kind with NEST's neuron keys (``NEURON_PARAMS``; ``t_spike`` read from the
-    kernel's spike history)."""
+    """A neuron model: NEST's neuron keys (``NEURON_PARAMS``; ``t_spike`` read from the
+    kernel's spike history) and the plug-in contract of the compiled loop.
+
+    A neuron model is one file: a subclass that declares the class attributes below and
+    :meth:`kernel_arrays`, and, in the same module, the Numba kernels the loop calls
+    (``spikesim/kernel/README.md``, "Neuron models as plug-ins"):
+
+    * ``update(a, slot, out_gid, out_mult, n_out) -> int``: advance every neuron of the
+      model by one step reading ring-buffer ``slot``, append node id and multiplicity of
+      each spike from ``n_out`` on, return the new count (``a``: :meth:`kernel_arrays`);
+    * ``receive_spike(a, slot, li, weight, mult, receptor)``: add a spike event of total
+      weight ``weight`` (weight × multiplicity) and multiplicity ``mult`` to neuron ``li``;
+    * ``receive_current(a, slot, li, current, receptor)`` if :attr:`receives_current`;
+    * ``sample(a, li, out) -> bool`` if the model has ``recordables``: write them in that
+      order into ``out``, return False when the neuron logs nothing (frozen);
+    * ``input_multiplicity(a, slot, li) -> int`` if :attr:`multiplicity_from_input`: the
+      most spikes neuron ``li`` emits in the step reading ``slot``.
+    """
+
+    element_type = "neuron"
+    #: receptor types a spike may target (NEST's ``receptor_type``)
+    receptor_types: ClassVar[tuple[int, ...]] = (0,)
+    #: whether dc_generator currents may target the model, and on which receptors
+    receives_current: ClassVar[bool] = False
+    current_receptor_types: ClassVar[tuple[int, ...]] = (0,)
+    #: rows of the input ring buffer per neuron; the buffer is (ring, channels, n)
+    buffer_channels: ClassVar[int] = 1
+    buffer_dtype: ClassVar[Any] = np.float64
+    #: a neuron may emit more than one spike per step (e.g. a parrot repeats multiplicities);
+    #: otherwise the kernel assumes at most one
+    multiplicity_from_input: ClassVar[bool] = False
+    #: state columns that must stay finite; checked after every run
+    finite_columns: ClassVar[tuple[str, ...]] = ()
+    #: columns every neuron kind has besides its own ``internal`` ones
+    neuron_internal: ClassVar[dict[str, tuple[Any, Any]]] = {
+        "frozen_at": (np.int64, -1),  # step at which it was frozen (-1: not since Prepare)
+    }
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        cls.internal = {**cls.neuron_internal, **cls.internal}
+
+    def kernel_arrays(self, derived: dict[str, np.ndarray], buf: np.ndarray) -> tuple[Any, ...]:
+        """The arrays the model's kernels read: a named tuple whose fields include ``gid``,
+        ``frozen`` and ``buf`` (the ring buffer, (ring, :attr:`buffer_channels`, n))."""
+        raise NotImplementedError(f"{self.nest_name} does not define kernel_arrays")
+
+    def non_finite(self) -> np.ndarray:
+        """Local indices of neurons whose :attr:`finite_columns` hold a nan or an inf."""
+        bad = np.zeros(self.n, bool)
+        for name in self.finite_columns:
+            bad |= ~np.isfinite(self.cols[name])
+        return np.flatnonzero(bad)
 
     def read(self, idx: np.ndarray, key: str) -> Any:
         """``t_spike`` from the kernel, everything else stored."""
@@ -290,9 +341,9 @@ class NeuronKind(NodeKind):
         return super().read(idx, key)
 
     def _store_values(self, idx: np.ndarray, new: dict[str, Any], creating: bool) -> None:
-        """Note the step at which a neuron is frozen (``frozen_at``, where the kind keeps
-        it: the kernel's multimeters need it, see ``Kernel._restart_stale_loggers``)."""
-        if "frozen" in new and "frozen_at" in self.cols and not creating:
+        """Note the step at which a neuron is frozen (``frozen_at``: the kernel's
+        multimeters need it, see ``Kernel._restart_stale_loggers``)."""
+        if "frozen" in new and not creating:
             newly = np.asarray(new["frozen"], bool) & ~self.cols["frozen"][idx]
             self.cols["frozen_at"][idx[newly]] = self.kernel.current_step
         super()._store_values(idx, new, creating)

@@ -16,15 +16,16 @@ Recordables: ``V_m`` (mV), ``I_syn_ex`` (pA), ``I_syn_in`` (pA).
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 from typing import Any, ClassVar
 
 import numpy as np
 
 from spikesim.errors import BadProperty
-from spikesim.kernel import kinds
-from spikesim.kernel.jit import nrt_free
-from spikesim.kernel.numerics import nest_expm1, nest_expm1_array
+from spikesim.kernel.jit import nrt_free, nrt_free_inline
+from spikesim.kernel.numerics import nest_expm1_array
 from spikesim.models.base import NEURON_PARAMS, NeuronKind
+from spikesim.models.iaf_propagator import IafPropagator
 from spikesim.params import Param, param
 
 PARAMS: dict[str, Param] = {
@@ -53,50 +54,28 @@ def propagators(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Return NEST's exact-integration propagators ``(P11, P21, P22, P31, P32)`` for one channel.
 
-    P11 = P22 = exp(−h/τ_s), P21 = h·exp(−h/τ_s). P32 (V ← I) and P31 (V ← dI) use the
-    regular formulas unless they are singular; then the limits for τ_m = τ_s are used
-    (P32: when the regular value is not a normal positive double; P31: when
-    h ≤ 1e−7·τ_m²/``|τ_m − τ_s|``).
+    P11 = P22 = exp(−h/τ_s), P21 = h·exp(−h/τ_s); P31 (V ← dI) and P32 (V ← I) as NEST's
+    ``IAFPropagatorAlpha`` (:mod:`spikesim.models.iaf_propagator`), with its limits where the
+    regular formulas are singular (τ_m ≈ τ_s). ``math.exp`` is the C library's, as NEST's.
     """
     n = len(tau_m)
-    p11 = np.exp(-h / tau_s)
-    p21 = h * p11
+    p11 = np.array([math.exp(-h / float(t)) for t in tau_s])
     p31 = np.empty(n)
     p32 = np.empty(n)
-    tiny = np.finfo(np.float64).tiny
     for i in range(n):
-        tm, ts, c = float(tau_m[i]), float(tau_s[i]), float(c_m[i])
-        e = math.exp(-h / ts)
-        if tm == ts:
-            beta = math.inf
-            inv_beta = 0.0
-        else:
-            beta = ts * tm / (tm - ts)
-            inv_beta = (tm - ts) / (ts * tm)
-        gamma = beta / c
-        m = nest_expm1(h * inv_beta)
-        with np.errstate(all="ignore"):
-            reg32 = gamma * e * m if math.isfinite(beta) else math.nan
-        if math.isfinite(reg32) and reg32 >= tiny:
-            p32[i] = reg32
-        else:
-            p32[i] = h / c * math.exp(-h / tm)
-        h_min = 1e-7 * tm * tm / abs(tm - ts) if tm != ts else math.inf
-        if h > h_min:
-            p31[i] = gamma * e * (beta * m - h)
-        else:
-            p31[i] = h * h / (2.0 * c) * math.exp(-h / tm)
-    return p11, p21, p11.copy(), p31, p32
+        p31[i], p32[i] = IafPropagator(float(tau_s[i]), float(tau_m[i]),
+                                       float(c_m[i])).alpha(h)
+    return p11, h * p11, p11.copy(), p31, p32
 
 
 class IafPscAlpha(NeuronKind):
     """Storage and semantics of ``iaf_psc_alpha`` nodes."""
 
     nest_name = "iaf_psc_alpha"
-    kind = kinds.IAF_PSC_ALPHA
-    element_type = "neuron"
     params: ClassVar[dict[str, Param]] = PARAMS
     recordables = ("V_m", "I_syn_ex", "I_syn_in")
+    receives_current = True
+    buffer_channels = 3  # BUF_EX, BUF_IN, BUF_CUR
     prepare_derived = ("propagators", "refractory_counts")
     translated = frozenset((*_RELATIVE, "I_syn_ex", "I_syn_in", "t_spike"))
     packed_columns = (
@@ -114,7 +93,6 @@ class IafPscAlpha(NeuronKind):
         "di_in": (np.float64, 0.0),
         "y0": (np.float64, 0.0),
         "refractory_steps_left": (np.int64, 0),
-        "frozen_at": (np.int64, -1),  # step at which it was frozen (-1: not since Prepare)
     }
 
     def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
@@ -172,6 +150,29 @@ class IafPscAlpha(NeuronKind):
             ),
         }
 
+    def kernel_arrays(self, derived: dict[str, np.ndarray], buf: np.ndarray) -> IafArrays:
+        """The arrays :func:`update` reads."""
+        return IafArrays(self.gids, self.packed, derived["propagators"],
+                         self.cols["refractory_steps_left"], derived["refractory_counts"],
+                         self.cols["frozen"], buf)
+
+    def non_finite(self) -> np.ndarray:
+        """Neurons with a non-finite V_m, I_syn_ex or I_syn_in; one pass over the packed
+        columns y3 … i_in first (the usual case: all finite)."""
+        if np.isfinite(self.packed[:, Y3:I_IN + 1]).all():
+            return np.zeros(0, np.int64)
+        c = self.cols
+        return np.flatnonzero(~(np.isfinite(c["y3"]) & np.isfinite(c["i_ex"])
+                                & np.isfinite(c["i_in"])))
+
+
+MODEL = IafPscAlpha
+#: what the loop passes to the kernels below
+IafArrays = namedtuple(
+    "IafArrays",
+    ["gid", "state", "propagators", "refractory_left", "refractory_counts", "frozen", "buf"],
+)
+
 
 # column indices of the packed state matrix (IafPscAlpha.packed_columns) ...
 Y3, I_EX, DI_EX, I_IN, DI_IN, Y0, V_TH, V_RESET, V_MIN, I_E, E_L = range(11)
@@ -184,22 +185,20 @@ BUF_EX, BUF_IN, BUF_CUR = range(3)
 
 
 @nrt_free
-def update(
-    s: np.ndarray, p: np.ndarray, refractory_left: np.ndarray, refractory_counts: np.ndarray,
-    frozen: np.ndarray, buf: np.ndarray, slot: int, spiked: np.ndarray,
-) -> int:
+def update(a: Any, slot: int, out_gid: np.ndarray, out_mult: np.ndarray, n_out: int) -> int:
     """Advance every ``iaf_psc_alpha`` by one step reading ring-buffer ``slot``.
 
-    ``s`` is the packed state (n, 11), ``p`` the propagators (n, 14), ``buf`` the input ring
-    buffer (ring, 3, n). Writes the local indices of the neurons that spiked into
-    ``spiked`` and returns their number. Order of operations as NEST's ``iaf_psc_alpha::update``.
-    A ``frozen`` neuron is skipped as in NEST: its state stays and its buffer slot is not
-    read, so input arriving meanwhile adds up there and is read when the slot comes round
-    after the neuron thaws.
+    ``a.state`` is the packed state (n, 11), ``a.propagators`` (n, 14), ``a.buf`` the input
+    ring buffer (ring, 3, n). Appends the node ids of the neurons that spiked (multiplicity
+    1) to ``out_gid``/``out_mult`` from ``n_out`` on and returns the new count. Order of
+    operations as NEST's ``iaf_psc_alpha::update``. A ``frozen`` neuron is skipped as in
+    NEST: its state stays and its buffer slot is not read, so input arriving meanwhile adds
+    up there and is read when the slot comes round after the neuron thaws.
     """
-    n_spiked = 0
+    s, p, buf = a.state, a.propagators, a.buf
+    refractory_left = a.refractory_left
     for i in range(s.shape[0]):
-        if frozen[i]:
+        if a.frozen[i]:
             continue
         if refractory_left[i] == 0:
             y3 = (
@@ -223,20 +222,38 @@ def update(
         s[i, DI_IN] = p[i, P11_IN] * s[i, DI_IN]
         s[i, DI_IN] += p[i, EPSC_IN] * buf[slot, BUF_IN, i]
         if s[i, Y3] >= s[i, V_TH]:
-            refractory_left[i] = refractory_counts[i]
+            refractory_left[i] = a.refractory_counts[i]
             s[i, Y3] = s[i, V_RESET]
-            spiked[n_spiked] = i
-            n_spiked += 1
+            out_gid[n_out] = a.gid[i]
+            out_mult[n_out] = 1
+            n_out += 1
         s[i, Y0] = buf[slot, BUF_CUR, i]
         buf[slot, BUF_EX, i] = 0.0
         buf[slot, BUF_IN, i] = 0.0
         buf[slot, BUF_CUR, i] = 0.0
-    return n_spiked
+    return n_out
 
 
-@nrt_free
-def sample(s: np.ndarray, i: int, out: np.ndarray) -> None:
-    """Write V_m, I_syn_ex, I_syn_in of neuron ``i`` into ``out[0:3]``."""
-    out[0] = s[i, Y3] + s[i, E_L]
-    out[1] = s[i, I_EX]
-    out[2] = s[i, I_IN]
+@nrt_free_inline
+def receive_spike(a: Any, slot: int, li: int, weight: float, mult: int, receptor: int) -> None:
+    """A spike event of total weight ``weight`` (pA): excitatory channel if positive."""
+    a.buf[slot, BUF_EX if weight > 0.0 else BUF_IN, li] += weight
+
+
+@nrt_free_inline
+def receive_current(a: Any, slot: int, li: int, current: float, receptor: int) -> None:
+    """A current (pA) for the step reading ``slot``."""
+    a.buf[slot, BUF_CUR, li] += current
+
+
+@nrt_free_inline
+def sample(a: Any, li: int, out: np.ndarray) -> bool:
+    """Write V_m, I_syn_ex, I_syn_in of neuron ``li`` into ``out[0:3]`` (False if frozen:
+    a frozen neuron is not updated, so it logs nothing)."""
+    if a.frozen[li]:
+        return False
+    s = a.state
+    out[0] = s[li, Y3] + s[li, E_L]
+    out[1] = s[li, I_EX]
+    out[2] = s[li, I_IN]
+    return True

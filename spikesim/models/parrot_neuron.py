@@ -10,12 +10,12 @@ A parrot can be ``frozen`` like any neuron.
 
 from __future__ import annotations
 
+from collections import namedtuple
 from typing import Any, ClassVar
 
 import numpy as np
 
-from spikesim.kernel import kinds
-from spikesim.kernel.jit import nrt_free
+from spikesim.kernel.jit import nrt_free, nrt_free_inline
 from spikesim.models.base import NEURON_PARAMS, NeuronKind
 from spikesim.params import Param
 
@@ -24,30 +24,53 @@ class ParrotNeuron(NeuronKind):
     """Storage of ``parrot_neuron`` nodes."""
 
     nest_name = "parrot_neuron"
-    kind = kinds.PARROT_NEURON
-    element_type = "neuron"
     params: ClassVar[dict[str, Param]] = NEURON_PARAMS
     translated = frozenset({"t_spike"})
+    receptor_types = (0, 1)
+    buffer_dtype = np.int64  # multiplicities
+    multiplicity_from_input = True
 
     def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
         """Parrots have no derived constants."""
         return {}
 
+    def kernel_arrays(self, derived: dict[str, np.ndarray], buf: np.ndarray) -> ParrotArrays:
+        """The arrays :func:`update` reads."""
+        return ParrotArrays(self.gids, self.cols["frozen"], buf)
+
+
+MODEL = ParrotNeuron
+#: what the loop passes to the kernels below; ``buf`` is (ring, 1, n)
+ParrotArrays = namedtuple("ParrotArrays", ["gid", "frozen", "buf"])
+
 
 @nrt_free
-def update(buf: np.ndarray, gid: np.ndarray, frozen: np.ndarray, slot: int,
-           out_gid: np.ndarray, out_mult: np.ndarray, n_out: int) -> int:
-    """Emit the spikes that arrive in slot ``slot`` of the ring buffer ``buf`` (ring, n):
-    append node id and multiplicity of every parrot that fires to ``out_gid``/``out_mult``
-    from index ``n_out`` on; return the new count. ``frozen`` parrots are skipped (their
-    slot is not read, as in NEST)."""
-    for i in range(buf.shape[1]):
-        if frozen[i]:
+def update(a: Any, slot: int, out_gid: np.ndarray, out_mult: np.ndarray, n_out: int) -> int:
+    """Emit the spikes that arrive in slot ``slot`` of the ring buffer: append node id and
+    multiplicity of every parrot that fires to ``out_gid``/``out_mult`` from index ``n_out``
+    on; return the new count. ``frozen`` parrots are skipped (their slot is not read, as in
+    NEST)."""
+    buf = a.buf
+    for i in range(buf.shape[2]):
+        if a.frozen[i]:
             continue
-        m = buf[slot, i]
+        m = buf[slot, 0, i]
         if m > 0:
-            out_gid[n_out] = gid[i]
+            out_gid[n_out] = a.gid[i]
             out_mult[n_out] = m
             n_out += 1
-            buf[slot, i] = 0
+            buf[slot, 0, i] = 0
     return n_out
+
+
+@nrt_free_inline
+def receive_spike(a: Any, slot: int, li: int, weight: float, mult: int, receptor: int) -> None:
+    """Repeat ``mult`` spikes on receptor 0; receptor 1 is ignored."""
+    if receptor == 0:
+        a.buf[slot, 0, li] += mult
+
+
+@nrt_free_inline
+def input_multiplicity(a: Any, slot: int, li: int) -> int:
+    """The multiplicity parrot ``li`` emits in the step reading ``slot``."""
+    return a.buf[slot, 0, li]

@@ -258,7 +258,7 @@ def test_copy_model_errors() -> None:
         nest.CopyModel("iaf_psc_alpha", "")
     with pytest.raises(nest.NESTErrors.UnknownModelName,
                        match=r"'iaf_psc_alfa' is not a known model\. Did you mean "
-                             r"'iaf_psc_alpha'\?"):
+                             r"'iaf_psc_alpha'( or '[a-z_]+')?\?"):
         nest.CopyModel("iaf_psc_alfa", "x")
     with pytest.raises(nest.NESTErrors.BadProperty, match="C_m must be > 0"):
         nest.CopyModel("iaf_psc_alpha", "bad_iaf", {"C_m": -1.0})

@@ -64,7 +64,7 @@ def test_random_parameter_errors(factory, match: str) -> None:
 def test_create_unknown_model() -> None:
     with pytest.raises(nest.NESTErrors.UnknownModelName,
                        match=r"'iaf_psc_alfa' is not a known node model\. Did you mean "
-                             r"'iaf_psc_alpha'\? See spikesim\.node_models"):
+                             r"'iaf_psc_alpha'( or '[a-z_]+')?\? See spikesim\.node_models"):
         nest.Create("iaf_psc_alfa")
     with pytest.raises(KeyError):
         nest.Create("no_such_model")

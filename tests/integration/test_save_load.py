@@ -120,7 +120,8 @@ def test_corrupted_array_is_detected_by_checksum(tmp_path: Path) -> None:
     path = nest.save(tmp_path / "state.npz")
     with zipfile.ZipFile(path) as zin:
         entries = {name: zin.read(name) for name in zin.namelist()}
-    victim = next(name for name in entries if name != "meta.npy")
+    # the largest array: its last byte is data, not header padding
+    victim = max((name for name in entries if name != "meta.npy"), key=lambda n: len(entries[n]))
     raw = bytearray(entries[victim])
     raw[-1] ^= 0xFF
     entries[victim] = bytes(raw)

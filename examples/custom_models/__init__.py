@@ -1,0 +1,1 @@
+"""Neuron models defined outside spikesim, for ``examples/custom_model.py``."""

@@ -1,0 +1,410 @@
+# ruff: noqa: F821
+"""The template of the compiled step loop; :mod:`spikesim.kernel.assemble` makes one module
+per set of neuron models from it. Not imported as it is.
+
+The assembled module holds the generated dispatch over the neuron models of the network
+(the names this file uses without defining them: ``update_neurons``, ``spike_to_neuron``,
+``current_to_neuron``, ``sample_neuron``, ``input_multiplicity``), so the loop compiles only
+the models in use and calls their kernels as if written out here, and the network's features
+as constants (``STDP``, ``DOPAMINE``, ``PLASTIC``, ``WEIGHT_RECORDERS``, ``MULTIMETERS``,
+``DEVICES_TO_RECORDERS``): Numba drops the branches of a feature the network lacks before
+typing them, so their code is not compiled either.
+``neurons`` is the tuple of the models' kernel arrays (``NeuronKind.kernel_arrays``), in kind
+order.
+
+Invariants (NEST 3.10; docs/engine.md, "Time", "Slices and runs", "Delivery"):
+
+* time is an integer step counter; the update of step k takes the state from k·h to (k+1)·h
+  and every event it creates carries the stamp k+1;
+* an event with stamp s sent through delay d is read by its target in step s+d−1 from ring
+  slot ``(s+d−1) mod ring_len``; ``ring_len = min_delay + max_delay`` steps;
+* devices hand events to their targets at once; neurons put their spikes into the slice
+  register, which is delivered to synapses at the start of the next slice (so plastic
+  updates and weight-recorder rows lag by up to one slice); spike recorders see neuron
+  spikes at once;
+* a run may stop inside a slice; the next run continues the same slice, so splitting a
+  simulation into many runs is bit-identical to one run.
+
+The step loop (:func:`_advance`) is compiled without reference counting (see
+:mod:`spikesim.kernel.jit`); :func:`run` around it makes room in the event buffers.
+"""
+
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from spikesim.kernel import kinds
+from spikesim.kernel.jit import nrt_free, nrt_free_inline
+from spikesim.kernel.scheduler import (
+    EV_MM_REC,
+    EV_SR_REC,
+    K_HIST_FULL,
+    K_MIN_DELAY,
+    K_MM_CAPACITY,
+    K_MM_VISIBLE,
+    K_MM_WIDTH,
+    K_N_MM,
+    K_N_REG,
+    K_N_SR,
+    K_N_WR,
+    K_PENDING,
+    K_RING,
+    K_SPIKES,
+    K_SR_CAPACITY,
+    K_STEP,
+    K_STIM_UNTIL,
+    K_TICS_PER_STEP,
+    POISSON_SKIP_MAX_LAMBDA,
+    Scratch,
+    _archive,
+    _weight_row,
+    devices_feed_recorders,
+    draw_poisson,
+    event_columns,
+    refresh_inversion_tables,
+    reserve_sample_rows,
+    reserve_spike_rows,
+    reserve_weight_rows,
+    sample_rows_bound,
+    stimulate_recorders,
+    trigger_volume_transmitters,
+    weight_rows_bound,
+)
+from spikesim.synapses import stdp_dopamine_synapse, stdp_synapse
+
+# ---- GENERATED DISPATCH (assemble.py puts the dispatch of the neuron models here) ----
+
+
+@nrt_free_inline
+def stimulate_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
+                      node_local: np.ndarray, neurons: Any, pg: Any, sg: Any, dc: Any,
+                      conns: Any, scratch: Any) -> None:
+    """Events of all stimulators to neurons for update steps ``first … last-1`` (within one
+    slice); events to spike recorders are ``stimulate_recorders``' job.
+
+    Devices hand their events to the targets at once; since every delay is at least one
+    slice long, writing a whole slice's device events at its start fills only ring slots
+    that no target has read yet.
+    """
+    ev_steps, ev_mults = scratch.ev_steps, scratch.ev_mults
+    # poisson_generator: an independent train per connection, one stream per connection
+    for q in range(pg.conn_rows.shape[0]):
+        g = pg.conn_owner[q]
+        lam = pg.lam[g]
+        if lam <= 0.0:
+            continue
+        lo = max(first, pg.t_min[g] + 1)  # active update steps: t_min < k <= t_max
+        nxt = pg.next_step[q]
+        if lam <= POISSON_SKIP_MAX_LAMBDA and nxt >= lo and nxt >= last:
+            continue  # the next event lies beyond this slice (what draw_poisson would find)
+        j = pg.conn_rows[q]
+        t = conns.tgt[j]
+        kind = node_kind[t]
+        if kind < kinds.FIRST_NEURON_KIND:
+            continue  # a spike recorder: stimulate_recorders
+        hi = min(last, pg.t_max[g] + 1)
+        n = draw_poisson(pg, q, g, lo, hi, ev_steps, ev_mults)
+        li = node_local[t]
+        delay = conns.delay[j]
+        weight = conns.weight[j]
+        receptor = conns.receptor[j]
+        for e in range(n):
+            m = ev_mults[e]
+            spike_to_neuron(neurons, kind, li, (ev_steps[e] + delay) % ring, weight * m, m,
+                            receptor)
+    # spike_generator: spikes with stamps first+1 … last, earlier ones are dropped
+    for g in range(sg.gid.shape[0]):
+        base = sg.ptr[g]
+        end = sg.ptr[g + 1]
+        p = base + sg.position[g]
+        while p < end and sg.stamps[p] <= first:
+            p += 1  # at or before the current time: dropped
+        src = sg.gid[g]
+        while p < end and sg.stamps[p] <= last:
+            stamp = sg.stamps[p]
+            m = sg.mults[p]
+            if m > 0 and sg.t_min[g] < stamp <= sg.t_max[g]:
+                for j in range(conns.ptr[src], conns.ptr[src + 1]):
+                    t = conns.tgt[j]
+                    kind = node_kind[t]
+                    if kind >= kinds.FIRST_NEURON_KIND:
+                        spike_to_neuron(neurons, kind, node_local[t],
+                                        (stamp + conns.delay[j] - 1) % ring,
+                                        conns.weight[j] * (sg.factors[p] * m), m,
+                                        conns.receptor[j])
+            p += 1
+        sg.position[g] = p - base
+    # dc_generator: update step k is active when t_min < k+2 <= t_max
+    for g in range(dc.gid.shape[0]):
+        lo = max(first, dc.t_min[g] - 1)
+        hi = min(last, dc.t_max[g] - 1)
+        src = dc.gid[g]
+        for j in range(conns.ptr[src], conns.ptr[src + 1]):
+            t = conns.tgt[j]
+            kind = node_kind[t]
+            li = node_local[t]
+            current = conns.weight[j] * dc.amplitude[g]
+            delay = conns.delay[j]
+            receptor = conns.receptor[j]
+            for step in range(lo, hi):
+                current_to_neuron(neurons, kind, li, (step + delay) % ring, current, receptor)
+
+
+@nrt_free_inline
+def deliver_register(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
+                     node_local: np.ndarray, reg: Any, conns: Any, stdp: Any, dopa: Any,
+                     vt: Any, hist: Any, wr: Any, neurons: Any, cols: Any) -> None:
+    """Deliver the neuron spikes of the last full slice, in time order, through every
+    connection of their sources (static, stdp_synapse, stdp_dopamine_synapse).
+
+    Multiplicity m is unrolled into m events of multiplicity 1 (NEST's kernel does so for
+    neuron-emitted spikes); plastic synapses update their weight for each. Weight-recorder
+    rows go to ``cols`` (the caller made room for ``weight_rows_bound`` of them).
+    Plastic synapses connect neurons only (Connect checks it).
+    """
+    ring = ks[K_RING]
+    tics = ks[K_TICS_PER_STEP]
+    n_wr = ks[K_N_WR]
+    any_wr = wr.t_min.shape[0] > 0
+    for r in range(ks[K_N_REG]):
+        src = reg.gid[r]
+        stamp = reg.stamp[r]
+        t_spike = stamp * tics * ms_per_tic
+        base = (stamp - 1) % ring  # every delay is shorter than the ring
+        for _ in range(reg.mult[r]):
+            for j in range(conns.ptr[src], conns.ptr[src + 1]):
+                kind = conns.tgt_kind[j]
+                w = conns.weight[j]
+                slot = base + conns.delay[j]
+                if slot >= ring:
+                    slot -= ring
+                if kind >= kinds.FIRST_NEURON_KIND:
+                    spike_to_neuron(neurons, kind, conns.tgt_local[j], slot, w, 1,
+                                    conns.receptor[j])
+                elif kind == kinds.VOLUME_TRANSMITTER:
+                    vt.buf[slot, conns.tgt_local[j]] += 1
+                else:
+                    continue  # spike recorders saw the spike when it was emitted
+                if WEIGHT_RECORDERS and any_wr:
+                    n_wr = _weight_row(cols, n_wr, wr, conns.synapse_id[j], src, conns.tgt[j],
+                                       stamp, conns.receptor[j], j, w)
+            if STDP:
+                for j in range(stdp.ptr[src], stdp.ptr[src + 1]):
+                    t = stdp.tgt[j]
+                    w = stdp_synapse.send(
+                        j, t_spike, stdp.delay[j] * tics * ms_per_tic, t, stdp.weight,
+                        stdp.Kplus, stdp.t_lastspike, stdp.tau_plus, stdp.lam, stdp.alpha,
+                        stdp.mu_plus, stdp.mu_minus, stdp.Wmax, hist.t, hist.k, hist.m,
+                        hist.count, hist.tau_minus,
+                    )
+                    slot = base + stdp.delay[j]
+                    if slot >= ring:
+                        slot -= ring
+                    spike_to_neuron(neurons, node_kind[t], node_local[t], slot, w, 1,
+                                    stdp.receptor[j])
+                    if WEIGHT_RECORDERS and any_wr:
+                        n_wr = _weight_row(cols, n_wr, wr, stdp.synapse_id[j], src, t, stamp,
+                                           stdp.receptor[j], j, w)
+            if DOPAMINE:
+                for j in range(dopa.ptr[src], dopa.ptr[src + 1]):
+                    t = dopa.tgt[j]
+                    model = dopa.synapse_id[j]
+                    v = dopa.vt_of_model[model]
+                    w = stdp_dopamine_synapse.send(
+                        j, t_spike, dopa.delay[j] * tics * ms_per_tic, t, dopa.weight,
+                        dopa.c, dopa.n, dopa.Kplus, dopa.t_last_update, dopa.dopa_index,
+                        dopa.common, model, vt.dopa_t, vt.dopa_m, v, vt.dopa_count[v], hist.t,
+                        hist.k, hist.m, hist.count, hist.tau_minus,
+                    )
+                    slot = base + dopa.delay[j]
+                    if slot >= ring:
+                        slot -= ring
+                    spike_to_neuron(neurons, node_kind[t], node_local[t], slot, w, 1,
+                                    dopa.receptor[j])
+                    if WEIGHT_RECORDERS and any_wr:
+                        n_wr = _weight_row(cols, n_wr, wr, model, src, t, stamp,
+                                           dopa.receptor[j], j, w)
+    ks[K_N_REG] = 0
+    ks[K_N_WR] = n_wr
+
+
+@nrt_free
+def _recorder_rows_needed(slot: int, neurons: Any, rec_links: Any) -> int:
+    """Most spike-recorder rows the neurons can write in the step reading ring ``slot``."""
+    need = rec_links.fixed_rows
+    for q in range(rec_links.linked_kind.shape[0]):
+        need += input_multiplicity(neurons, rec_links.linked_kind[q],
+                                   rec_links.linked_local[q], slot) * rec_links.linked_rows[q]
+    return need
+
+
+@nrt_free
+def _advance(
+    ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray, node_local: np.ndarray,
+    neurons: Any, pg: Any, sg: Any, dc: Any, sr: Any, mm: Any, vt: Any,
+    conns: Any, stdp: Any, dopa: Any, wr: Any, hist: Any, plastic_in: Any,
+    rec_links: Any, reg: Any, cols: Any, scratch: Any, end: int, one_slice: bool,
+) -> bool:
+    """The step loop from ``ks[K_STEP]`` to ``end`` (or to the end of the current slice if
+    ``one_slice``), without reference counting.
+
+    Stops before a step when the spike-recorder columns might overflow (returns True: the
+    caller grows them and calls again) and after a step when a spike history row is full
+    (``ks[K_HIST_FULL]``).
+    """
+    md = ks[K_MIN_DELAY]
+    ring = ks[K_RING]
+    tics = ks[K_TICS_PER_STEP]
+    step = ks[K_STEP]
+    if one_slice:
+        end = min(end, (step // md + 1) * md)
+    n_sr = ks[K_N_SR]
+    n_mm = ks[K_N_MM]
+    sr_capacity = cols.sr_rec.shape[0]
+    spiked_gid, spiked_mult = scratch.spiked_gid, scratch.spiked_mult
+    values = scratch.values
+    width = values.shape[0]
+    full = False
+    while step < end and not ks[K_HIST_FULL] and not full:
+        if step % md == 0:
+            if ks[K_PENDING]:
+                if ks[K_N_REG] > 0:
+                    deliver_register(ks, ms_per_tic, node_kind, node_local, reg, conns, stdp,
+                                     dopa, vt, hist, wr, neurons, cols)
+                ks[K_PENDING] = 0
+            ks[K_MM_VISIBLE] = step
+        chunk_end = min(end, (step // md + 1) * md)
+        if ks[K_STIM_UNTIL] < chunk_end:
+            stimulate_neurons(max(step, ks[K_STIM_UNTIL]), chunk_end, ring, node_kind,
+                              node_local, neurons, pg, sg, dc, conns, scratch)
+            ks[K_STIM_UNTIL] = chunk_end
+        slot = step % ring
+        while step < chunk_end:
+            if n_sr + _recorder_rows_needed(slot, neurons, rec_links) > sr_capacity:
+                full = True
+                break
+            stamp = step + 1
+            # ---- neurons, model by model in kind order
+            n_spiked = update_neurons(neurons, slot, spiked_gid, spiked_mult)
+            # ---- their spikes: slice register, spike recorders, histories of plastic targets
+            for s in range(n_spiked):
+                gid = spiked_gid[s]
+                m = spiked_mult[s]
+                ks[K_SPIKES] += m
+                r = ks[K_N_REG]
+                reg.gid[r] = gid
+                reg.stamp[r] = stamp
+                reg.mult[r] = m
+                ks[K_N_REG] = r + 1
+                for q in range(rec_links.ptr[gid], rec_links.ptr[gid + 1]):
+                    rec = rec_links.rec[q]
+                    if sr.t_min[rec] < stamp <= sr.t_max[rec]:
+                        for _ in range(m):
+                            cols.sr_rec[n_sr] = rec
+                            cols.sr_sender[n_sr] = gid
+                            cols.sr_stamp[n_sr] = stamp
+                            n_sr += 1
+                        sr.n_events[rec] += m
+                if PLASTIC and hist.archiving[gid]:
+                    _archive(ks, ms_per_tic, gid, stamp, m, hist, plastic_in, stdp, dopa)
+                else:
+                    hist.last_spike[gid] = stamp * tics * ms_per_tic
+            # ---- volume transmitters: dopamine arriving in this step
+            for v in range(vt.gid.shape[0] if DOPAMINE else 0):
+                arrived = vt.buf[slot, v]
+                if arrived > 0:
+                    c = vt.dopa_count[v]
+                    vt.dopa_t[v, c] = stamp * tics * ms_per_tic
+                    vt.dopa_m[v, c] = float(arrived)
+                    vt.dopa_count[v] = c + 1
+                    vt.buf[slot, v] = 0
+            # ---- multimeters: state at the end of this step, stamp step+1 (the caller made
+            # room for every sample of the run)
+            for g in range(mm.interval.shape[0] if MULTIMETERS else 0):
+                if stamp < mm.offset[g] or (stamp - mm.offset[g]) % mm.interval[g] != 0:
+                    continue
+                if stamp == mm.skip[g]:
+                    continue
+                if not (mm.t_min[g] < stamp <= mm.t_max[g]):
+                    continue
+                for q in range(mm.tgt_ptr[g], mm.tgt_ptr[g + 1]):
+                    t = mm.tgt_gid[q]
+                    kind = node_kind[t]
+                    li = node_local[t]
+                    values[:] = 0.0  # what the target does not record stays 0
+                    if kind == kinds.DC_GENERATOR:
+                        active = dc.t_min[li] < stamp + 1 <= dc.t_max[li]
+                        values[0] = dc.amplitude[li] if active else 0.0
+                    elif not sample_neuron(neurons, kind, li, values):
+                        continue
+                    cols.mm_rec[n_mm] = g
+                    cols.mm_sender[n_mm] = t
+                    cols.mm_stamp[n_mm] = stamp
+                    for c in range(width):
+                        cols.mm_vals[n_mm * width + c] = values[c]
+                    n_mm += 1
+            step += 1
+            slot += 1
+            if slot == ring:
+                slot = 0
+            if step % md == 0:
+                ks[K_PENDING] = 1
+                if DOPAMINE and vt.gid.shape[0] > 0:
+                    trigger_volume_transmitters(ks, ms_per_tic, step, dopa, vt, hist, scratch)
+            if ks[K_HIST_FULL]:
+                break
+    ks[K_STEP] = step
+    ks[K_N_SR] = n_sr
+    ks[K_N_MM] = n_mm
+    return full
+
+
+@njit(cache=True)
+def run(
+    ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray, node_local: np.ndarray,
+    neurons: Any, pg: Any, sg: Any, dc: Any, sr: Any, mm: Any, vt: Any,
+    conns: Any, stdp: Any, dopa: Any, wr: Any, hist: Any, plastic_in: Any,
+    rec_links: Any, reg: Any, ev_i: Any, ev_f: Any, n_steps: int,
+) -> None:
+    """Advance the network by up to ``n_steps`` steps from ``ks[K_STEP]``.
+
+    Makes room in the event buffers and hands the step loop to :func:`_advance` (compiled
+    without reference counting). Work that grows buffers per slice (weight-recorder rows,
+    stimulators feeding spike recorders) is done here between slices. Returns early (after
+    a whole step) when a spike history row needs to grow (``ks[K_HIST_FULL]``); the caller
+    grows it and calls again for the remaining steps.
+    """
+    md = ks[K_MIN_DELAY]
+    end = ks[K_STEP] + n_steps
+    width = ks[K_MM_WIDTH]
+    spikes_max = max(node_kind.shape[0], 1)  # at most one entry per neuron and step
+    scratch = Scratch(np.empty(spikes_max, np.int64), np.empty(spikes_max, np.int64),
+                      np.empty(md, np.int64), np.empty(md, np.int64),
+                      np.empty((5, hist.t.shape[1] + 1)),
+                      np.empty(hist.t.shape[1] + 1, np.int64), np.zeros(width))
+    if MULTIMETERS:
+        reserve_sample_rows(ev_i, ev_f, ks[K_N_MM] + sample_rows_bound(mm, n_steps), width)
+    refresh_inversion_tables(pg)
+    any_wr = WEIGHT_RECORDERS and wr.t_min.shape[0] > 0
+    to_recorders = DEVICES_TO_RECORDERS and devices_feed_recorders(node_kind, pg, sg, conns)
+    one_slice = any_wr or to_recorders
+    while ks[K_STEP] < end and not ks[K_HIST_FULL]:
+        step = ks[K_STEP]
+        if one_slice:
+            chunk_end = min(end, (step // md + 1) * md)
+            if WEIGHT_RECORDERS and any_wr and step % md == 0 and ks[K_PENDING]:
+                reserve_weight_rows(ev_i, ev_f, ks[K_N_WR] + weight_rows_bound(
+                    ks, reg, conns, stdp, dopa))
+            if DEVICES_TO_RECORDERS and to_recorders and ks[K_STIM_UNTIL] < chunk_end:
+                ks[K_N_SR] = stimulate_recorders(max(step, ks[K_STIM_UNTIL]), chunk_end,
+                                                 node_kind, node_local, pg, sg, sr, conns,
+                                                 ev_i, ks[K_N_SR], scratch)
+        cols = event_columns(ev_i, ev_f)
+        full = _advance(ks, ms_per_tic, node_kind, node_local, neurons, pg, sg, dc, sr, mm,
+                        vt, conns, stdp, dopa, wr, hist, plastic_in, rec_links, reg, cols,
+                        scratch, end, one_slice)
+        if full:
+            reserve_spike_rows(ev_i, 2 * cols.sr_rec.shape[0])
+    ks[K_SR_CAPACITY] = ev_i[EV_SR_REC].shape[0]
+    ks[K_MM_CAPACITY] = ev_i[EV_MM_REC].shape[0]

@@ -1,0 +1,187 @@
+"""Reimplements NEST 3.10 ``iaf_psc_delta``: leaky integrate-and-fire, delta-shaped PSCs.
+
+Membrane: dV/dt = −(V − E_L)/τ_m + (I_e + I_0)/C_m; a spike of weight w (mV) makes V jump by
+w in the step it arrives. Exact integration on the time grid. When V ≥ V_th the neuron spikes
+at the end of the step, V is set to V_reset and held for t_ref (whole steps). Spikes arriving
+meanwhile are lost, unless ``refractory_input``: then each is kept, decayed by
+exp(−r·h/τ_m) with the r refractory steps still to go, and added when the neuron becomes
+active again. V is bounded below by V_min. Potentials are stored relative to E_L, as in NEST.
+
+Receives: SpikeEvent (receptor 0), CurrentEvent (receptor 0). Sends: SpikeEvent.
+Recordables: ``V_m`` (mV).
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from collections import namedtuple
+from typing import Any, ClassVar
+
+import numpy as np
+
+from spikesim.errors import BadProperty
+from spikesim.kernel.jit import nrt_free, nrt_free_inline
+from spikesim.models.base import NEURON_PARAMS, NeuronKind
+from spikesim.params import Param, param
+
+PARAMS: dict[str, Param] = {
+    "E_L": param(-70.0, "mV", "Resting membrane potential"),
+    "C_m": param(250.0, "pF", "Membrane capacitance", gt=0.0),
+    "tau_m": param(10.0, "ms", "Membrane time constant", gt=0.0),
+    "t_ref": param(2.0, "ms", "Duration of the refractory period", ge=0.0),
+    "V_th": param(-55.0, "mV", "Spike threshold"),
+    "V_reset": param(-70.0, "mV", "Reset potential"),
+    "V_min": param(-sys.float_info.max, "mV", "Absolute lower bound of V_m"),
+    "I_e": param(0.0, "pA", "Constant input current"),
+    "refractory_input": param(False, "", "Keep spikes arriving during the refractory period "
+                              "(decayed) instead of dropping them", kind="bool"),
+    **NEURON_PARAMS,
+    "V_m": param(-70.0, "mV", "Membrane potential (state)"),
+}
+
+_RELATIVE = ("V_m", "V_th", "V_reset", "V_min")
+_REL_COLUMN = {"V_m": "y3", "V_th": "v_th_rel", "V_reset": "v_reset_rel", "V_min": "v_min_rel"}
+
+
+class IafPscDelta(NeuronKind):
+    """Storage and semantics of ``iaf_psc_delta`` nodes."""
+
+    nest_name = "iaf_psc_delta"
+    params: ClassVar[dict[str, Param]] = PARAMS
+    recordables = ("V_m",)
+    receives_current = True
+    buffer_channels = 2  # BUF_SPIKES, BUF_CUR
+    prepare_derived = ("propagators", "refractory_counts")
+    translated = frozenset((*_RELATIVE, "t_spike"))
+    packed_columns = ("y3", "y0", "refr_spikes", "v_th_rel", "v_reset_rel", "v_min_rel", "I_e",
+                      "E_L", "tau_m")
+    internal: ClassVar[dict[str, tuple[Any, Any]]] = {
+        "y3": (np.float64, 0.0),
+        "y0": (np.float64, 0.0),
+        "refr_spikes": (np.float64, 0.0),
+        "v_th_rel": (np.float64, 15.0),
+        "v_reset_rel": (np.float64, 0.0),
+        "v_min_rel": (np.float64, -sys.float_info.max),
+        "refractory_steps_left": (np.int64, 0),
+    }
+    finite_columns = ("y3",)
+
+    def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
+        """V_reset must stay below V_th (absolute values after the update)."""
+        v_th = np.broadcast_to(self.current(idx, "V_th", new), idx.shape)
+        v_reset = np.broadcast_to(self.current(idx, "V_reset", new), idx.shape)
+        bad = ~(v_reset < v_th)
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise BadProperty(f"{model}: V_reset ({float(v_reset[i])} mV) must be smaller "
+                              f"than V_th ({float(v_th[i])} mV).")
+
+    def _store_values(self, idx: np.ndarray, new: dict[str, Any], creating: bool) -> None:
+        e_l_old = self.cols["E_L"][idx].copy()
+        super()._store_values(idx, {k: v for k, v in new.items() if k not in _RELATIVE},
+                              creating)
+        e_l = self.cols["E_L"][idx]
+        for key in _RELATIVE:
+            col = self.cols[_REL_COLUMN[key]]
+            if key in new:
+                col[idx] = new[key] - e_l
+            elif not creating:
+                col[idx] -= e_l - e_l_old
+
+    def read(self, idx: np.ndarray, key: str) -> Any:
+        """User values: potentials are reported absolute (relative + E_L)."""
+        if key in _REL_COLUMN:
+            return self.cols[_REL_COLUMN[key]][idx] + self.cols["E_L"][idx]
+        return super().read(idx, key)
+
+    def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
+        """NEST's ``pre_run_hook``: P33 = exp(−h/τ_m), P30 = (1 − P33)·τ_m/C_m, and the
+        refractory steps."""
+        c = self.cols
+        rows = np.empty((self.n, N_PROPAGATORS))
+        for i in range(self.n):
+            tau_m, c_m = float(c["tau_m"][i]), float(c["C_m"][i])
+            p33 = math.exp(-h / tau_m)
+            rows[i] = (p33, 1 / c_m * (1 - p33) * tau_m, h)
+        return {
+            "propagators": rows,
+            "refractory_counts": np.array(
+                [grid.duration_steps(float(t)) for t in c["t_ref"]], dtype=np.int64
+            ),
+        }
+
+    def kernel_arrays(self, derived: dict[str, np.ndarray], buf: np.ndarray) -> IafDeltaArrays:
+        """The arrays :func:`update` reads."""
+        return IafDeltaArrays(self.gids, self.packed, derived["propagators"],
+                              self.cols["refractory_steps_left"], derived["refractory_counts"],
+                              self.cols["refractory_input"], self.cols["frozen"], buf)
+
+
+MODEL = IafPscDelta
+IafDeltaArrays = namedtuple(
+    "IafDeltaArrays",
+    ["gid", "state", "propagators", "refractory_left", "refractory_counts", "refractory_input",
+     "frozen", "buf"],
+)
+# columns of the packed state, of the propagators and the ring-buffer channels (ring, 2, n)
+Y3, Y0, REFR_SPIKES, V_TH, V_RESET, V_MIN, I_E, E_L, TAU_M = range(9)
+P33, P30, H = range(3)
+N_PROPAGATORS = 3
+BUF_SPIKES, BUF_CUR = range(2)
+
+
+@nrt_free
+def update(a: Any, slot: int, out_gid: np.ndarray, out_mult: np.ndarray, n_out: int) -> int:
+    """Advance every ``iaf_psc_delta`` by one step reading ring-buffer ``slot`` (NEST's
+    ``iaf_psc_delta::update``); append the node ids of those that spike to
+    ``out_gid``/``out_mult`` from ``n_out`` on and return the new count. Frozen neurons are
+    skipped (their buffer slot waits)."""
+    s, p, buf = a.state, a.propagators, a.buf
+    refractory_left = a.refractory_left
+    for i in range(s.shape[0]):
+        if a.frozen[i]:
+            continue
+        spikes = buf[slot, BUF_SPIKES, i]
+        r = refractory_left[i]
+        if r == 0:
+            y3 = p[i, P30] * (s[i, Y0] + s[i, I_E]) + p[i, P33] * s[i, Y3] + spikes
+            if a.refractory_input[i] and s[i, REFR_SPIKES] != 0.0:
+                y3 += s[i, REFR_SPIKES]
+                s[i, REFR_SPIKES] = 0.0
+            s[i, Y3] = s[i, V_MIN] if y3 < s[i, V_MIN] else y3
+        else:
+            if a.refractory_input[i]:
+                s[i, REFR_SPIKES] += spikes * math.exp(-r * p[i, H] / s[i, TAU_M])
+            refractory_left[i] = r - 1
+        if s[i, Y3] >= s[i, V_TH]:
+            refractory_left[i] = a.refractory_counts[i]
+            s[i, Y3] = s[i, V_RESET]
+            out_gid[n_out] = a.gid[i]
+            out_mult[n_out] = 1
+            n_out += 1
+        s[i, Y0] = buf[slot, BUF_CUR, i]
+        buf[slot, BUF_SPIKES, i] = 0.0
+        buf[slot, BUF_CUR, i] = 0.0
+    return n_out
+
+
+@nrt_free_inline
+def receive_spike(a: Any, slot: int, li: int, weight: float, mult: int, receptor: int) -> None:
+    """A spike event of total weight ``weight`` (mV, either sign)."""
+    a.buf[slot, BUF_SPIKES, li] += weight
+
+
+@nrt_free_inline
+def receive_current(a: Any, slot: int, li: int, current: float, receptor: int) -> None:
+    """A current (pA) for the step reading ``slot``."""
+    a.buf[slot, BUF_CUR, li] += current
+
+
+@nrt_free_inline
+def sample(a: Any, li: int, out: np.ndarray) -> bool:
+    """Write V_m of neuron ``li`` into ``out[0]`` (False if frozen)."""
+    if a.frozen[li]:
+        return False
+    out[0] = a.state[li, Y3] + a.state[li, E_L]
+    return True

@@ -1,0 +1,101 @@
+"""The node models a kernel knows: spikesim's devices, its neuron models and user models.
+
+A neuron model is one class (a :class:`~spikesim.models.base.NeuronKind` subclass) with its
+Numba kernels in the same module. :func:`register_model` gives it the next kind code; the
+compiled loop is assembled from the neuron models a network contains
+(:mod:`spikesim.kernel.assemble`), so nothing in ``spikesim/kernel`` names a neuron model.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+from spikesim.errors import BadProperty
+from spikesim.kernel import kinds
+from spikesim.models.base import NeuronKind, NodeKind
+
+#: the built-in neuron models, registered in this order (it fixes their kind codes)
+BUILTIN_NEURON_MODULES = (
+    "spikesim.models.iaf_psc_alpha",
+    "spikesim.models.parrot_neuron",
+    "spikesim.models.iaf_psc_exp",
+    "spikesim.models.iaf_psc_delta",
+)
+
+#: kind code -> implementation class, devices and neuron models (the kernel reads it)
+KIND_CLASSES: dict[int, type[NodeKind]] = {}
+
+#: the kernel functions a neuron module must define, and the flag that asks for optional ones
+REQUIRED_KERNELS = ("update", "receive_spike")
+OPTIONAL_KERNELS = {"receive_current": "receives_current", "sample": "recordables",
+                    "input_multiplicity": "multiplicity_from_input"}
+
+
+def _register_devices() -> None:
+    from spikesim.models.dc_generator import DcGenerator
+    from spikesim.models.multimeter import Multimeter
+    from spikesim.models.poisson_generator import PoissonGenerator
+    from spikesim.models.spike_generator import SpikeGenerator
+    from spikesim.models.spike_recorder import SpikeRecorder
+    from spikesim.models.volume_transmitter import VolumeTransmitter
+    from spikesim.models.weight_recorder import WeightRecorder
+
+    for cls in (PoissonGenerator, SpikeGenerator, DcGenerator, SpikeRecorder, Multimeter,
+                VolumeTransmitter, WeightRecorder):
+        KIND_CLASSES[cls.kind] = cls
+
+
+def check_neuron_model(cls: Any) -> None:
+    """Raise BadProperty unless ``cls`` fulfils the neuron plug-in contract."""
+    if not (isinstance(cls, type) and issubclass(cls, NeuronKind)):
+        raise BadProperty(f"register_model: {cls!r} is not a NeuronKind subclass.")
+    name = getattr(cls, "nest_name", None)
+    if not isinstance(name, str) or not name:
+        raise BadProperty(f"register_model: {cls.__name__} has no nest_name (the model name).")
+    module = importlib.import_module(cls.__module__)
+    needed = list(REQUIRED_KERNELS)
+    needed += [fn for fn, flag in OPTIONAL_KERNELS.items() if getattr(cls, flag)]
+    missing = [fn for fn in needed if not hasattr(getattr(module, fn, None), "py_func")]
+    if missing:
+        raise BadProperty(
+            f"register_model: module {cls.__module__} of {name} must define the Numba "
+            f"kernel(s) {', '.join(missing)} (see spikesim/kernel/README.md)."
+        )
+    if 0 not in cls.receptor_types:
+        raise BadProperty(f"register_model: {name}.receptor_types must contain 0, got "
+                          f"{cls.receptor_types!r}.")
+
+
+def register_model(cls: type[NeuronKind]) -> type[NeuronKind]:
+    """Make the neuron model ``cls`` known to spikesim (usable as a class decorator).
+
+    ``cls.nest_name`` becomes a node model of every kernel made from now on
+    (``spikesim.register_model`` also adds it to the current one). Registering the same
+    class again does nothing; another class of a taken name is refused.
+    """
+    check_neuron_model(cls)
+    for kind, known in KIND_CLASSES.items():
+        if known is cls:
+            return cls
+        if known.nest_name == cls.nest_name:
+            raise BadProperty(f"register_model: a node model named '{cls.nest_name}' exists "
+                              f"already ({known.__module__}.{known.__name__}, kind {kind}).")
+    cls.kind = max([kinds.FIRST_NEURON_KIND - 1, *KIND_CLASSES]) + 1
+    KIND_CLASSES[cls.kind] = cls
+    return cls
+
+
+def neuron_classes() -> list[type[NeuronKind]]:
+    """The registered neuron models in kind order."""
+    return [cls for kind, cls in sorted(KIND_CLASSES.items()) if kinds.is_neuron(kind)]
+
+
+def _register_builtins() -> None:
+    _register_devices()
+    for module_name in BUILTIN_NEURON_MODULES:
+        module = importlib.import_module(module_name)
+        register_model(module.MODEL)
+
+
+_register_builtins()

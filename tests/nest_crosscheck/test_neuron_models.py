@@ -1,0 +1,53 @@
+"""Live cross-check of the neuron models against NEST 3.10: the seeded random single-neuron
+setups of ``tests/data/nest-3.10/neuron_models.py`` (iaf_psc_alpha, iaf_psc_exp,
+iaf_psc_delta; singular propagators, V_min, refractory_input, currents through receptor 1,
+parameters set between runs), built with ``nest`` and with ``spikesim`` through the same
+PyNEST calls, for more seeds than the stored reference. Spike times must be identical and
+every recorded value equal to 1e-12 (relative).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+nest = pytest.importorskip("nest")
+
+import spikesim  # noqa: E402
+
+pytestmark = pytest.mark.nest
+nest.verbosity = nest.VerbosityLevel.ERROR
+_SCRIPT = Path(__file__).parents[1] / "data" / "nest-3.10" / "neuron_models.py"
+_spec = importlib.util.spec_from_file_location("neuron_models_reference", _SCRIPT)
+assert _spec is not None and _spec.loader is not None
+cases = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(cases)
+SEEDS = range(12, 36)  # 0-11 are the stored reference (tests/validation)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_neuron_model_matches_nest(seed: int) -> None:
+    case = cases.random_case(seed)
+    theirs = cases.run(nest, case)
+    ours = cases.run(spikesim, case)
+    assert set(ours) == set(theirs)
+    np.testing.assert_array_equal(ours["spike_times"], theirs["spike_times"], err_msg=f"{case}")
+    for key, ref in theirs.items():
+        np.testing.assert_allclose(ours[key], ref, rtol=1e-12, atol=1e-12,
+                                   err_msg=f"{key} of {case['name']}")
+
+
+def test_models_have_nest_defaults() -> None:
+    """Every parameter spikesim reports for the new models has NEST's default."""
+    for model in ("iaf_psc_exp", "iaf_psc_delta"):
+        ours = spikesim.GetDefaults(model)
+        theirs = nest.GetDefaults(model)
+        for key, value in ours.items():
+            if key in ("model_id", "thread", "vp", "global_id", "thread_local_id"):
+                continue
+            assert key in theirs, f"{model}.{key} is not a NEST key"
+            if isinstance(value, (int, float, bool, str)):
+                assert theirs[key] == value, f"{model}.{key}: {value} vs {theirs[key]}"
