@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numbers
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -41,6 +41,11 @@ def Create(
     UnknownParameter, BadProperty
         For unknown keys or values out of range; nothing is created then.
     """
+    if isinstance(n, dict):  # Create(model, params), as PyNEST takes it
+        if params is not None or positions is not None:
+            raise ValueError("A parameter dictionary can be passed as second argument only "
+                             "if Create() is called with two arguments.")
+        n, params = 1, n
     if positions is not None:
         raise BadParameter("Create: spatial positions are not supported by spikesim.")
     if isinstance(params, (list, tuple)):
@@ -95,7 +100,9 @@ class NodeCollection:
 
     __slots__ = ("_gids", "_layout")
 
-    def __init__(self, gids: Sequence[int] | np.ndarray | None = None) -> None:
+    def __init__(self, gids: Iterable[int] | np.ndarray | None = None) -> None:
+        if gids is not None and not isinstance(gids, (np.ndarray, Sequence)):
+            gids = list(gids)  # a generator, as PyNEST takes it
         arr = np.asarray([] if gids is None else gids, dtype=np.int64).ravel()
         if arr.size:  # NEST's checks, in its order
             missing = (arr < 1) | (arr > kernel.n_nodes)
@@ -280,9 +287,17 @@ class NodeCollection:
         if len(groups) == 1:
             return _kind_values(groups[0], key)
         out: list[Any] = [None] * len(self)
+        unknown: list[UnknownParameter] = []
         for group in groups:
-            for j, v in zip(group.sel.tolist(), _kind_values(group, key), strict=True):
+            try:
+                values = _kind_values(group, key)
+            except UnknownParameter as exc:  # None for these nodes, as in NEST
+                unknown.append(exc)
+                continue
+            for j, v in zip(group.sel.tolist(), values, strict=True):
                 out[j] = v
+        if len(unknown) == len(groups):
+            raise unknown[0]
         return out
 
     @staticmethod

@@ -25,6 +25,7 @@ from typing import Any
 import numba
 
 from spikesim import _numba_cache
+from spikesim.kernel import kinds
 
 MARKER = "# ---- GENERATED DISPATCH"
 _TEMPLATE = Path(__file__).with_name("loop.py")
@@ -63,6 +64,27 @@ def dispatch_source(models: list[Any], features: dict[str, bool]) -> str:
     chain("spike_to_neuron", "li, slot, weight, mult, receptor",
           "_m{i}.receive_spike(neurons[{i}], slot, li, weight, mult, receptor)", "return None",
           None)
+    lines += ["", "", "@nrt_free_inline",
+              "def spike_to_node(neurons, vt_buf, kind, li, slot, weight, receptor):"]
+    for i, cls in enumerate(models):
+        lines += [f"    {'if' if i == 0 else 'elif'} kind == {cls.kind}:",
+                  f"        _m{i}.receive_spike(neurons[{i}], slot, li, weight, 1, receptor)",
+                  "        return True"]
+    lines += [f"    {'if' if not models else 'elif'} kind == {kinds.VOLUME_TRANSMITTER}:",
+              "        vt_buf[slot, li] += 1",
+              "        return True",
+              "    return False"]
+    lines += ["", "", "@nrt_free_inline",
+              "def device_events_to_neuron(neurons, kind, li, ring, delay, weight, receptor, "
+              "steps, mults, n):"]
+    for i, cls in enumerate(models):
+        lines += [f"    {'if' if i == 0 else 'elif'} kind == {cls.kind}:",
+                  f"        a = neurons[{i}]",
+                  "        for e in range(n):",
+                  "            m = mults[e]",
+                  f"            _m{i}.receive_spike(a, (steps[e] + delay) % ring, li, weight * m, "
+                  "m, receptor)"]
+    lines.append("    return None")
     chain("current_to_neuron", "li, slot, current, receptor",
           "_m{i}.receive_current(neurons[{i}], slot, li, current, receptor)", "return None",
           "receives_current")

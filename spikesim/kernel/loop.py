@@ -4,6 +4,7 @@ per set of neuron models from it. Not imported as it is.
 
 The assembled module holds the generated dispatch over the neuron models of the network
 (the names this file uses without defining them: ``update_neurons``, ``spike_to_neuron``,
+``spike_to_node`` (neurons and volume transmitters), ``device_events_to_neuron``,
 ``current_to_neuron``, ``sample_neuron``, ``input_multiplicity``), so the loop compiles only
 the models in use and calls their kernels as if written out here, and the network's features
 as constants (``STDP``, ``DOPAMINE``, ``PLASTIC``, ``WEIGHT_RECORDERS``, ``MULTIMETERS``,
@@ -109,10 +110,8 @@ def stimulate_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
         delay = conns.delay[j]
         weight = conns.weight[j]
         receptor = conns.receptor[j]
-        for e in range(n):
-            m = ev_mults[e]
-            spike_to_neuron(neurons, kind, li, (ev_steps[e] + delay) % ring, weight * m, m,
-                            receptor)
+        device_events_to_neuron(neurons, kind, li, ring, delay, weight, receptor, ev_steps,
+                                ev_mults, n)
     # spike_generator: spikes with stamps first+1 … last, earlier ones are dropped
     for g in range(sg.gid.shape[0]):
         base = sg.ptr[g]
@@ -179,12 +178,8 @@ def deliver_register(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
                 slot = base + conns.delay[j]
                 if slot >= ring:
                     slot -= ring
-                if kind >= kinds.FIRST_NEURON_KIND:
-                    spike_to_neuron(neurons, kind, conns.tgt_local[j], slot, w, 1,
-                                    conns.receptor[j])
-                elif kind == kinds.VOLUME_TRANSMITTER:
-                    vt.buf[slot, conns.tgt_local[j]] += 1
-                else:
+                if not spike_to_node(neurons, vt.buf, kind, conns.tgt_local[j], slot, w,
+                                     conns.receptor[j]):
                     continue  # spike recorders saw the spike when it was emitted
                 if WEIGHT_RECORDERS and any_wr:
                     n_wr = _weight_row(cols, n_wr, wr, conns.synapse_id[j], src, conns.tgt[j],

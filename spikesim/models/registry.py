@@ -21,6 +21,7 @@ BUILTIN_NEURON_MODULES = (
     "spikesim.models.parrot_neuron",
     "spikesim.models.iaf_psc_exp",
     "spikesim.models.iaf_psc_delta",
+    "spikesim.models.iaf_cond_alpha",
 )
 
 #: kind code -> implementation class, devices and neuron models (the kernel reads it)

@@ -247,3 +247,21 @@ def test_repr() -> None:
     a = nest.Create("iaf_psc_alpha", 3)
     assert repr(a) == "NodeCollection(metadata=None, model=iaf_psc_alpha, size=3, first=1, last=3)"
     assert repr(nest.NodeCollection([])) == "NodeCollection(<empty>)"
+
+
+def test_composite_get_gives_none_where_a_model_lacks_the_key() -> None:
+    """NEST's rule for a NodeCollection of several models (its test_node_collection_get)."""
+    nodes = nest.Create("iaf_psc_alpha", 2) + nest.Create("iaf_psc_delta")
+    assert nodes.get("refractory_input") == (None, None, False)
+    assert nodes.get()["tau_syn_ex"] == (2.0, 2.0, None)
+    with pytest.raises(nest.NESTErrors.UnknownParameter, match="no property 'no_such_key'"):
+        nodes.get("no_such_key")
+
+
+def test_node_collection_from_a_generator_and_create_with_a_dict() -> None:
+    nest.Create("iaf_psc_alpha", 3)
+    assert nest.NodeCollection(i for i in (1, 3)).tolist() == [1, 3]
+    n = nest.Create("iaf_psc_delta", {"V_m": -60.0})
+    assert len(n) == 1 and n.V_m == -60.0
+    with pytest.raises(ValueError, match="second argument only"):
+        nest.Create("iaf_psc_delta", {"V_m": -60.0}, {"V_m": -61.0})

@@ -1,9 +1,11 @@
 """Live cross-check of the neuron models against NEST 3.10: the seeded random single-neuron
 setups of ``tests/data/nest-3.10/neuron_models.py`` (iaf_psc_alpha, iaf_psc_exp,
-iaf_psc_delta; singular propagators, V_min, refractory_input, currents through receptor 1,
-parameters set between runs), built with ``nest`` and with ``spikesim`` through the same
-PyNEST calls, for more seeds than the stored reference. Spike times must be identical and
-every recorded value equal to 1e-12 (relative).
+iaf_psc_delta, iaf_cond_alpha; singular propagators, V_min, refractory_input, currents
+through receptor 1, parameters set between runs), built with ``nest`` and with ``spikesim``
+through the same PyNEST calls, for more seeds than the stored reference. Spike times must be
+identical and every recorded value equal to 1e-12 (relative); iaf_cond_alpha, which both
+integrate with GSL's adaptive RKF45 (spikesim: the same steps, ``models/gsl_odeiv.py``),
+is held to the same tolerance (it is bit-identical in these cases).
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ _spec = importlib.util.spec_from_file_location("neuron_models_reference", _SCRIP
 assert _spec is not None and _spec.loader is not None
 cases = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(cases)
-SEEDS = range(12, 36)  # 0-11 are the stored reference (tests/validation)
+SEEDS = range(16, 48)  # 0-15 are the stored reference (tests/validation)
 
 
 @pytest.mark.parametrize("seed", SEEDS)
@@ -42,7 +44,7 @@ def test_neuron_model_matches_nest(seed: int) -> None:
 
 def test_models_have_nest_defaults() -> None:
     """Every parameter spikesim reports for the new models has NEST's default."""
-    for model in ("iaf_psc_exp", "iaf_psc_delta"):
+    for model in ("iaf_psc_exp", "iaf_psc_delta", "iaf_cond_alpha"):
         ours = spikesim.GetDefaults(model)
         theirs = nest.GetDefaults(model)
         for key, value in ours.items():

@@ -1,8 +1,9 @@
-"""Reference data of iaf_psc_alpha, iaf_psc_exp and iaf_psc_delta from NEST 3.10:
-``neuron_models.json`` (run with NEST 3.10 installed: ``python neuron_models.py``; ~3 s).
+"""Reference data of iaf_psc_alpha, iaf_psc_exp, iaf_psc_delta and iaf_cond_alpha from NEST
+3.10: ``neuron_models.json`` (run with NEST 3.10 installed: ``python neuron_models.py``; ~3 s).
 
 Each case is one neuron with seeded random parameters (τ_m = τ_syn in some: NEST's singular
-propagators; V_min, refractory_input), 60 spike_generator inputs of both signs, a
+propagators; V_min, refractory_input; g_L and conductance time constants for iaf_cond_alpha,
+which NEST integrates with GSL's adaptive RKF45), 60 spike_generator inputs of both signs, a
 dc_generator (through receptor 1 on some iaf_psc_exp), a multimeter recording every
 recordable at every step, a spike recorder, and the run split into three Simulate calls with
 I_e changed after the first. The script is an ordinary PyNEST script; the live cross-check
@@ -18,15 +19,15 @@ from typing import Any
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-MODELS = ("iaf_psc_alpha", "iaf_psc_exp", "iaf_psc_delta")
+MODELS = ("iaf_psc_alpha", "iaf_psc_exp", "iaf_psc_delta", "iaf_cond_alpha")
 #: the cases stored in neuron_models.json
-REFERENCE_SEEDS = range(12)
+REFERENCE_SEEDS = range(16)
 
 
 def random_case(seed: int) -> dict[str, Any]:
     """A seeded random single-neuron setup (the model cycles with the seed)."""
     rng = np.random.default_rng(7000 + seed)
-    model = MODELS[seed % 3]
+    model = MODELS[seed % len(MODELS)]
     h = float(rng.choice([0.1, 0.05, 0.2]))
     params: dict[str, Any] = {
         "tau_m": round(float(rng.uniform(5, 30)), 2),
@@ -37,7 +38,13 @@ def random_case(seed: int) -> dict[str, Any]:
     }
     params["V_th"] = params["E_L"] + round(float(rng.uniform(8, 20)), 2)
     params["V_reset"] = params["E_L"] - round(float(rng.uniform(0, 5)), 2)
-    if model != "iaf_psc_delta":
+    if model == "iaf_cond_alpha":
+        del params["tau_m"]  # the membrane time constant is C_m / g_L
+        params["g_L"] = round(float(rng.uniform(10, 30)), 3)
+        params["tau_syn_ex"] = round(float(rng.uniform(0.1, 3)), 3)
+        params["tau_syn_in"] = round(float(rng.uniform(0.5, 5)), 3)
+        w_scale = 15.0
+    elif model != "iaf_psc_delta":
         tau = round(float(rng.uniform(0.5, 5)), 2)
         params["tau_syn_ex"] = params["tau_m"] if seed % 4 == 0 else tau
         params["tau_syn_in"] = round(float(rng.uniform(0.5, 5)), 2)
