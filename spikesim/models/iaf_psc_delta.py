@@ -7,6 +7,10 @@ meanwhile are lost, unless ``refractory_input``: then each is kept, decayed by
 exp(−r·h/τ_m) with the r refractory steps still to go, and added when the neuron becomes
 active again. V is bounded below by V_min. Potentials are stored relative to E_L, as in NEST.
 
+With ``ignore_and_spike`` (NEST's IgnoreAndSpikeMechanism) the dynamics run as usual but the
+neuron spikes only, and always, every ``ignore_and_spike_interval`` ms, the first time
+``ignore_and_spike_offset`` ms after it was created or the offset was last set.
+
 Receives: SpikeEvent (receptor 0), CurrentEvent (receptor 0). Sends: SpikeEvent.
 Recordables: ``V_m`` (mV).
 """
@@ -36,6 +40,11 @@ PARAMS: dict[str, Param] = {
     "I_e": param(0.0, "pA", "Constant input current"),
     "refractory_input": param(False, "", "Keep spikes arriving during the refractory period "
                               "(decayed) instead of dropping them", kind="bool"),
+    "ignore_and_spike": param(False, "", "Spike at fixed intervals instead of at threshold",
+                              kind="bool"),
+    "ignore_and_spike_offset": param(1.0, "ms", "Time of the first forced spike after the "
+                                     "offset is set", gt=0.0),
+    "ignore_and_spike_interval": param(100.0, "ms", "Interval of the forced spikes", gt=0.0),
     **NEURON_PARAMS,
     "V_m": param(-70.0, "mV", "Membrane potential (state)"),
 }
@@ -64,6 +73,8 @@ class IafPscDelta(NeuronKind):
         "v_reset_rel": (np.float64, 0.0),
         "v_min_rel": (np.float64, -sys.float_info.max),
         "refractory_steps_left": (np.int64, 0),
+        "steps_until_spike": (np.int64, 0),  # ignore_and_spike: steps to the next spike
+        "interval_steps": (np.int64, 0),
     }
     finite_columns = ("y3",)
 
@@ -81,6 +92,12 @@ class IafPscDelta(NeuronKind):
         e_l_old = self.cols["E_L"][idx].copy()
         super()._store_values(idx, {k: v for k, v in new.items() if k not in _RELATIVE},
                               creating)
+        c = self.cols
+        # NEST counts the steps when the offset or interval is set (and on creation)
+        for key, col in (("ignore_and_spike_offset", "steps_until_spike"),
+                         ("ignore_and_spike_interval", "interval_steps")):
+            if creating or key in new:
+                c[col][idx] = [self.grid.duration_steps(float(t)) for t in c[key][idx]]
         e_l = self.cols["E_L"][idx]
         for key in _RELATIVE:
             col = self.cols[_REL_COLUMN[key]]
@@ -113,16 +130,18 @@ class IafPscDelta(NeuronKind):
 
     def kernel_arrays(self, derived: dict[str, np.ndarray], buf: np.ndarray) -> IafDeltaArrays:
         """The arrays :func:`update` reads."""
+        c = self.cols
         return IafDeltaArrays(self.gids, self.packed, derived["propagators"],
-                              self.cols["refractory_steps_left"], derived["refractory_counts"],
-                              self.cols["refractory_input"], self.cols["frozen"], buf)
+                              c["refractory_steps_left"], derived["refractory_counts"],
+                              c["refractory_input"], c["ignore_and_spike"],
+                              c["steps_until_spike"], c["interval_steps"], c["frozen"], buf)
 
 
 MODEL = IafPscDelta
 IafDeltaArrays = namedtuple(
     "IafDeltaArrays",
     ["gid", "state", "propagators", "refractory_left", "refractory_counts", "refractory_input",
-     "frozen", "buf"],
+     "ignore_and_spike", "steps_until_spike", "interval_steps", "frozen", "buf"],
 )
 # columns of the packed state, of the propagators and the ring-buffer channels (ring, 2, n)
 Y3, Y0, REFR_SPIKES, V_TH, V_RESET, V_MIN, I_E, E_L, TAU_M = range(9)
@@ -154,7 +173,7 @@ def update(a: Any, slot: int, out_gid: np.ndarray, out_mult: np.ndarray, n_out: 
             if a.refractory_input[i]:
                 s[i, REFR_SPIKES] += spikes * math.exp(-r * p[i, H] / s[i, TAU_M])
             refractory_left[i] = r - 1
-        if s[i, Y3] >= s[i, V_TH]:
+        if spike_event_is_due(a, i, s[i, Y3] >= s[i, V_TH]):
             refractory_left[i] = a.refractory_counts[i]
             s[i, Y3] = s[i, V_RESET]
             out_gid[n_out] = a.gid[i]
@@ -164,6 +183,19 @@ def update(a: Any, slot: int, out_gid: np.ndarray, out_mult: np.ndarray, n_out: 
         buf[slot, BUF_SPIKES, i] = 0.0
         buf[slot, BUF_CUR, i] = 0.0
     return n_out
+
+
+@nrt_free_inline
+def spike_event_is_due(a: Any, i: int, threshold_crossed: bool) -> bool:
+    """NEST's ``IgnoreAndSpikeMechanism::spike_event_is_due``: the threshold decides, or,
+    with ``ignore_and_spike``, the count-down to the next forced spike."""
+    if not a.ignore_and_spike[i]:
+        return threshold_crossed
+    a.steps_until_spike[i] -= 1
+    if a.steps_until_spike[i] == 0:
+        a.steps_until_spike[i] = a.interval_steps[i]
+        return True
+    return False
 
 
 @nrt_free_inline

@@ -53,3 +53,23 @@ def test_models_have_nest_defaults() -> None:
             assert key in theirs, f"{model}.{key} is not a NEST key"
             if isinstance(value, (int, float, bool, str)):
                 assert theirs[key] == value, f"{model}.{key}: {value} vs {theirs[key]}"
+
+
+def test_ignore_and_spike_matches_nest() -> None:
+    """iaf_psc_delta's forced spikes, with offset and interval changed between runs."""
+    trains = []
+    for sim in (nest, spikesim):
+        sim.ResetKernel()
+        sim.resolution = 1.0
+        n = sim.Create("iaf_psc_delta", {"ignore_and_spike": True, "I_e": 1000.0,
+                                         "ignore_and_spike_offset": 1.0,
+                                         "ignore_and_spike_interval": 2.0})
+        sr = sim.Create("spike_recorder")
+        sim.Connect(n, sr)
+        sim.Simulate(10.0)
+        n.set(ignore_and_spike_offset=3.0)
+        sim.Simulate(10.0)
+        n.set(ignore_and_spike_interval=4.0)
+        sim.Simulate(10.0)
+        trains.append(sr.events["times"].tolist())
+    assert trains[1] == trains[0]
