@@ -28,7 +28,13 @@ from spikesim.api.connections import (  # noqa: E402
     SynapseCollection,
     weight_matrix,
 )
-from spikesim.api.models import CopyModel, GetDefaults, SetDefaults, register_model  # noqa: E402
+from spikesim.api.models import (  # noqa: E402
+    CopyModel,
+    GetDefaults,
+    SetDefaults,
+    register_model,
+    register_synapse_model,
+)
 from spikesim.api.models import node_models as _node_models  # noqa: E402
 from spikesim.api.models import synapse_models as _synapse_models  # noqa: E402
 from spikesim.api.nodes import Create, GetNodes, NodeCollection, PrintNodes  # noqa: E402
@@ -146,6 +152,7 @@ __all__ = [
     "random",
     "raster_plot",
     "register_model",
+    "register_synapse_model",
     "save",
     "set",
     "set_verbosity",

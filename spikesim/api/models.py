@@ -18,7 +18,8 @@ from spikesim.errors import (
     UnknownParameter,
     did_you_mean,
 )
-from spikesim.kernel.engine import KIND_CLASSES, NodeModel, SynapseModel, check_same_sign
+from spikesim.kernel.engine import KIND_CLASSES, NodeModel, SynapseModel
+from spikesim.models.registry import SYNAPSE_PLUGINS
 
 #: NEST's largest number of synapse models (its connection ids hold 9 bits for the model)
 MAX_SYNAPSE_MODELS = 511
@@ -119,9 +120,9 @@ def _set_synapse_defaults(entry: SynapseModel, params: dict[str, Any]) -> None:
                 f"Allowed: {', '.join(sorted(allowed))}."
             )
     kernel.validate_synapse_common(entry, new_common)
-    if entry.implementation == "stdp":  # NEST checks its default connection like any other
-        check_same_sign(entry.name, np.array([new_defaults["weight"]]),
-                        np.array([new_defaults["Wmax"]]))
+    plugin = SYNAPSE_PLUGINS.get(entry.implementation)
+    if plugin is not None and hasattr(plugin, "check_defaults"):
+        plugin.check_defaults(entry.name, new_defaults)  # NEST checks its default connection
     entry.defaults, entry.common = new_defaults, new_common
 
 
@@ -178,3 +179,15 @@ def register_model(cls: Any) -> Any:
     register(cls)
     kernel.add_model(cls)
     return cls
+
+
+def register_synapse_model(module: Any) -> Any:
+    """Make a synapse model defined outside spikesim usable (``syn_spec={"synapse_model":
+    module.NAME}``): ``module`` defines its table columns, parameters and Numba ``send``
+    kernel (``spikesim/kernel/README.md``, "Synapse models as plug-ins"). Registering the
+    same module again does nothing."""
+    from spikesim.models.registry import register_synapse_model as register
+
+    register(module)
+    kernel.add_synapse_plugin(module)
+    return module

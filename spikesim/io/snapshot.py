@@ -159,10 +159,10 @@ class _Reader:
 
             return NodeModel(**self.decode(value["__node_model__"]))
         if "__synapse_model__" in value:
-            from spikesim.kernel.engine import IMPLEMENTATION_PARAMS, SynapseModel
+            from spikesim.kernel.engine import SynapseModel, implementation_params
 
             state = self.decode(value["__synapse_model__"])
-            return SynapseModel(params=IMPLEMENTATION_PARAMS[state["implementation"]], **state)
+            return SynapseModel(params=implementation_params(state["implementation"]), **state)
         if "__namedtuple__" in value:
             module, name = value["__namedtuple__"].split(":")
             if not module.startswith("spikesim."):

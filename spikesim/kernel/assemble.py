@@ -33,15 +33,17 @@ _loaded: dict[str, ModuleType] = {}
 
 
 #: the network features the loop is specialised for (see loop.py)
-FEATURES = ("STDP", "DOPAMINE", "PLASTIC", "WEIGHT_RECORDERS", "MULTIMETERS",
+FEATURES = ("DOPAMINE", "PLASTIC", "WEIGHT_RECORDERS", "MULTIMETERS",
             "DEVICES_TO_RECORDERS")
 
 
-def dispatch_source(models: list[Any], features: dict[str, bool]) -> str:
+def dispatch_source(models: list[Any], synapses: list[Any], features: dict[str, bool]) -> str:
     """Python source of the dispatch over ``models`` (NeuronKind classes with their kind
-    codes, in kind order; position i in the loop's ``neurons`` tuple is ``models[i]``) and
-    of the feature constants."""
+    codes, in kind order; position i in the loop's ``neurons`` tuple is ``models[i]``), over
+    the synapse plug-in modules ``synapses`` (position i in its ``plastic`` tuple) and of the
+    feature constants."""
     lines = [f"import {cls.__module__} as _m{i}" for i, cls in enumerate(models)]
+    lines += [f"import {module.__name__} as _s{i}" for i, module in enumerate(synapses)]
     lines += [f"{name} = {bool(features[name])}" for name in FEATURES]
 
     def chain(name: str, args: str, call: str, fallback: str, flag: str | None) -> None:
@@ -85,6 +87,37 @@ def dispatch_source(models: list[Any], features: dict[str, bool]) -> str:
                   f"            _m{i}.receive_spike(a, (steps[e] + delay) % ring, li, weight * m, "
                   "m, receptor)"]
     lines.append("    return None")
+    lines += ["", "", "@nrt_free_inline",
+              "def deliver_plastic(plastic, neurons, node_kind, node_local, src, stamp, t_spike, "
+              "base, ring, tics, ms_per_tic, hist, wr, cols, n_wr, any_wr):"]
+    for i in range(len(synapses)):
+        lines += [f"    c = plastic[{i}]",
+                  "    for j in range(c.ptr[src], c.ptr[src + 1]):",
+                  "        t = c.tgt[j]",
+                  f"        w = _s{i}.send(c, j, t_spike, c.delay[j] * tics * ms_per_tic, t, hist)",
+                  "        slot = base + c.delay[j]",
+                  "        if slot >= ring:",
+                  "            slot -= ring",
+                  "        spike_to_neuron(neurons, node_kind[t], node_local[t], slot, w, 1, "
+                  "c.receptor[j])",
+                  "        if WEIGHT_RECORDERS and any_wr:",
+                  "            n_wr = _weight_row(cols, n_wr, wr, c.synapse_id[j], src, t, stamp, "
+                  "c.receptor[j], j, w)"]
+    lines.append("    return n_wr")
+    lines += ["", "", "@nrt_free_inline", "def plastic_out_degree(plastic, src):", "    n = 0"]
+    lines += [f"    n += plastic[{i}].ptr[src + 1] - plastic[{i}].ptr[src]"
+              for i in range(len(synapses))]
+    lines.append("    return n")
+    lines += ["", "", "@nrt_free_inline",
+              "def history_needed_by(plastic, code, j, tics, ms_per_tic):"]
+    first = True
+    for i, module in enumerate(synapses):
+        if module.ARCHIVES_POST:
+            lines += [f"    {'if' if first else 'elif'} code == {i}:",
+                      f"        c = plastic[{i}]",
+                      f"        return _s{i}.history_needed(c, j, c.delay[j] * tics * ms_per_tic)"]
+            first = False
+    lines.append("    return np.inf")
     chain("current_to_neuron", "li, slot, current, receptor",
           "_m{i}.receive_current(neurons[{i}], slot, li, current, receptor)", "return None",
           "receives_current")
@@ -96,25 +129,27 @@ def dispatch_source(models: list[Any], features: dict[str, bool]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _model_sources(models: list[Any]) -> bytes:
-    """The source files of models outside spikesim (spikesim's own are in its digest)."""
+def _model_sources(modules: list[str]) -> bytes:
+    """The source files of modules outside spikesim (spikesim's own are in its digest)."""
     out = b""
-    for cls in models:
-        if not cls.__module__.startswith("spikesim."):
-            out += Path(inspect.getfile(sys.modules[cls.__module__])).read_bytes()
+    for name in modules:
+        if not name.startswith("spikesim."):
+            out += Path(inspect.getfile(sys.modules[name])).read_bytes()
     return out
 
 
-def loop_module(models: list[Any], features: dict[str, bool]) -> ModuleType:
-    """The assembled loop module for ``models`` and ``features`` (written, imported and kept
-    per process)."""
+def loop_module(models: list[Any], synapses: list[Any], features: dict[str, bool]
+                ) -> ModuleType:
+    """The assembled loop module for the neuron ``models``, the synapse plug-ins
+    ``synapses`` and ``features`` (written, imported and kept per process)."""
     template = _TEMPLATE.read_text()
     head, tail = template.split(MARKER, 1)
     tail = tail.split("\n", 1)[1]
-    source = head + dispatch_source(models, features) + tail
+    source = head + dispatch_source(models, synapses, features) + tail
     digest = hashlib.sha1(source.encode())
     digest.update(_numba_cache.package_digest().encode())
-    digest.update(_model_sources(models))
+    digest.update(_model_sources([cls.__module__ for cls in models]
+                                 + [module.__name__ for module in synapses]))
     key = digest.hexdigest()[:16]
     if key in _loaded:
         return _loaded[key]

@@ -41,18 +41,22 @@ from spikesim.kernel.rng import (
 )
 from spikesim.kernel.timeconv import STEPS_INF, TimeGrid
 from spikesim.models.base import NeuronKind, NodeKind
-from spikesim.models.registry import KIND_CLASSES
+from spikesim.models.registry import KIND_CLASSES, SYNAPSE_PLUGINS
 from spikesim.params import Param
-from spikesim.synapses import static_synapse, stdp_dopamine_synapse, stdp_synapse
+from spikesim.synapses import static_synapse, stdp_dopamine_synapse
 
 DEFAULT_RNG_SEED = 143202461
 
 HISTORY_START_CAPACITY = 16
-IMPLEMENTATION_PARAMS: dict[str, dict[str, Param]] = {
-    static_synapse.KIND: static_synapse.PARAMS,
-    stdp_synapse.KIND: stdp_synapse.PARAMS,
-    stdp_dopamine_synapse.KIND: stdp_dopamine_synapse.PARAMS,
-}
+
+
+def implementation_params(kind: str) -> dict[str, Param]:
+    """The per-connection parameters of a synapse implementation (table key)."""
+    if kind == static_synapse.KIND:
+        return static_synapse.PARAMS
+    if kind == stdp_dopamine_synapse.KIND:
+        return stdp_dopamine_synapse.PARAMS
+    return SYNAPSE_PLUGINS[kind].PARAMS
 
 
 @dataclass
@@ -118,8 +122,8 @@ class Kernel:
         self.synapse_models: dict[str, SynapseModel] = {}
         self._register_synapse("static_synapse", static_synapse.KIND, static_synapse.PARAMS,
                                {"weight_recorder": None})
-        self._register_synapse("stdp_synapse", stdp_synapse.KIND, stdp_synapse.PARAMS,
-                               {"weight_recorder": None})
+        for plugin in SYNAPSE_PLUGINS.values():
+            self._add_synapse_plugin(plugin)
         self._register_synapse(
             "stdp_dopamine_synapse", stdp_dopamine_synapse.KIND, stdp_dopamine_synapse.PARAMS,
             {"volume_transmitter": None,
@@ -133,8 +137,8 @@ class Kernel:
         self.n_nodes_placed = 0
         self.tables: dict[str, ConnectionTable] = {
             "static": ConnectionTable(),
-            "stdp": ConnectionTable(stdp_synapse.COLUMNS),
             "dopa": ConnectionTable(stdp_dopamine_synapse.COLUMNS),
+            **{kind: ConnectionTable(plugin.COLUMNS) for kind, plugin in SYNAPSE_PLUGINS.items()},
         }
         self.history = archiving.empty_history(0, HISTORY_START_CAPACITY)
         self.dopa_lists: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
@@ -202,6 +206,19 @@ class Kernel:
             self._ev_views = None
             self.args = None
 
+    def _add_synapse_plugin(self, plugin: Any) -> None:
+        """The synapse model of a plug-in module (its table is made with the others)."""
+        self._register_synapse(plugin.NAME, plugin.KIND, plugin.PARAMS,
+                               {**{k: p.default for k, p in plugin.COMMON.items()},
+                                "weight_recorder": None})
+
+    def add_synapse_plugin(self, plugin: Any) -> None:
+        """Make a synapse plug-in registered after this kernel was made known to it."""
+        if plugin.KIND in self.tables:
+            return
+        self.tables[plugin.KIND] = ConnectionTable(plugin.COLUMNS)
+        self._add_synapse_plugin(plugin)
+
     def _register_synapse(self, name: str, implementation: str, params: dict[str, Param],
                           common: dict[str, Any] | None = None, builtin: bool = True) -> None:
         defaults = {k: copy.deepcopy(p.default) for k, p in params.items()}
@@ -223,6 +240,9 @@ class Kernel:
                     f"{model.name}: {key} must be a single {KIND_CLASSES[kind].nest_name} "
                     f"node, got {common[key]!r}."
                 )
+        plugin = SYNAPSE_PLUGINS.get(model.implementation)
+        for key, p in (plugin.COMMON if plugin is not None else {}).items():
+            common[key] = p.convert(model.name, key, common[key])
         if model.implementation == "dopa":
             for key, p in stdp_dopamine_synapse.COMMON.items():
                 common[key] = p.convert(model.name, key, common[key])
@@ -561,10 +581,9 @@ class Kernel:
                          extra: dict[str, np.ndarray], params_given: bool,
                          ) -> dict[str, np.ndarray]:
         """Per-connection state columns of a plastic synapse, checked."""
-        if syn.implementation == "stdp":
-            if params_given:
-                check_same_sign(syn.name, weights, extra["Wmax"])
-            extra["t_lastspike"] = np.zeros(n)
+        plugin = SYNAPSE_PLUGINS.get(syn.implementation)
+        if plugin is not None:
+            extra = plugin.new_columns(syn.name, weights, n, extra, params_given)
         elif syn.implementation == "dopa":
             if syn.common.get("volume_transmitter") is None:
                 raise BadProperty(
@@ -698,11 +717,6 @@ class Kernel:
                 )
             if not np.isfinite(arr).all():
                 raise BadProperty(f"{name}: {key} must be finite, got {arr[~np.isfinite(arr)][0]}.")
-            if implementation == "stdp" and key in ("weight", "Wmax"):
-                other = "Wmax" if key == "weight" else "weight"
-                current = updates.get(other, table.cols[other][rows])
-                weights, wmax = (arr, current) if key == "weight" else (current, arr)
-                check_same_sign(name, weights, wmax)
             if key == "delay":
                 steps = self.grid.check_delays(arr)
                 self.check_delay_in_range(steps, arr)
@@ -712,6 +726,9 @@ class Kernel:
                 if p.ge is not None and arr.min(initial=np.inf) < p.ge:
                     raise BadProperty(f"{name}: {key} must be >= {p.ge:g}, got {arr.min()}.")
                 out[key] = arr
+        plugin = SYNAPSE_PLUGINS.get(implementation)
+        if plugin is not None and hasattr(plugin, "check_updates"):
+            plugin.check_updates(name, out, table, rows)
         return out
 
     def store_connection_updates(
@@ -856,13 +873,19 @@ class Kernel:
         tgt_kind = self.node_kind[static.cols["target"]]
         to_recorders = np.isin(src_kind, (kinds.POISSON_GENERATOR, kinds.SPIKE_GENERATOR)) \
             & (tgt_kind == kinds.SPIKE_RECORDER)
-        stdp = len(self.tables["stdp"].conn_id) > 0
+        archives = any(plugin.ARCHIVES_POST for plugin in self._synapse_plugins_in_use())
         dopamine = len(self.tables["dopa"].conn_id) > 0 or self.kinds[
             kinds.VOLUME_TRANSMITTER].n > 0
-        return {"STDP": stdp, "DOPAMINE": dopamine, "PLASTIC": stdp or dopamine,
+        return {"DOPAMINE": dopamine, "PLASTIC": archives or dopamine,
                 "WEIGHT_RECORDERS": self.kinds[kinds.WEIGHT_RECORDER].n > 0,
                 "MULTIMETERS": self.kinds[kinds.MULTIMETER].n > 0,
                 "DEVICES_TO_RECORDERS": bool(to_recorders.any())}
+
+    def _synapse_plugins_in_use(self) -> list[Any]:
+        """The synapse plug-ins that have connections, in registration order (their place
+        in the loop's ``plastic`` tuple)."""
+        return [plugin for kind, plugin in SYNAPSE_PLUGINS.items()
+                if kind in self.tables and len(self.tables[kind].conn_id)]
 
     def _neuron_kinds(self) -> list[NeuronKind]:
         """The neuron kinds of this kernel in kind order (empty ones included)."""
@@ -883,8 +906,11 @@ class Kernel:
             self.node_local[linked[by_input]].copy(), links[linked[by_input]].copy())
 
     def _build_plastic_structure(self, ring: int, md: int) -> None:
-        """Spike histories of plastic targets, incoming-plastic index, dopamine lists."""
-        stdp, dopa = self.tables["stdp"], self.tables["dopa"]
+        """Spike histories of plastic targets, incoming-plastic index, dopamine lists.
+
+        ``plastic_in.table`` is the place of the connection's plug-in in the loop's
+        ``plastic`` tuple, or -1 for stdp_dopamine_synapse."""
+        dopa = self.tables["dopa"]
         n = self.n_nodes
         old = self.history
         cap = old.t.shape[1]
@@ -892,12 +918,14 @@ class Kernel:
         m = len(old.count)
         for new_arr, old_arr in zip(hist, old, strict=True):
             new_arr[:m] = old_arr[:m]
-        hist.archiving[np.concatenate([stdp.cols["target"], dopa.cols["target"]])] = True
+        archived = [(code, self.tables[plugin.KIND]) for code, plugin in
+                    enumerate(self._synapse_plugins_in_use()) if plugin.ARCHIVES_POST]
+        archived.append((-1, dopa))
+        targets = np.concatenate([t.cols["target"] for _, t in archived]).astype(np.int64)
+        hist.archiving[targets] = True
         self.history = hist
-        targets = np.concatenate([stdp.cols["target"], dopa.cols["target"]]).astype(np.int64)
-        table = np.concatenate([np.zeros(len(stdp.conn_id), np.int64),
-                                np.ones(len(dopa.conn_id), np.int64)])
-        rows = np.concatenate([np.arange(len(stdp.conn_id)), np.arange(len(dopa.conn_id))])
+        table = np.concatenate([np.full(len(t.conn_id), code, np.int64) for code, t in archived])
+        rows = np.concatenate([np.arange(len(t.conn_id)) for _, t in archived])
         order = np.argsort(targets, kind="stable")
         counts = np.bincount(targets, minlength=n + 1)[: n + 1]
         ptr = np.zeros(n + 2, np.int64)
@@ -915,6 +943,19 @@ class Kernel:
             dopa_m[: len(oc), :k] = om[:, :k]
             dopa_count[: len(oc)] = oc
         self.dopa_lists = (dopa_t, dopa_m, dopa_count)
+
+    def _plugin_common(self, plugin: Any) -> np.ndarray:
+        """Per synapse model id, the numbers a plug-in reads from its common properties
+        (``common_row``; zero rows for other models)."""
+        if not plugin.COMMON:
+            return np.zeros((len(self.synapse_models), 0))
+        rows = {m.synapse_id: plugin.common_row(m.common) for m in self.synapse_models.values()
+                if m.implementation == plugin.KIND}
+        width = len(next(iter(rows.values())))
+        out = np.zeros((len(self.synapse_models), width))
+        for sid, row in rows.items():
+            out[sid] = row
+        return out
 
     def _synapse_model_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per synapse model id: dopamine common properties, transmitter and recorder index."""
@@ -1010,12 +1051,13 @@ class Kernel:
         if dirty & {kinds.VOLUME_TRANSMITTER, kinds.WEIGHT_RECORDER} or any(
                 kinds.is_neuron(kind) for kind in dirty):
             parts["synapses"] = self._synapse_args()
-        vt, conns, stdp, dopa, wr, hist = parts["synapses"]
-        self._loop = assemble.loop_module([type(impl) for impl in used], self._features())
+        vt, conns, plastic, dopa, wr, hist = parts["synapses"]
+        self._loop = assemble.loop_module([type(impl) for impl in used],
+                                          self._synapse_plugins_in_use(), self._features())
         self.args = (tuple(parts[impl.kind] for impl in used),
                      parts[kinds.POISSON_GENERATOR], parts[kinds.SPIKE_GENERATOR],
                      parts[kinds.DC_GENERATOR], parts[kinds.SPIKE_RECORDER],
-                     parts[kinds.MULTIMETER], vt, conns, stdp, dopa, wr, hist, self.plastic_in,
+                     parts[kinds.MULTIMETER], vt, conns, plastic, dopa, wr, hist, self.plastic_in,
                      self.rec_links, self.register)
 
     def _poisson_args(self) -> scheduler.PoissonArrays:
@@ -1092,12 +1134,9 @@ class Kernel:
                                       st.cols["delay"], st.cols["receptor"],
                                       st.cols["synapse_id"], self.static_tgt_kind,
                                       self.static_tgt_local)
-        pt = self.tables["stdp"]
-        c = pt.cols
-        stdp = scheduler.StdpConns(pt.ptr, c["target"], c["weight"], c["delay"], c["receptor"],
-                                   c["synapse_id"], c["Kplus"], c["t_lastspike"],
-                                   c["tau_plus"], c["lambda"], c["alpha"], c["mu_plus"],
-                                   c["mu_minus"], c["Wmax"])
+        plastic = tuple(plugin.conn_arrays(self.tables[plugin.KIND],
+                                           self._plugin_common(plugin))
+                        for plugin in self._synapse_plugins_in_use())
         c = dt.cols
         dopa = scheduler.DopaConns(dt.ptr, c["target"], c["weight"], c["delay"], c["receptor"],
                                    c["synapse_id"], c["c"], c["n"], c["Kplus"],
@@ -1106,7 +1145,7 @@ class Kernel:
         tau_minus = hist.tau_minus
         for impl in self._neuron_kinds():
             tau_minus[impl.gids] = impl.cols["tau_minus"]
-        return vt, conns, stdp, dopa, wr, hist
+        return vt, conns, plastic, dopa, wr, hist
 
     def run(self, t_ms: float, progress: Callable[[int, int], None] | None = None) -> None:
         """Advance by ``t_ms`` (NEST ``Run``); Prepare must have been called.
@@ -1470,17 +1509,6 @@ class Kernel:
             lines += ["\t".join(row) for row in zip(*columns, strict=True)]
             with open(self.ascii_filename(kind, i), "w") as fh:
                 fh.write("\n".join(lines) + "\n")
-
-
-def check_same_sign(model: str, weights: np.ndarray, wmax: np.ndarray) -> None:
-    """stdp_synapse: weight and Wmax must have the same sign (0 counts as positive)."""
-    bad = (np.asarray(weights) >= 0) != (np.asarray(wmax) >= 0)
-    if np.any(bad):
-        i = int(np.argmax(bad))
-        raise BadProperty(
-            f"{model}: weight ({np.asarray(weights)[i]}) and Wmax ({np.asarray(wmax)[i]}) "
-            "must have the same sign."
-        )
 
 
 #: the opening of NEST's message for a connection between models that cannot be connected

@@ -5,9 +5,10 @@ per set of neuron models from it. Not imported as it is.
 The assembled module holds the generated dispatch over the neuron models of the network
 (the names this file uses without defining them: ``update_neurons``, ``spike_to_neuron``,
 ``spike_to_node`` (neurons and volume transmitters), ``device_events_to_neuron``,
-``current_to_neuron``, ``sample_neuron``, ``input_multiplicity``), so the loop compiles only
-the models in use and calls their kernels as if written out here, and the network's features
-as constants (``STDP``, ``DOPAMINE``, ``PLASTIC``, ``WEIGHT_RECORDERS``, ``MULTIMETERS``,
+``current_to_neuron``, ``sample_neuron``, ``input_multiplicity``; over the synapse plug-ins
+with connections: ``deliver_plastic``, ``plastic_out_degree``, ``history_needed_by``), so the
+loop compiles only the models in use and calls their kernels as if written out here, and the
+network's features as constants (``DOPAMINE``, ``PLASTIC``, ``WEIGHT_RECORDERS``, ``MULTIMETERS``,
 ``DEVICES_TO_RECORDERS``): Numba drops the branches of a feature the network lacks before
 typing them, so their code is not compiled either.
 ``neurons`` is the tuple of the models' kernel arrays (``NeuronKind.kernel_arrays``), in kind
@@ -35,7 +36,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from spikesim.kernel import kinds
+from spikesim.kernel import archiving, kinds
 from spikesim.kernel.jit import nrt_free, nrt_free_inline
 from spikesim.kernel.scheduler import (
     EV_MM_REC,
@@ -58,7 +59,6 @@ from spikesim.kernel.scheduler import (
     K_TICS_PER_STEP,
     POISSON_SKIP_MAX_LAMBDA,
     Scratch,
-    _archive,
     _weight_row,
     devices_feed_recorders,
     draw_poisson,
@@ -70,9 +70,8 @@ from spikesim.kernel.scheduler import (
     sample_rows_bound,
     stimulate_recorders,
     trigger_volume_transmitters,
-    weight_rows_bound,
 )
-from spikesim.synapses import stdp_dopamine_synapse, stdp_synapse
+from spikesim.synapses import stdp_dopamine_synapse
 
 # ---- GENERATED DISPATCH (assemble.py puts the dispatch of the neuron models here) ----
 
@@ -152,10 +151,10 @@ def stimulate_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
 
 @nrt_free_inline
 def deliver_register(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
-                     node_local: np.ndarray, reg: Any, conns: Any, stdp: Any, dopa: Any,
+                     node_local: np.ndarray, reg: Any, conns: Any, plastic: Any, dopa: Any,
                      vt: Any, hist: Any, wr: Any, neurons: Any, cols: Any) -> None:
     """Deliver the neuron spikes of the last full slice, in time order, through every
-    connection of their sources (static, stdp_synapse, stdp_dopamine_synapse).
+    connection of their sources (static, the synapse plug-ins, stdp_dopamine_synapse).
 
     Multiplicity m is unrolled into m events of multiplicity 1 (NEST's kernel does so for
     neuron-emitted spikes); plastic synapses update their weight for each. Weight-recorder
@@ -184,23 +183,8 @@ def deliver_register(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
                 if WEIGHT_RECORDERS and any_wr:
                     n_wr = _weight_row(cols, n_wr, wr, conns.synapse_id[j], src, conns.tgt[j],
                                        stamp, conns.receptor[j], j, w)
-            if STDP:
-                for j in range(stdp.ptr[src], stdp.ptr[src + 1]):
-                    t = stdp.tgt[j]
-                    w = stdp_synapse.send(
-                        j, t_spike, stdp.delay[j] * tics * ms_per_tic, t, stdp.weight,
-                        stdp.Kplus, stdp.t_lastspike, stdp.tau_plus, stdp.lam, stdp.alpha,
-                        stdp.mu_plus, stdp.mu_minus, stdp.Wmax, hist.t, hist.k, hist.m,
-                        hist.count, hist.tau_minus,
-                    )
-                    slot = base + stdp.delay[j]
-                    if slot >= ring:
-                        slot -= ring
-                    spike_to_neuron(neurons, node_kind[t], node_local[t], slot, w, 1,
-                                    stdp.receptor[j])
-                    if WEIGHT_RECORDERS and any_wr:
-                        n_wr = _weight_row(cols, n_wr, wr, stdp.synapse_id[j], src, t, stamp,
-                                           stdp.receptor[j], j, w)
+            n_wr = deliver_plastic(plastic, neurons, node_kind, node_local, src, stamp, t_spike,
+                                   base, ring, tics, ms_per_tic, hist, wr, cols, n_wr, any_wr)
             if DOPAMINE:
                 for j in range(dopa.ptr[src], dopa.ptr[src + 1]):
                     t = dopa.tgt[j]
@@ -225,6 +209,41 @@ def deliver_register(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
 
 
 @nrt_free
+def weight_rows_bound(ks: np.ndarray, reg: Any, conns: Any, plastic: Any, dopa: Any) -> int:
+    """Most weight-recorder rows that delivering the slice register can write."""
+    bound = 0
+    for r in range(ks[K_N_REG]):
+        src = reg.gid[r]
+        out = (conns.ptr[src + 1] - conns.ptr[src]) + plastic_out_degree(plastic, src) \
+            + (dopa.ptr[src + 1] - dopa.ptr[src])
+        bound += reg.mult[r] * out
+    return bound
+
+
+@nrt_free
+def _archive(ks: np.ndarray, ms_per_tic: float, gid: int, stamp: int, m: int, hist: Any,
+             plastic_in: Any, plastic: Any, dopa: Any) -> None:
+    """Archive a spike of a plastic target; when its history row is full, drop what no
+    incoming plastic connection can read any more."""
+    tics = ks[K_TICS_PER_STEP]
+    full = archiving.archive(hist.t, hist.k, hist.m, hist.count, hist.last_spike, hist.k_minus,
+                             hist.tau_minus, gid, stamp * tics * ms_per_tic, m)
+    if full:
+        needed = np.inf  # earliest time any incoming plastic connection may still read
+        for q in range(plastic_in.ptr[gid], plastic_in.ptr[gid + 1]):
+            j = plastic_in.row[q]
+            code = plastic_in.table[q]
+            if code < 0:
+                t = dopa.t_last_update[j] - dopa.delay[j] * tics * ms_per_tic
+            else:
+                t = history_needed_by(plastic, code, j, tics, ms_per_tic)
+            needed = min(needed, t)
+        archiving.prune(hist.t, hist.k, hist.m, hist.count, gid, needed)
+        if hist.count[gid] >= hist.t.shape[1]:
+            ks[K_HIST_FULL] = 1
+
+
+@nrt_free
 def _recorder_rows_needed(slot: int, neurons: Any, rec_links: Any) -> int:
     """Most spike-recorder rows the neurons can write in the step reading ring ``slot``."""
     need = rec_links.fixed_rows
@@ -238,7 +257,7 @@ def _recorder_rows_needed(slot: int, neurons: Any, rec_links: Any) -> int:
 def _advance(
     ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray, node_local: np.ndarray,
     neurons: Any, pg: Any, sg: Any, dc: Any, sr: Any, mm: Any, vt: Any,
-    conns: Any, stdp: Any, dopa: Any, wr: Any, hist: Any, plastic_in: Any,
+    conns: Any, plastic: Any, dopa: Any, wr: Any, hist: Any, plastic_in: Any,
     rec_links: Any, reg: Any, cols: Any, scratch: Any, end: int, one_slice: bool,
 ) -> bool:
     """The step loop from ``ks[K_STEP]`` to ``end`` (or to the end of the current slice if
@@ -265,8 +284,8 @@ def _advance(
         if step % md == 0:
             if ks[K_PENDING]:
                 if ks[K_N_REG] > 0:
-                    deliver_register(ks, ms_per_tic, node_kind, node_local, reg, conns, stdp,
-                                     dopa, vt, hist, wr, neurons, cols)
+                    deliver_register(ks, ms_per_tic, node_kind, node_local, reg, conns,
+                                     plastic, dopa, vt, hist, wr, neurons, cols)
                 ks[K_PENDING] = 0
             ks[K_MM_VISIBLE] = step
         chunk_end = min(end, (step // md + 1) * md)
@@ -302,7 +321,7 @@ def _advance(
                             n_sr += 1
                         sr.n_events[rec] += m
                 if PLASTIC and hist.archiving[gid]:
-                    _archive(ks, ms_per_tic, gid, stamp, m, hist, plastic_in, stdp, dopa)
+                    _archive(ks, ms_per_tic, gid, stamp, m, hist, plastic_in, plastic, dopa)
                 else:
                     hist.last_spike[gid] = stamp * tics * ms_per_tic
             # ---- volume transmitters: dopamine arriving in this step
@@ -359,7 +378,7 @@ def _advance(
 def run(
     ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray, node_local: np.ndarray,
     neurons: Any, pg: Any, sg: Any, dc: Any, sr: Any, mm: Any, vt: Any,
-    conns: Any, stdp: Any, dopa: Any, wr: Any, hist: Any, plastic_in: Any,
+    conns: Any, plastic: Any, dopa: Any, wr: Any, hist: Any, plastic_in: Any,
     rec_links: Any, reg: Any, ev_i: Any, ev_f: Any, n_steps: int,
 ) -> None:
     """Advance the network by up to ``n_steps`` steps from ``ks[K_STEP]``.
@@ -390,14 +409,14 @@ def run(
             chunk_end = min(end, (step // md + 1) * md)
             if WEIGHT_RECORDERS and any_wr and step % md == 0 and ks[K_PENDING]:
                 reserve_weight_rows(ev_i, ev_f, ks[K_N_WR] + weight_rows_bound(
-                    ks, reg, conns, stdp, dopa))
+                    ks, reg, conns, plastic, dopa))
             if DEVICES_TO_RECORDERS and to_recorders and ks[K_STIM_UNTIL] < chunk_end:
                 ks[K_N_SR] = stimulate_recorders(max(step, ks[K_STIM_UNTIL]), chunk_end,
                                                  node_kind, node_local, pg, sg, sr, conns,
                                                  ev_i, ks[K_N_SR], scratch)
         cols = event_columns(ev_i, ev_f)
         full = _advance(ks, ms_per_tic, node_kind, node_local, neurons, pg, sg, dc, sr, mm,
-                        vt, conns, stdp, dopa, wr, hist, plastic_in, rec_links, reg, cols,
+                        vt, conns, plastic, dopa, wr, hist, plastic_in, rec_links, reg, cols,
                         scratch, end, one_slice)
         if full:
             reserve_spike_rows(ev_i, 2 * cols.sr_rec.shape[0])

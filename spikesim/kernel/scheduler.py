@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit, uint64
 from numba.typed import List
 
-from spikesim.kernel import archiving, kinds
+from spikesim.kernel import kinds
 from spikesim.kernel.jit import nrt_free, nrt_free_inline
 from spikesim.kernel.rng import (
     INVERSION_MAX_LAMBDA,
@@ -77,11 +77,6 @@ StaticConns = namedtuple(
     ["ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "tgt_kind",
      "tgt_local"],
 )
-StdpConns = namedtuple(
-    "StdpConns",
-    ["ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "Kplus",
-     "t_lastspike", "tau_plus", "lam", "alpha", "mu_plus", "mu_minus", "Wmax"],
-)
 DopaConns = namedtuple(
     "DopaConns",
     ["ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "c", "n", "Kplus",
@@ -92,7 +87,8 @@ VtArrays = namedtuple(
     ["gid", "deliver_interval", "buf", "dopa_t", "dopa_m", "dopa_count", "syn_ptr", "syn_rows"],
 )
 WrArrays = namedtuple("WrArrays", ["of_model", "t_min", "t_max", "sender_ok", "target_ok"])
-#: incoming plastic connections per node (CSR): table (0 stdp, 1 dopa) and row, for pruning
+#: incoming plastic connections per node (CSR): table (place of the plug-in in the loop's
+#: ``plastic`` tuple, -1 for stdp_dopamine_synapse) and row, for pruning
 PlasticIn = namedtuple("PlasticIn", ["ptr", "table", "row"])
 #: spike recorders of each neuron (CSR: ``ptr`` by node id, ``rec`` the recorder's local
 #: index); ``fixed_rows``: rows per step of the neurons that spike at most once per step;
@@ -356,18 +352,6 @@ def _weight_row(cols: Any, n_wr: int, wr: Any, model: int, src: int, tgt: int, s
     return n_wr
 
 
-@nrt_free
-def weight_rows_bound(ks: np.ndarray, reg: Any, conns: Any, stdp: Any, dopa: Any) -> int:
-    """Most weight-recorder rows that delivering the slice register can write."""
-    bound = 0
-    for r in range(ks[K_N_REG]):
-        src = reg.gid[r]
-        out = (conns.ptr[src + 1] - conns.ptr[src]) + (stdp.ptr[src + 1] - stdp.ptr[src]) \
-            + (dopa.ptr[src + 1] - dopa.ptr[src])
-        bound += reg.mult[r] * out
-    return bound
-
-
 @nrt_free_inline
 def trigger_volume_transmitters(ks: np.ndarray, ms_per_tic: float, step: int, dopa: Any,
                                 vt: Any, hist: Any, scratch: Any) -> None:
@@ -388,28 +372,6 @@ def trigger_volume_transmitters(ks: np.ndarray, ms_per_tic: float, step: int, do
         vt.dopa_t[v, 0] = t_trig
         vt.dopa_m[v, 0] = 0.0
         vt.dopa_count[v] = 1
-
-
-@nrt_free
-def _archive(ks: np.ndarray, ms_per_tic: float, gid: int, stamp: int, m: int, hist: Any,
-             plastic_in: Any, stdp: Any, dopa: Any) -> None:
-    """Archive a spike of a plastic target; when its history row is full, drop what no
-    incoming plastic connection can read any more."""
-    tics = ks[K_TICS_PER_STEP]
-    full = archiving.archive(hist.t, hist.k, hist.m, hist.count, hist.last_spike, hist.k_minus,
-                             hist.tau_minus, gid, stamp * tics * ms_per_tic, m)
-    if full:
-        needed = np.inf  # earliest time any incoming plastic connection may still read
-        for q in range(plastic_in.ptr[gid], plastic_in.ptr[gid + 1]):
-            j = plastic_in.row[q]
-            if plastic_in.table[q] == 0:
-                t = stdp.t_lastspike[j] - stdp.delay[j] * tics * ms_per_tic
-            else:
-                t = dopa.t_last_update[j] - dopa.delay[j] * tics * ms_per_tic
-            needed = min(needed, t)
-        archiving.prune(hist.t, hist.k, hist.m, hist.count, gid, needed)
-        if hist.count[gid] >= hist.t.shape[1]:
-            ks[K_HIST_FULL] = 1
 
 
 @njit(cache=True)

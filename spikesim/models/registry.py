@@ -9,6 +9,7 @@ compiled loop is assembled from the neuron models a network contains
 from __future__ import annotations
 
 import importlib
+from types import ModuleType
 from typing import Any
 
 from spikesim.errors import BadProperty
@@ -24,8 +25,20 @@ BUILTIN_NEURON_MODULES = (
     "spikesim.models.iaf_cond_alpha",
 )
 
+#: the built-in synapse models that are plug-ins, registered in this order
+BUILTIN_SYNAPSE_MODULES = (
+    "spikesim.synapses.stdp_synapse",
+    "spikesim.synapses.stdp_pl_synapse_hom",
+    "spikesim.synapses.tsodyks2_synapse",
+)
+
 #: kind code -> implementation class, devices and neuron models (the kernel reads it)
 KIND_CLASSES: dict[int, type[NodeKind]] = {}
+#: table key (``KIND``) -> module of every synapse plug-in, in registration order
+SYNAPSE_PLUGINS: dict[str, ModuleType] = {}
+#: what a synapse plug-in module defines (``spikesim/kernel/README.md``)
+SYNAPSE_ATTRIBUTES = ("NAME", "KIND", "PARAMS", "COLUMNS", "COMMON", "ARCHIVES_POST",
+                      "conn_arrays", "new_columns", "send")
 
 #: the kernel functions a neuron module must define, and the flag that asks for optional ones
 REQUIRED_KERNELS = ("update", "receive_spike")
@@ -87,6 +100,26 @@ def register_model(cls: type[NeuronKind]) -> type[NeuronKind]:
     return cls
 
 
+def register_synapse_model(module: ModuleType) -> ModuleType:
+    """Make the synapse model of ``module`` (a plug-in: its table columns, parameters and
+    Numba ``send`` kernel) known to spikesim; registering it again does nothing."""
+    missing = [a for a in SYNAPSE_ATTRIBUTES if not hasattr(module, a)]
+    if module.__dict__.get("ARCHIVES_POST") and not hasattr(module, "history_needed"):
+        missing.append("history_needed")
+    if missing:
+        raise BadProperty(f"register_synapse_model: module {module.__name__} must define "
+                          f"{', '.join(missing)} (see spikesim/kernel/README.md).")
+    known = SYNAPSE_PLUGINS.get(module.KIND)
+    if known is module:
+        return module
+    if known is not None or module.KIND in ("static", "dopa") or any(
+            m.NAME == module.NAME for m in SYNAPSE_PLUGINS.values()):
+        raise BadProperty(f"register_synapse_model: the synapse model '{module.NAME}' or "
+                          f"its table '{module.KIND}' exists already.")
+    SYNAPSE_PLUGINS[module.KIND] = module
+    return module
+
+
 def neuron_classes() -> list[type[NeuronKind]]:
     """The registered neuron models in kind order."""
     return [cls for kind, cls in sorted(KIND_CLASSES.items()) if kinds.is_neuron(kind)]
@@ -97,6 +130,8 @@ def _register_builtins() -> None:
     for module_name in BUILTIN_NEURON_MODULES:
         module = importlib.import_module(module_name)
         register_model(module.MODEL)
+    for module_name in BUILTIN_SYNAPSE_MODULES:
+        register_synapse_model(importlib.import_module(module_name))
 
 
 _register_builtins()

@@ -16,14 +16,23 @@ The whole delay counts as dendritic delay. ``tau_minus`` belongs to the post-syn
 from __future__ import annotations
 
 import math
+from collections import namedtuple
+from typing import Any
 
 import numpy as np
 from numba import njit
 
+from spikesim.errors import BadProperty
 from spikesim.kernel import archiving
+from spikesim.kernel.jit import nrt_free_inline
 from spikesim.params import Param, param
 
+NAME = "stdp_synapse"
 KIND = "stdp"
+#: reads the post-synaptic spike history (the targets archive their spikes)
+ARCHIVES_POST = True
+#: no common (model-wide) properties
+COMMON: dict[str, Param] = {}
 
 PARAMS: dict[str, Param] = {
     "weight": param(1.0, "pA", "Synaptic weight"),
@@ -55,26 +64,78 @@ def _power(x: float, mu: float) -> float:
     return math.pow(x, mu)
 
 
-@njit(cache=True, inline="always")
-def send(j: int, t_spike: float, d_ms: float, post: int, weight: np.ndarray,
-         kplus: np.ndarray, t_last: np.ndarray, tau_plus: np.ndarray, lam: np.ndarray,
-         alpha: np.ndarray, mu_plus: np.ndarray, mu_minus: np.ndarray, wmax: np.ndarray,
-         ht: np.ndarray, hk: np.ndarray, hm: np.ndarray, hcount: np.ndarray,
-         tau_minus: np.ndarray) -> float:
-    """Update connection ``j`` for one pre spike at ``t_spike`` (ms); return the weight sent."""
-    w = weight[j]
-    wm = wmax[j]
-    i = archiving.window_start(ht, hcount, post, t_last[j] - d_ms)
+Conns = namedtuple("Conns", ["ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "Kplus",
+                             "t_lastspike", "tau_plus", "lam", "alpha", "mu_plus", "mu_minus",
+                             "Wmax"])
+
+
+def conn_arrays(table: Any, common: np.ndarray) -> Conns:
+    """The arrays :func:`send` reads (``common``: no common properties)."""
+    c = table.cols
+    return Conns(table.ptr, c["target"], c["weight"], c["delay"], c["receptor"], c["synapse_id"],
+                 c["Kplus"], c["t_lastspike"], c["tau_plus"], c["lambda"], c["alpha"],
+                 c["mu_plus"], c["mu_minus"], c["Wmax"])
+
+
+def new_columns(name: str, weights: np.ndarray, n: int, extra: dict[str, np.ndarray],
+                params_given: bool) -> dict[str, np.ndarray]:
+    """State of new connections; weight and Wmax must have the same sign (checked, as in
+    NEST, only when the synapse specification set more than weight and delay)."""
+    if params_given:
+        check_same_sign(name, weights, extra["Wmax"])
+    extra["t_lastspike"] = np.zeros(n)
+    return extra
+
+
+def check_updates(name: str, updates: dict[str, np.ndarray], table: Any,
+                  rows: np.ndarray) -> None:
+    """A set of weight or Wmax keeps their signs equal."""
+    if "weight" in updates or "Wmax" in updates:
+        weights = updates.get("weight", table.cols["weight"][rows])
+        check_same_sign(name, weights, updates.get("Wmax", table.cols["Wmax"][rows]))
+
+
+def check_defaults(name: str, defaults: dict[str, Any]) -> None:
+    """The model's default connection obeys the same rule (NEST checks it like any other)."""
+    check_same_sign(name, np.asarray([defaults["weight"]]), np.asarray([defaults["Wmax"]]))
+
+
+def check_same_sign(model: str, weights: np.ndarray, wmax: np.ndarray) -> None:
+    """weight and Wmax must have the same sign (0 counts as positive)."""
+    bad = (np.asarray(weights) >= 0) != (np.asarray(wmax) >= 0)
+    if np.any(bad):
+        i = int(np.argmax(bad))
+        raise BadProperty(
+            f"{model}: weight ({np.asarray(weights)[i]}) and Wmax ({np.asarray(wmax)[i]}) "
+            "must have the same sign."
+        )
+
+
+@nrt_free_inline
+def send(c: Any, j: int, t_spike: float, d_ms: float, post: int, hist: Any) -> float:
+    """Update connection ``j`` for one pre spike at ``t_spike`` (ms) through dendritic delay
+    ``d_ms`` to node ``post``; return the weight sent."""
+    w = c.weight[j]
+    wm = c.Wmax[j]
+    t_last = c.t_lastspike[j]
+    ht, hcount = hist.t, hist.count
+    i = archiving.window_start(ht, hcount, post, t_last - d_ms)
     while i < hcount[post] and ht[post, i] < t_spike - d_ms + archiving.STDP_EPS:
-        k_pre = kplus[j] * math.exp((t_last[j] - (ht[post, i] + d_ms)) / tau_plus[j])
-        for _ in range(hm[post, i]):
-            norm = w / wm + lam[j] * _power(1.0 - w / wm, mu_plus[j]) * k_pre
+        k_pre = c.Kplus[j] * math.exp((t_last - (ht[post, i] + d_ms)) / c.tau_plus[j])
+        for _ in range(hist.m[post, i]):
+            norm = w / wm + c.lam[j] * _power(1.0 - w / wm, c.mu_plus[j]) * k_pre
             w = norm * wm if norm < 1.0 else wm
         i += 1
-    k_post = archiving.k_minus_before(ht, hk, hcount, tau_minus, post, t_spike - d_ms)
-    norm = w / wm - alpha[j] * lam[j] * _power(w / wm, mu_minus[j]) * k_post
+    k_post = archiving.k_minus_before(ht, hist.k, hcount, hist.tau_minus, post, t_spike - d_ms)
+    norm = w / wm - c.alpha[j] * c.lam[j] * _power(w / wm, c.mu_minus[j]) * k_post
     w = norm * wm if norm > 0.0 else 0.0
-    weight[j] = w
-    kplus[j] = kplus[j] * math.exp((t_last[j] - t_spike) / tau_plus[j]) + 1.0
-    t_last[j] = t_spike
+    c.weight[j] = w
+    c.Kplus[j] = c.Kplus[j] * math.exp((t_last - t_spike) / c.tau_plus[j]) + 1.0
+    c.t_lastspike[j] = t_spike
     return w
+
+
+@nrt_free_inline
+def history_needed(c: Any, j: int, d_ms: float) -> float:
+    """The earliest post-synaptic spike time connection ``j`` may still read."""
+    return c.t_lastspike[j] - d_ms
