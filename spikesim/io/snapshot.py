@@ -275,5 +275,6 @@ def load(path: str | Path) -> None:
         impl.grid = kernel.grid
         impl._repack()
         impl.dirty = True
+    kernel.refresh_neuron_list()
     kernel.args = None
     kernel._ev_views = None

@@ -185,6 +185,12 @@ class Kernel:
         impl.kernel = self
         impl.grid = self.grid
         self.kinds[cls.kind] = impl
+        self.refresh_neuron_list()
+
+    def refresh_neuron_list(self) -> None:
+        """Note the neuron kinds in kind order (after ``kinds`` changed: a new model, load)."""
+        self._neurons: list[NeuronKind] = [
+            k for kind, k in sorted(self.kinds.items()) if kinds.is_neuron(kind)]
 
     def add_model(self, cls: type[NodeKind]) -> None:
         """Make a model registered after this kernel was made known to it (its kinds and
@@ -889,7 +895,7 @@ class Kernel:
 
     def _neuron_kinds(self) -> list[NeuronKind]:
         """The neuron kinds of this kernel in kind order (empty ones included)."""
-        return [impl for kind, impl in sorted(self.kinds.items()) if kinds.is_neuron(kind)]
+        return self._neurons
 
     def _recorder_links(self, src: np.ndarray, rec: np.ndarray) -> scheduler.RecorderLinks:
         """The spike recorders of every neuron, with the bound of the rows they can take

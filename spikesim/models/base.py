@@ -329,6 +329,9 @@ class NeuronKind(NodeKind):
 
     def non_finite(self) -> np.ndarray:
         """Local indices of neurons whose :attr:`finite_columns` hold a nan or an inf."""
+        if not self.finite_columns or all(np.isfinite(self.cols[name]).all()
+                                          for name in self.finite_columns):
+            return _NONE
         bad = np.zeros(self.n, bool)
         for name in self.finite_columns:
             bad |= ~np.isfinite(self.cols[name])
@@ -347,6 +350,9 @@ class NeuronKind(NodeKind):
             newly = np.asarray(new["frozen"], bool) & ~self.cols["frozen"][idx]
             self.cols["frozen_at"][idx[newly]] = self.kernel.current_step
         super()._store_values(idx, new, creating)
+
+
+_NONE = np.zeros(0, np.int64)
 
 
 def _numbers_in_bounds(arr: np.ndarray, p: Param) -> bool:

@@ -3,7 +3,7 @@ synaptic conductances, integrated by GSL's adaptive RKF45 as in NEST.
 
 C_m dV/dt = −g_L (V − E_L) − g_ex (V − E_ex) − g_in (V − E_in) + I_stim + I_e, where each
 conductance is an alpha function: dg/dt = dg' − g/τ, d(dg')/dt = −dg'/τ, and a spike of
-weight w (nS) adds w·e/τ to dg' of the excitatory (w > 0) or inhibitory (w ≤ 0, |w|)
+weight w (nS) adds w·e/τ to dg' of the excitatory (w > 0) or inhibitory (w ≤ 0, as −w)
 channel at the end of the step it arrives in. Inside the integration V is capped at V_th and
 held at V_reset while refractory. After each step of h: a refractory neuron counts down and
 is clamped to V_reset; otherwise V ≥ V_th makes it spike (V = V_reset, refractory for t_ref).

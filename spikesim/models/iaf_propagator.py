@@ -12,7 +12,7 @@ import math
 
 from spikesim.kernel.numerics import nest_expm1
 
-#: below h = NUMERICAL_STABILITY_FACTOR·τ_m²/|τ_m − τ_syn| P31 uses the singular limit
+#: below h = NUMERICAL_STABILITY_FACTOR·τ_m²/abs(τ_m − τ_syn) P31 uses the singular limit
 NUMERICAL_STABILITY_FACTOR = 1e-7
 
 
