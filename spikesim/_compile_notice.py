@@ -1,8 +1,9 @@
 """Say once, when it starts, that Numba is compiling spikesim's kernels.
 
-The first run on a machine compiles the simulation loop for about half a minute; later runs load
-it from Numba's on-disk cache in well under a second. So that a first run is not a silent
-wait, a listener on Numba's ``numba:compile`` event (Numba triggers it only for a real
+The first run on a machine compiles the simulation loop (about 15 s for one neuron model and
+devices, more with plastic synapses: the loop is assembled from the models a network uses);
+later runs load it from Numba's on-disk cache in well under a second. So that a first run is
+not a silent wait, a listener on Numba's ``numba:compile`` event (Numba triggers it only for a real
 compilation, never for a load from the cache) prints one line to stderr when the first
 kernel of spikesim starts compiling, or at import already when the cache folder of this
 version of spikesim holds no compiled kernel at all (a first run: the notice then comes
@@ -20,8 +21,8 @@ from numba.core import event
 __all__ = ["NOTICE", "announce_if_cold", "compilations", "install"]
 
 NOTICE = (
-    "[spikesim] compiling the Numba kernels for this machine (about 30-60 s, once; later "
-    "runs load them from the cache)"
+    "[spikesim] compiling the Numba kernels for this machine (about 15-60 s, once per set of "
+    "models; later runs load them from the cache)"
 )
 
 
