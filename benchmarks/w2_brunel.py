@@ -17,6 +17,7 @@ W3 (issue 3) is the same network with E->E ``stdp_synapse`` (``w3_brunel_stdp.py
     python benchmarks/w2_brunel.py                 # N = 2500 and 12500
     python benchmarks/w2_brunel.py --small         # N = 2500 only
     python benchmarks/w2_brunel.py --n 5000 --time 500 --only spikesim
+    python benchmarks/w2_brunel.py --n 50000 --indegree 1000 --only spikesim   # + peak RSS
 """
 
 from __future__ import annotations
@@ -45,17 +46,20 @@ J = 0.1
 
 
 def build(sim: Any, n_total: int, seed: int = 1,
-          ee_synapse: tuple[str, dict[str, Any]] | None = None) -> dict[str, Any]:
+          ee_synapse: tuple[str, dict[str, Any]] | None = None,
+          indegree: int | None = None) -> dict[str, Any]:
     """The Brunel network on ``sim``.
 
     ``ee_synapse`` = (synapse model, its CopyModel parameters) replaces the static
-    excitatory synapse on E->E connections (W3 uses ``stdp_synapse``).
+    excitatory synapse on E->E connections (W3 uses ``stdp_synapse``). ``indegree`` K fixes
+    the in-degree instead of 10 % of the population (CE = 0.8 K, CI = 0.2 K; the external
+    rate follows CE as in the model, so the regime stays asynchronous irregular).
     """
     reset(sim, 0.1, seed)
     NI = n_total // 5
     NE = 4 * NI
-    CE = int(EPSILON * NE)
-    CI = int(EPSILON * NI)
+    CE = int(EPSILON * NE) if indegree is None else int(0.8 * indegree)
+    CI = int(EPSILON * NI) if indegree is None else indegree - CE
     J_ex = J / psp_peak_per_pA(TAU_M, C_M, TAU_SYN)
     J_in = -G * J_ex
     nu_th = THETA * C_M / (J_ex * CE * np.exp(1.0) * TAU_M * TAU_SYN)
@@ -100,9 +104,10 @@ def outdegrees(sim: Any, neurons: Any, chunk: int = 1000) -> np.ndarray:
 
 
 def measure(sim: Any, n_total: int, t_sim: float = 1000.0,
-            ee_synapse: tuple[str, dict[str, Any]] | None = None) -> dict[str, Any]:
+            ee_synapse: tuple[str, dict[str, Any]] | None = None,
+            indegree: int | None = None) -> dict[str, Any]:
     """Build and simulate once; times, rates and delivered synaptic events."""
-    build_s, net = timed(lambda: build(sim, n_total, ee_synapse=ee_synapse))
+    build_s, net = timed(lambda: build(sim, n_total, ee_synapse=ee_synapse, indegree=indegree))
     sim_s, _ = timed(lambda: sim.Simulate(t_sim))
     ev = net["spikes"].events
     neurons = net["neurons"]
@@ -131,7 +136,7 @@ def warm_up(sim: Any, ee_synapse: tuple[str, dict[str, Any]] | None = None) -> N
 
 def run(sizes: list[int], t_sim: float = 1000.0, which: str = "both",
         ee_synapse: tuple[str, dict[str, Any]] | None = None,
-        label: str = "W2") -> list[dict[str, Any]]:
+        label: str = "W2", indegree: int | None = None) -> list[dict[str, Any]]:
     """Measure every simulator and size; print a table; return the rows."""
     sims = simulators(which)
     for sim in sims.values():
@@ -140,7 +145,7 @@ def run(sizes: list[int], t_sim: float = 1000.0, which: str = "both",
     for n in sizes:
         row: dict[str, Any] = {"n": n}
         for name, sim in sims.items():
-            r = measure(sim, n, t_sim, ee_synapse)
+            r = measure(sim, n, t_sim, ee_synapse, indegree)
             row[name] = r
             print(f"{label} N={n:6d} {name:8s}: build {r['build_s']:6.2f} s, simulate "
                   f"{r['sim_s']:7.2f} s, rates E {r['rate_ex']:5.1f} / I {r['rate_in']:5.1f} Hz, "
@@ -173,9 +178,19 @@ def main() -> None:
     ap.add_argument("--time", type=float, default=1000.0, help="simulated time (ms)")
     ap.add_argument("--only", choices=["both", "nest", "spikesim"], default="both",
                     help="which simulators to time (default both)")
+    ap.add_argument("--indegree", type=int, default=None,
+                    help="fixed in-degree K instead of 10 %% of the population (N = 50 000 "
+                         "with K = 1 000: 50 M synapses)")
     args = ap.parse_args()
     sizes = args.n or ([2500] if args.small else [2500, 12500])
-    run(sizes, args.time, args.only)
+    rows = run(sizes, args.time, args.only, indegree=args.indegree)
+    if args.only != "both":  # one simulator in this process: its peak memory
+        import resource
+
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+        n_syn = rows[-1][args.only]["connections"]
+        print(f"peak RSS of this process ({args.only}): {peak / 2**30:.2f} GiB, "
+              f"{peak / n_syn:.1f} B per neuron-neuron synapse of the last size")
 
 
 if __name__ == "__main__":
