@@ -355,6 +355,45 @@ class NeuronKind(NodeKind):
 _NONE = np.zeros(0, np.int64)
 
 
+class RelativePotentials:
+    """Mixin of a neuron kind that stores potentials relative to E_L, as NEST's iaf models:
+    ``relative`` maps each user key (absolute mV) to its column (relative to E_L). Changing
+    E_L keeps the absolute values of the keys not given in the same call."""
+
+    relative: ClassVar[dict[str, str]] = {}
+    cols: dict[str, np.ndarray]
+
+    def _store_values(self, idx: np.ndarray, new: dict[str, Any], creating: bool) -> None:
+        e_l_old = self.cols["E_L"][idx].copy()
+        super()._store_values(  # type: ignore[misc]
+            idx, {k: v for k, v in new.items() if k not in self.relative}, creating)
+        e_l = self.cols["E_L"][idx]
+        for key, name in self.relative.items():
+            col = self.cols[name]
+            if key in new:
+                col[idx] = new[key] - e_l
+            elif not creating:
+                col[idx] -= e_l - e_l_old
+
+    def read(self, idx: np.ndarray, key: str) -> Any:
+        """User values: potentials are reported absolute (relative + E_L)."""
+        if key in self.relative:
+            return self.cols[self.relative[key]][idx] + self.cols["E_L"][idx]
+        return super().read(idx, key)  # type: ignore[misc]
+
+
+def check_reset_below_threshold(kind: NodeKind, idx: np.ndarray, new: dict[str, Any],
+                                model: str) -> None:
+    """NEST's rule of the integrate-and-fire models: V_reset < V_th after the update."""
+    v_th = np.broadcast_to(kind.current(idx, "V_th", new), idx.shape)
+    v_reset = np.broadcast_to(kind.current(idx, "V_reset", new), idx.shape)
+    bad = ~(v_reset < v_th)
+    if np.any(bad):
+        i = int(np.argmax(bad))
+        raise BadProperty(f"{model}: V_reset ({float(v_reset[i])} mV) must be smaller than "
+                          f"V_th ({float(v_th[i])} mV).")
+
+
 def _numbers_in_bounds(arr: np.ndarray, p: Param) -> bool:
     """True if no value is nan and all satisfy the bounds of ``p`` (one pass per bound)."""
     if p.gt is None and p.ge is None:

@@ -22,10 +22,9 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from spikesim.errors import BadProperty
 from spikesim.kernel.jit import nrt_free, nrt_free_inline
 from spikesim.models import gsl_odeiv
-from spikesim.models.base import NEURON_PARAMS, NeuronKind
+from spikesim.models.base import NEURON_PARAMS, NeuronKind, check_reset_below_threshold
 from spikesim.params import Param, param
 
 PARAMS: dict[str, Param] = {
@@ -74,13 +73,7 @@ class IafCondAlpha(NeuronKind):
 
     def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
         """V_reset must stay below V_th."""
-        v_th = np.broadcast_to(self.current(idx, "V_th", new), idx.shape)
-        v_reset = np.broadcast_to(self.current(idx, "V_reset", new), idx.shape)
-        bad = ~(v_reset < v_th)
-        if np.any(bad):
-            i = int(np.argmax(bad))
-            raise BadProperty(f"{model}: V_reset ({float(v_reset[i])} mV) must be smaller "
-                              f"than V_th ({float(v_th[i])} mV).")
+        check_reset_below_threshold(self, idx, new, model)
 
     def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
         """NEST's ``pre_run_hook`` (PSC initial values e/τ, refractory steps) and, for neurons

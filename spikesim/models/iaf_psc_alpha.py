@@ -21,10 +21,14 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from spikesim.errors import BadProperty
 from spikesim.kernel.jit import nrt_free, nrt_free_inline
 from spikesim.kernel.numerics import nest_expm1_array
-from spikesim.models.base import NEURON_PARAMS, NeuronKind
+from spikesim.models.base import (
+    NEURON_PARAMS,
+    NeuronKind,
+    RelativePotentials,
+    check_reset_below_threshold,
+)
 from spikesim.models.iaf_propagator import IafPropagator
 from spikesim.params import Param, param
 
@@ -45,7 +49,6 @@ PARAMS: dict[str, Param] = {
     "I_syn_in": param(0.0, "pA", "Inhibitory synaptic current (state)", readonly=True),
 }
 
-_RELATIVE = ("V_m", "V_th", "V_reset", "V_min")
 _REL_COLUMN = {"V_m": "y3", "V_th": "v_th_rel", "V_reset": "v_reset_rel", "V_min": "v_min_rel"}
 
 
@@ -68,7 +71,7 @@ def propagators(
     return p11, h * p11, p11.copy(), p31, p32
 
 
-class IafPscAlpha(NeuronKind):
+class IafPscAlpha(RelativePotentials, NeuronKind):
     """Storage and semantics of ``iaf_psc_alpha`` nodes."""
 
     nest_name = "iaf_psc_alpha"
@@ -77,7 +80,8 @@ class IafPscAlpha(NeuronKind):
     receives_current = True
     buffer_channels = 3  # BUF_EX, BUF_IN, BUF_CUR
     prepare_derived = ("propagators", "refractory_counts")
-    translated = frozenset((*_RELATIVE, "I_syn_ex", "I_syn_in", "t_spike"))
+    relative: ClassVar[dict[str, str]] = _REL_COLUMN
+    translated = frozenset((*_REL_COLUMN, "I_syn_ex", "I_syn_in", "t_spike"))
     packed_columns = (
         "y3", "i_ex", "di_ex", "i_in", "di_in", "y0", "v_th_rel", "v_reset_rel", "v_min_rel",
         "I_e", "E_L",
@@ -97,33 +101,10 @@ class IafPscAlpha(NeuronKind):
 
     def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
         """V_reset must stay below V_th (absolute values after the update)."""
-        v_th = self.current(idx, "V_th", new)
-        v_reset = self.current(idx, "V_reset", new)
-        bad = ~(v_reset < v_th)
-        if np.any(bad):
-            i = int(np.argmax(bad))
-            raise BadProperty(
-                f"{model}: V_reset ({float(np.broadcast_to(v_reset, bad.shape)[i])} mV) must be "
-                f"smaller than V_th ({float(np.broadcast_to(v_th, bad.shape)[i])} mV)."
-            )
-
-    def _store_values(self, idx: np.ndarray, new: dict[str, Any], creating: bool) -> None:
-        e_l_old = self.cols["E_L"][idx].copy()
-        plain = {k: v for k, v in new.items() if k not in _RELATIVE}
-        super()._store_values(idx, plain, creating)
-        e_l = self.cols["E_L"][idx]
-        delta = e_l - e_l_old
-        for key in _RELATIVE:
-            col = self.cols[_REL_COLUMN[key]]
-            if key in new:
-                col[idx] = new[key] - e_l
-            elif not creating:
-                col[idx] -= delta
+        check_reset_below_threshold(self, idx, new, model)
 
     def read(self, idx: np.ndarray, key: str) -> Any:
-        """User values: potentials are reported absolute (relative + E_L)."""
-        if key in _REL_COLUMN:
-            return self.cols[_REL_COLUMN[key]][idx] + self.cols["E_L"][idx]
+        """The synaptic currents from their state columns; potentials via the mixin."""
         if key == "I_syn_ex":
             return self.cols["i_ex"][idx].copy()
         if key == "I_syn_in":

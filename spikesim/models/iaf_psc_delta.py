@@ -24,9 +24,13 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from spikesim.errors import BadProperty
 from spikesim.kernel.jit import nrt_free, nrt_free_inline
-from spikesim.models.base import NEURON_PARAMS, NeuronKind
+from spikesim.models.base import (
+    NEURON_PARAMS,
+    NeuronKind,
+    RelativePotentials,
+    check_reset_below_threshold,
+)
 from spikesim.params import Param, param
 
 PARAMS: dict[str, Param] = {
@@ -49,11 +53,10 @@ PARAMS: dict[str, Param] = {
     "V_m": param(-70.0, "mV", "Membrane potential (state)"),
 }
 
-_RELATIVE = ("V_m", "V_th", "V_reset", "V_min")
 _REL_COLUMN = {"V_m": "y3", "V_th": "v_th_rel", "V_reset": "v_reset_rel", "V_min": "v_min_rel"}
 
 
-class IafPscDelta(NeuronKind):
+class IafPscDelta(RelativePotentials, NeuronKind):
     """Storage and semantics of ``iaf_psc_delta`` nodes."""
 
     nest_name = "iaf_psc_delta"
@@ -62,7 +65,8 @@ class IafPscDelta(NeuronKind):
     receives_current = True
     buffer_channels = 2  # BUF_SPIKES, BUF_CUR
     prepare_derived = ("propagators", "refractory_counts")
-    translated = frozenset((*_RELATIVE, "t_spike"))
+    relative: ClassVar[dict[str, str]] = _REL_COLUMN
+    translated = frozenset((*_REL_COLUMN, "t_spike"))
     packed_columns = ("y3", "y0", "refr_spikes", "v_th_rel", "v_reset_rel", "v_min_rel", "I_e",
                       "E_L", "tau_m")
     internal: ClassVar[dict[str, tuple[Any, Any]]] = {
@@ -80,37 +84,16 @@ class IafPscDelta(NeuronKind):
 
     def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
         """V_reset must stay below V_th (absolute values after the update)."""
-        v_th = np.broadcast_to(self.current(idx, "V_th", new), idx.shape)
-        v_reset = np.broadcast_to(self.current(idx, "V_reset", new), idx.shape)
-        bad = ~(v_reset < v_th)
-        if np.any(bad):
-            i = int(np.argmax(bad))
-            raise BadProperty(f"{model}: V_reset ({float(v_reset[i])} mV) must be smaller "
-                              f"than V_th ({float(v_th[i])} mV).")
+        check_reset_below_threshold(self, idx, new, model)
 
     def _store_values(self, idx: np.ndarray, new: dict[str, Any], creating: bool) -> None:
-        e_l_old = self.cols["E_L"][idx].copy()
-        super()._store_values(idx, {k: v for k, v in new.items() if k not in _RELATIVE},
-                              creating)
+        super()._store_values(idx, new, creating)
         c = self.cols
         # NEST counts the steps when the offset or interval is set (and on creation)
         for key, col in (("ignore_and_spike_offset", "steps_until_spike"),
                          ("ignore_and_spike_interval", "interval_steps")):
             if creating or key in new:
                 c[col][idx] = [self.grid.duration_steps(float(t)) for t in c[key][idx]]
-        e_l = self.cols["E_L"][idx]
-        for key in _RELATIVE:
-            col = self.cols[_REL_COLUMN[key]]
-            if key in new:
-                col[idx] = new[key] - e_l
-            elif not creating:
-                col[idx] -= e_l - e_l_old
-
-    def read(self, idx: np.ndarray, key: str) -> Any:
-        """User values: potentials are reported absolute (relative + E_L)."""
-        if key in _REL_COLUMN:
-            return self.cols[_REL_COLUMN[key]][idx] + self.cols["E_L"][idx]
-        return super().read(idx, key)
 
     def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
         """NEST's ``pre_run_hook``: P33 = exp(−h/τ_m), P30 = (1 − P33)·τ_m/C_m, and the

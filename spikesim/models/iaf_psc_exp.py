@@ -26,7 +26,12 @@ import numpy as np
 
 from spikesim.errors import BadProperty
 from spikesim.kernel.jit import nrt_free, nrt_free_inline
-from spikesim.models.base import NEURON_PARAMS, NeuronKind
+from spikesim.models.base import (
+    NEURON_PARAMS,
+    NeuronKind,
+    RelativePotentials,
+    check_reset_below_threshold,
+)
 from spikesim.models.iaf_propagator import IafPropagator
 from spikesim.params import Param, param
 
@@ -48,11 +53,10 @@ PARAMS: dict[str, Param] = {
     "V_m": param(-70.0, "mV", "Membrane potential (state)"),
 }
 
-_RELATIVE = ("V_m", "V_th", "V_reset")
 _REL_COLUMN = {"V_m": "v_rel", "V_th": "v_th_rel", "V_reset": "v_reset_rel"}
 
 
-class IafPscExp(NeuronKind):
+class IafPscExp(RelativePotentials, NeuronKind):
     """Storage and semantics of ``iaf_psc_exp`` nodes."""
 
     nest_name = "iaf_psc_exp"
@@ -62,7 +66,8 @@ class IafPscExp(NeuronKind):
     current_receptor_types = (0, 1)
     buffer_channels = 4  # BUF_EX, BUF_IN, BUF_I0, BUF_I1
     prepare_derived = ("propagators", "refractory_counts")
-    translated = frozenset((*_RELATIVE, "t_spike"))
+    relative: ClassVar[dict[str, str]] = _REL_COLUMN
+    translated = frozenset((*_REL_COLUMN, "t_spike"))
     packed_columns = ("v_rel", "i_ex", "i_in", "i_0", "i_1", "v_th_rel", "v_reset_rel", "I_e",
                       "E_L")
     internal: ClassVar[dict[str, tuple[Any, Any]]] = {
@@ -79,35 +84,11 @@ class IafPscExp(NeuronKind):
 
     def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
         """V_reset must stay below V_th; the stochastic threshold is not implemented."""
-        v_th = np.broadcast_to(self.current(idx, "V_th", new), idx.shape)
-        v_reset = np.broadcast_to(self.current(idx, "V_reset", new), idx.shape)
-        bad = ~(v_reset < v_th)
-        if np.any(bad):
-            i = int(np.argmax(bad))
-            raise BadProperty(f"{model}: V_reset ({float(v_reset[i])} mV) must be smaller "
-                              f"than V_th ({float(v_th[i])} mV).")
+        check_reset_below_threshold(self, idx, new, model)
         if "delta" in new and np.any(np.asarray(new["delta"]) != 0.0):
             raise BadProperty(f"{model}: delta = {float(np.max(new['delta']))} mV asks for "
                               "NEST's stochastic threshold, which spikesim does not implement "
                               "(allowed: 0).")
-
-    def _store_values(self, idx: np.ndarray, new: dict[str, Any], creating: bool) -> None:
-        e_l_old = self.cols["E_L"][idx].copy()
-        super()._store_values(idx, {k: v for k, v in new.items() if k not in _RELATIVE},
-                              creating)
-        e_l = self.cols["E_L"][idx]
-        for key in _RELATIVE:
-            col = self.cols[_REL_COLUMN[key]]
-            if key in new:
-                col[idx] = new[key] - e_l
-            elif not creating:
-                col[idx] -= e_l - e_l_old
-
-    def read(self, idx: np.ndarray, key: str) -> Any:
-        """User values: potentials are reported absolute (relative + E_L)."""
-        if key in _REL_COLUMN:
-            return self.cols[_REL_COLUMN[key]][idx] + self.cols["E_L"][idx]
-        return super().read(idx, key)
 
     def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
         """NEST's ``pre_run_hook``: propagators (one row per neuron) and refractory steps."""
