@@ -29,12 +29,27 @@ from spikesim.kernel import kinds
 
 MARKER = "# ---- GENERATED DISPATCH"
 _TEMPLATE = Path(__file__).with_name("loop.py")
-_loaded: dict[str, ModuleType] = {}
+#: the loop module of each (models, synapse plug-ins, features) combination of this process
+_loaded: dict[tuple[Any, ...], ModuleType] = {}
 
 
 #: the network features the loop is specialised for (see loop.py)
 FEATURES = ("DOPAMINE", "PLASTIC", "WEIGHT_RECORDERS", "MULTIMETERS",
             "DEVICES_TO_RECORDERS")
+
+
+def _function(header: str, body: list[str]) -> list[str]:
+    """Source lines of one inlined dispatch function."""
+    return ["", "", "@nrt_free_inline", f"def {header}:", *[f"    {line}" for line in body]]
+
+
+def _branches(var: str, cases: list[tuple[int, list[str]]], fallback: str) -> list[str]:
+    """``if var == value: body`` for each case, then ``fallback``."""
+    lines = []
+    for k, (value, body) in enumerate(cases):
+        lines.append(f"{'if' if k == 0 else 'elif'} {var} == {value}:")
+        lines += [f"    {line}" for line in body]
+    return [*lines, fallback]
 
 
 def dispatch_source(models: list[Any], synapses: list[Any], features: dict[str, bool]) -> str:
@@ -46,86 +61,64 @@ def dispatch_source(models: list[Any], synapses: list[Any], features: dict[str, 
     lines += [f"import {module.__name__} as _s{i}" for i, module in enumerate(synapses)]
     lines += [f"{name} = {bool(features[name])}" for name in FEATURES]
 
-    def chain(name: str, args: str, call: str, fallback: str, flag: str | None) -> None:
-        lines.extend(["", "", "@nrt_free_inline", f"def {name}(neurons, kind, {args}):"])
-        first = True
-        for i, cls in enumerate(models):
-            if flag is not None and not getattr(cls, flag):
-                continue
-            lines.append(f"    {'if' if first else 'elif'} kind == {cls.kind}:")
-            lines.append(f"        {call.format(i=i)}")
-            first = False
-        lines.append(f"    {fallback}")
+    def per_model(body: str, flag: str | None = None) -> list[tuple[int, list[str]]]:
+        """One case per neuron model (that has ``flag``), ``body`` formatted with i."""
+        return [(cls.kind, body.format(i=i).split("\n")) for i, cls in enumerate(models)
+                if flag is None or getattr(cls, flag)]
 
-    lines += ["", "", "@nrt_free_inline",
-              "def update_neurons(neurons, slot, out_gid, out_mult):",
-              "    n = 0"]
-    lines += [f"    n = _m{i}.update(neurons[{i}], slot, out_gid, out_mult, n)"
-              for i in range(len(models))]
-    lines.append("    return n")
-    chain("spike_to_neuron", "li, slot, weight, mult, receptor",
-          "_m{i}.receive_spike(neurons[{i}], slot, li, weight, mult, receptor)", "return None",
-          None)
-    lines += ["", "", "@nrt_free_inline",
-              "def spike_to_node(neurons, vt_buf, kind, li, slot, weight, receptor):"]
-    for i, cls in enumerate(models):
-        lines += [f"    {'if' if i == 0 else 'elif'} kind == {cls.kind}:",
-                  f"        _m{i}.receive_spike(neurons[{i}], slot, li, weight, 1, receptor)",
-                  "        return True"]
-    lines += [f"    {'if' if not models else 'elif'} kind == {kinds.VOLUME_TRANSMITTER}:",
-              "        vt_buf[slot, li] += 1",
-              "        return True",
-              "    return False"]
-    lines += ["", "", "@nrt_free_inline",
-              "def device_events_to_neuron(neurons, kind, li, ring, delay, weight, receptor, "
-              "steps, mults, n):"]
-    for i, cls in enumerate(models):
-        lines += [f"    {'if' if i == 0 else 'elif'} kind == {cls.kind}:",
-                  f"        a = neurons[{i}]",
-                  "        for e in range(n):",
-                  "            m = mults[e]",
-                  f"            _m{i}.receive_spike(a, (steps[e] + delay) % ring, li, weight * m, "
-                  "m, receptor)"]
-    lines.append("    return None")
-    lines += ["", "", "@nrt_free_inline",
-              "def deliver_plastic(plastic, neurons, node_kind, node_local, src, stamp, t_spike, "
-              "base, ring, tics, ms_per_tic, hist, wr, cols, n_wr, any_wr):"]
-    for i in range(len(synapses)):
-        lines += [f"    c = plastic[{i}]",
-                  "    for j in range(c.ptr[src], c.ptr[src + 1]):",
-                  "        t = c.tgt[j]",
-                  f"        w = _s{i}.send(c, j, t_spike, c.delay[j] * tics * ms_per_tic, t, hist)",
-                  "        slot = base + c.delay[j]",
-                  "        if slot >= ring:",
-                  "            slot -= ring",
-                  "        spike_to_neuron(neurons, node_kind[t], node_local[t], slot, w, 1, "
-                  "c.receptor[j])",
-                  "        if WEIGHT_RECORDERS and any_wr:",
-                  "            n_wr = _weight_row(cols, n_wr, wr, c.synapse_id[j], src, t, stamp, "
-                  "c.receptor[j], j, w)"]
-    lines.append("    return n_wr")
-    lines += ["", "", "@nrt_free_inline", "def plastic_out_degree(plastic, src):", "    n = 0"]
-    lines += [f"    n += plastic[{i}].ptr[src + 1] - plastic[{i}].ptr[src]"
-              for i in range(len(synapses))]
-    lines.append("    return n")
-    lines += ["", "", "@nrt_free_inline",
-              "def history_needed_by(plastic, code, j, tics, ms_per_tic):"]
-    first = True
-    for i, module in enumerate(synapses):
-        if module.ARCHIVES_POST:
-            lines += [f"    {'if' if first else 'elif'} code == {i}:",
-                      f"        c = plastic[{i}]",
-                      f"        return _s{i}.history_needed(c, j, c.delay[j] * tics * ms_per_tic)"]
-            first = False
-    lines.append("    return np.inf")
-    chain("current_to_neuron", "li, slot, current, receptor",
-          "_m{i}.receive_current(neurons[{i}], slot, li, current, receptor)", "return None",
-          "receives_current")
-    chain("sample_neuron", "li, out", "return _m{i}.sample(neurons[{i}], li, out)",
-          "return False", "recordables")
-    chain("input_multiplicity", "li, slot",
-          "return _m{i}.input_multiplicity(neurons[{i}], slot, li)", "return 0",
-          "multiplicity_from_input")
+    lines += _function("update_neurons(neurons, slot, out_gid, out_mult)", [
+        "n = 0", *[f"n = _m{i}.update(neurons[{i}], slot, out_gid, out_mult, n)"
+                   for i in range(len(models))], "return n"])
+    lines += _function("spike_to_neuron(neurons, kind, li, slot, weight, mult, receptor)",
+                       _branches("kind", per_model(
+                           "_m{i}.receive_spike(neurons[{i}], slot, li, weight, mult, receptor)"),
+                           "return None"))
+    lines += _function("spike_to_node(neurons, vt_buf, kind, li, slot, weight, receptor)",
+                       _branches("kind", [*per_model(
+                           "_m{i}.receive_spike(neurons[{i}], slot, li, weight, 1, receptor)\n"
+                           "return True"),
+                           (kinds.VOLUME_TRANSMITTER, ["vt_buf[slot, li] += 1", "return True"])],
+                           "return False"))
+    lines += _function(
+        "device_events_to_neuron(neurons, kind, li, ring, delay, weight, receptor, steps, "
+        "mults, n)",
+        _branches("kind", per_model(
+            "a = neurons[{i}]\nfor e in range(n):\n    m = mults[e]\n"
+            "    _m{i}.receive_spike(a, (steps[e] + delay) % ring, li, weight * m, m, receptor)"),
+            "return None"))
+    lines += _function(
+        "deliver_plastic(plastic, neurons, node_kind, node_local, src, stamp, t_spike, base, "
+        "ring, tics, ms_per_tic, hist, wr, cols, n_wr, any_wr)",
+        [*[line for i in range(len(synapses)) for line in (
+            f"c = plastic[{i}]",
+            "for j in range(c.ptr[src], c.ptr[src + 1]):",
+            "    t = c.tgt[j]",
+            f"    w = _s{i}.send(c, j, t_spike, c.delay[j] * tics * ms_per_tic, t, hist)",
+            "    slot = base + c.delay[j]",
+            "    if slot >= ring:",
+            "        slot -= ring",
+            "    spike_to_neuron(neurons, node_kind[t], node_local[t], slot, w, 1, c.receptor[j])",
+            "    if WEIGHT_RECORDERS and any_wr:",
+            "        n_wr = _weight_row(cols, n_wr, wr, c.synapse_id[j], src, t, stamp, "
+            "c.receptor[j], j, w)")],
+         "return n_wr"])
+    lines += _function("plastic_out_degree(plastic, src)", [
+        "n = 0", *[f"n += plastic[{i}].ptr[src + 1] - plastic[{i}].ptr[src]"
+                   for i in range(len(synapses))], "return n"])
+    lines += _function("history_needed_by(plastic, code, j, tics, ms_per_tic)", _branches(
+        "code", [(i, [f"c = plastic[{i}]",
+                      f"return _s{i}.history_needed(c, j, c.delay[j] * tics * ms_per_tic)"])
+                 for i, module in enumerate(synapses) if module.ARCHIVES_POST],
+        "return np.inf"))
+    lines += _function("current_to_neuron(neurons, kind, li, slot, current, receptor)",
+                       _branches("kind", per_model(
+                           "_m{i}.receive_current(neurons[{i}], slot, li, current, receptor)",
+                           "receives_current"), "return None"))
+    lines += _function("sample_neuron(neurons, kind, li, out)", _branches("kind", per_model(
+        "return _m{i}.sample(neurons[{i}], li, out)", "recordables"), "return False"))
+    lines += _function("input_multiplicity(neurons, kind, li, slot)", _branches(
+        "kind", per_model("return _m{i}.input_multiplicity(neurons[{i}], slot, li)",
+                          "multiplicity_from_input"), "return 0"))
     return "\n".join(lines) + "\n"
 
 
@@ -141,7 +134,11 @@ def _model_sources(modules: list[str]) -> bytes:
 def loop_module(models: list[Any], synapses: list[Any], features: dict[str, bool]
                 ) -> ModuleType:
     """The assembled loop module for the neuron ``models``, the synapse plug-ins
-    ``synapses`` and ``features`` (written, imported and kept per process)."""
+    ``synapses`` and ``features`` (written, imported and kept per process: the sources are
+    read and hashed once per combination, not at every rebuild of the loop's arguments)."""
+    combination = (tuple(models), tuple(synapses), tuple(features[name] for name in FEATURES))
+    if combination in _loaded:
+        return _loaded[combination]
     template = _TEMPLATE.read_text()
     head, tail = template.split(MARKER, 1)
     tail = tail.split("\n", 1)[1]
@@ -151,8 +148,6 @@ def loop_module(models: list[Any], synapses: list[Any], features: dict[str, bool
     digest.update(_model_sources([cls.__module__ for cls in models]
                                  + [module.__name__ for module in synapses]))
     key = digest.hexdigest()[:16]
-    if key in _loaded:
-        return _loaded[key]
     folder = Path(numba.config.CACHE_DIR or tempfile.gettempdir()) / "spikesim-loops"
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"loop_{key}.py"
@@ -166,5 +161,5 @@ def loop_module(models: list[Any], synapses: list[Any], features: dict[str, bool
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     spec.loader.exec_module(module)
-    _loaded[key] = module
+    _loaded[combination] = module
     return module

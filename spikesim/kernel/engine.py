@@ -247,16 +247,15 @@ class Kernel:
                     f"node, got {common[key]!r}."
                 )
         plugin = SYNAPSE_PLUGINS.get(model.implementation)
-        for key, p in (plugin.COMMON if plugin is not None else {}).items():
+        common_params = plugin.COMMON if plugin is not None else (
+            stdp_dopamine_synapse.COMMON if model.implementation == "dopa" else {})
+        for key, p in common_params.items():
             common[key] = p.convert(model.name, key, common[key])
-        if model.implementation == "dopa":
-            for key, p in stdp_dopamine_synapse.COMMON.items():
-                common[key] = p.convert(model.name, key, common[key])
-            if not common["Wmin"] <= common["Wmax"]:
-                raise BadProperty(
-                    f"{model.name}: Wmin ({common['Wmin']}) must not exceed Wmax "
-                    f"({common['Wmax']})."
-                )
+        if model.implementation == "dopa" and not common["Wmin"] <= common["Wmax"]:
+            raise BadProperty(
+                f"{model.name}: Wmin ({common['Wmin']}) must not exceed Wmax "
+                f"({common['Wmax']})."
+            )
         self.args = None
 
     def node_model(self, name: str) -> NodeModel:
@@ -904,9 +903,8 @@ class Kernel:
         links = np.diff(ptr)
         linked = np.flatnonzero(links[:self.n_nodes + 1])
         linked_kind = self.node_kind[linked]
-        by_input = np.array([self.kinds[int(k)].multiplicity_from_input
-                             for k in linked_kind.tolist()], dtype=bool)
-        by_input = by_input.reshape(len(linked))
+        by_input = np.isin(linked_kind, [impl.kind for impl in self._neurons
+                                         if impl.multiplicity_from_input])
         return scheduler.RecorderLinks(
             ptr, rec, int(links[linked[~by_input]].sum()), linked_kind[by_input].copy(),
             self.node_local[linked[by_input]].copy(), links[linked[by_input]].copy())

@@ -279,6 +279,19 @@ NEURON_PARAMS: dict[str, Param] = {
 }
 
 
+#: the membrane parameters and defaults NEST's current-based iaf models share
+#: (iaf_psc_alpha, iaf_psc_exp, iaf_psc_delta)
+IAF_MEMBRANE_PARAMS: dict[str, Param] = {
+    "E_L": param(-70.0, "mV", "Resting membrane potential"),
+    "C_m": param(250.0, "pF", "Membrane capacitance", gt=0.0),
+    "tau_m": param(10.0, "ms", "Membrane time constant", gt=0.0),
+    "t_ref": param(2.0, "ms", "Duration of the refractory period", ge=0.0),
+    "V_th": param(-55.0, "mV", "Spike threshold"),
+    "V_reset": param(-70.0, "mV", "Reset potential"),
+    "I_e": param(0.0, "pA", "Constant input current"),
+}
+
+
 class NeuronKind(NodeKind):
     """A neuron model: NEST's neuron keys (``NEURON_PARAMS``; ``t_spike`` read from the
     kernel's spike history) and the plug-in contract of the compiled loop.

@@ -24,6 +24,7 @@ import numpy as np
 from spikesim.kernel.jit import nrt_free, nrt_free_inline
 from spikesim.kernel.numerics import nest_expm1_array
 from spikesim.models.base import (
+    IAF_MEMBRANE_PARAMS,
     NEURON_PARAMS,
     NeuronKind,
     RelativePotentials,
@@ -33,15 +34,9 @@ from spikesim.models.iaf_propagator import IafPropagator
 from spikesim.params import Param, param
 
 PARAMS: dict[str, Param] = {
-    "E_L": param(-70.0, "mV", "Resting membrane potential"),
-    "C_m": param(250.0, "pF", "Membrane capacitance", gt=0.0),
-    "tau_m": param(10.0, "ms", "Membrane time constant", gt=0.0),
-    "t_ref": param(2.0, "ms", "Duration of the refractory period", ge=0.0),
-    "V_th": param(-55.0, "mV", "Spike threshold"),
-    "V_reset": param(-70.0, "mV", "Reset potential"),
+    **IAF_MEMBRANE_PARAMS,
     "tau_syn_ex": param(2.0, "ms", "Rise time of the excitatory alpha PSC", gt=0.0),
     "tau_syn_in": param(2.0, "ms", "Rise time of the inhibitory alpha PSC", gt=0.0),
-    "I_e": param(0.0, "pA", "Constant input current"),
     "V_min": param(-math.inf, "mV", "Absolute lower bound of V_m"),
     **NEURON_PARAMS,
     "V_m": param(-70.0, "mV", "Membrane potential (state)"),

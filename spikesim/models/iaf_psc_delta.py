@@ -26,6 +26,7 @@ import numpy as np
 
 from spikesim.kernel.jit import nrt_free, nrt_free_inline
 from spikesim.models.base import (
+    IAF_MEMBRANE_PARAMS,
     NEURON_PARAMS,
     NeuronKind,
     RelativePotentials,
@@ -34,14 +35,8 @@ from spikesim.models.base import (
 from spikesim.params import Param, param
 
 PARAMS: dict[str, Param] = {
-    "E_L": param(-70.0, "mV", "Resting membrane potential"),
-    "C_m": param(250.0, "pF", "Membrane capacitance", gt=0.0),
-    "tau_m": param(10.0, "ms", "Membrane time constant", gt=0.0),
-    "t_ref": param(2.0, "ms", "Duration of the refractory period", ge=0.0),
-    "V_th": param(-55.0, "mV", "Spike threshold"),
-    "V_reset": param(-70.0, "mV", "Reset potential"),
+    **IAF_MEMBRANE_PARAMS,
     "V_min": param(-sys.float_info.max, "mV", "Absolute lower bound of V_m"),
-    "I_e": param(0.0, "pA", "Constant input current"),
     "refractory_input": param(False, "", "Keep spikes arriving during the refractory period "
                               "(decayed) instead of dropping them", kind="bool"),
     "ignore_and_spike": param(False, "", "Spike at fixed intervals instead of at threshold",

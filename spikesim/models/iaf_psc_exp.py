@@ -27,6 +27,7 @@ import numpy as np
 from spikesim.errors import BadProperty
 from spikesim.kernel.jit import nrt_free, nrt_free_inline
 from spikesim.models.base import (
+    IAF_MEMBRANE_PARAMS,
     NEURON_PARAMS,
     NeuronKind,
     RelativePotentials,
@@ -36,15 +37,9 @@ from spikesim.models.iaf_propagator import IafPropagator
 from spikesim.params import Param, param
 
 PARAMS: dict[str, Param] = {
-    "E_L": param(-70.0, "mV", "Resting membrane potential"),
-    "C_m": param(250.0, "pF", "Membrane capacitance", gt=0.0),
-    "tau_m": param(10.0, "ms", "Membrane time constant", gt=0.0),
-    "t_ref": param(2.0, "ms", "Duration of the refractory period", ge=0.0),
-    "V_th": param(-55.0, "mV", "Spike threshold"),
-    "V_reset": param(-70.0, "mV", "Reset potential"),
+    **IAF_MEMBRANE_PARAMS,
     "tau_syn_ex": param(2.0, "ms", "Decay time of the excitatory PSC", gt=0.0),
     "tau_syn_in": param(2.0, "ms", "Decay time of the inhibitory PSC", gt=0.0),
-    "I_e": param(0.0, "pA", "Constant input current"),
     "rho": param(0.01, "1/s", "Escape rate of the stochastic threshold (unused: delta = 0)",
                  ge=0.0),
     "delta": param(0.0, "mV", "Width of the stochastic threshold region (only 0 is "
