@@ -101,8 +101,11 @@ def build_info() -> dict[str, Any]:
     """What this build supports, with the keys of NEST's ``nest.build_info``.
 
     ``have_threads`` is True: spikesim accepts any ``local_num_threads`` and its results do
-    not depend on it (it computes on one thread; see ``SetKernelStatus``). No MPI and none of
-    the libraries NEST can link (GSL, Boost, HDF5, MUSIC, libneurosim, SIONlib).
+    not depend on it (it computes on one thread; see ``SetKernelStatus``). ``have_gsl`` is
+    True: the models NEST integrates with GSL (``iaf_cond_alpha``, ``aeif_cond_alpha``) take
+    GSL's RKF45 steps here (``spikesim.models.gsl_odeiv``), so scripts that check it before
+    using them run. No MPI and none of the other libraries NEST can link (Boost, HDF5,
+    MUSIC, libneurosim, SIONlib).
     """
     from spikesim import __version__
 
@@ -112,7 +115,7 @@ def build_info() -> dict[str, Any]:
         "built": "",
         "exitcode": 0,
         "have_boost": False,
-        "have_gsl": False,
+        "have_gsl": True,
         "have_hdf5": False,
         "have_libneurosim": False,
         "have_mpi": False,

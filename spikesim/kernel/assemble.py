@@ -116,9 +116,6 @@ def dispatch_source(models: list[Any], synapses: list[Any], features: dict[str, 
                            "receives_current"), "return None"))
     lines += _function("sample_neuron(neurons, kind, li, out)", _branches("kind", per_model(
         "return _m{i}.sample(neurons[{i}], li, out)", "recordables"), "return False"))
-    lines += _function("input_multiplicity(neurons, kind, li, slot)", _branches(
-        "kind", per_model("return _m{i}.input_multiplicity(neurons[{i}], slot, li)",
-                          "multiplicity_from_input"), "return 0"))
     return "\n".join(lines) + "\n"
 
 

@@ -147,6 +147,9 @@ class Kernel:
         self.delay_extrema_set = False
         self.simulated = False
         self.prepared = False
+        #: why the network state is undefined (a run ended with an error), or ""; NEST's
+        #: inconsistent state: Prepare and Run refuse until ResetKernel
+        self.inconsistent = ""
         self.local_num_threads = 1  # accepted, results do not depend on it (set_threads)
         self.model_defaults_modified = False
         self.in_run_manager = False
@@ -765,6 +768,7 @@ class Kernel:
     # ================================================================ prepare / run
     def prepare(self) -> None:
         """Build connection indices, buffers and derived constants (NEST ``Prepare``)."""
+        self._refuse_if_inconsistent()
         if self.prepared:
             raise KernelStateError("Prepare() called twice; call Cleanup() first.")
         if self.structure_dirty:
@@ -897,17 +901,8 @@ class Kernel:
         return self._neurons
 
     def _recorder_links(self, src: np.ndarray, rec: np.ndarray) -> scheduler.RecorderLinks:
-        """The spike recorders of every neuron, with the bound of the rows they can take
-        per step (see ``scheduler.RecorderLinks``)."""
-        ptr, rec = _csr(src, rec, self.n_nodes)
-        links = np.diff(ptr)
-        linked = np.flatnonzero(links[:self.n_nodes + 1])
-        linked_kind = self.node_kind[linked]
-        by_input = np.isin(linked_kind, [impl.kind for impl in self._neurons
-                                         if impl.multiplicity_from_input])
-        return scheduler.RecorderLinks(
-            ptr, rec, int(links[linked[~by_input]].sum()), linked_kind[by_input].copy(),
-            self.node_local[linked[by_input]].copy(), links[linked[by_input]].copy())
+        """The spike recorders of every neuron (see ``scheduler.RecorderLinks``)."""
+        return scheduler.RecorderLinks(*_csr(src, rec, self.n_nodes))
 
     def _build_plastic_structure(self, ring: int, md: int) -> None:
         """Spike histories of plastic targets, incoming-plastic index, dopamine lists.
@@ -1157,6 +1152,7 @@ class Kernel:
         ``progress(done, total)`` (steps), if given, is called after each hundredth of the
         run; the run is then advanced in those slices, which gives the same result.
         """
+        self._refuse_if_inconsistent()
         if not self.prepared:
             raise KernelStateError("Run() called without Prepare(); use Simulate() or RunManager.")
         n_steps = self.steps_of_run(t_ms)
@@ -1297,6 +1293,12 @@ class Kernel:
         self.prepared = False
         self._write_ascii()
 
+    def _refuse_if_inconsistent(self) -> None:
+        if self.inconsistent:
+            raise KernelException(
+                f"the kernel is in an inconsistent state after an earlier error ("
+                f"{self.inconsistent}); call ResetKernel() before simulating again.")
+
     def _check_finite(self) -> None:
         for impl in self._neuron_kinds():
             if not impl.n:
@@ -1305,8 +1307,10 @@ class Kernel:
             if not len(bad):
                 continue
             ids = impl.gids[bad][:10].tolist()
+            self.inconsistent = f"{impl.nest_name} node(s) {ids} numerically unstable"
             raise NumericalInstability(
-                f"{impl.nest_name}: non-finite state after the run at t = "
+                f"{impl.nest_name}: numerically unstable state (non-finite, or beyond the "
+                f"model's stability bounds) after the run at t = "
                 f"{self.biological_time} ms in node(s) {ids}; check the parameters and "
                 "input of these neurons."
             )

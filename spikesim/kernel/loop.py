@@ -5,7 +5,7 @@ per set of neuron models from it. Not imported as it is.
 The assembled module holds the generated dispatch over the neuron models of the network
 (the names this file uses without defining them: ``update_neurons``, ``spike_to_neuron``,
 ``spike_to_node`` (neurons and volume transmitters), ``device_events_to_neuron``,
-``current_to_neuron``, ``sample_neuron``, ``input_multiplicity``; over the synapse plug-ins
+``current_to_neuron``, ``sample_neuron``; over the synapse plug-ins
 with connections: ``deliver_plastic``, ``plastic_out_degree``, ``history_needed_by``), so the
 loop compiles only the models in use and calls their kernels as if written out here, and the
 network's features as constants (``DOPAMINE``, ``PLASTIC``, ``WEIGHT_RECORDERS``, ``MULTIMETERS``,
@@ -54,9 +54,11 @@ from spikesim.kernel.scheduler import (
     K_RING,
     K_SPIKES,
     K_SR_CAPACITY,
+    K_SR_NEED,
     K_STEP,
     K_STIM_UNTIL,
     K_TICS_PER_STEP,
+    K_UPDATED,
     POISSON_SKIP_MAX_LAMBDA,
     Scratch,
     _weight_row,
@@ -244,13 +246,17 @@ def _archive(ks: np.ndarray, ms_per_tic: float, gid: int, stamp: int, m: int, hi
 
 
 @nrt_free
-def _recorder_rows_needed(slot: int, neurons: Any, rec_links: Any) -> int:
-    """Most spike-recorder rows the neurons can write in the step reading ring ``slot``."""
-    need = rec_links.fixed_rows
-    for q in range(rec_links.linked_kind.shape[0]):
-        need += input_multiplicity(neurons, rec_links.linked_kind[q],
-                                   rec_links.linked_local[q], slot) * rec_links.linked_rows[q]
-    return need
+def _spike_rows(n_spiked: int, spiked_gid: np.ndarray, spiked_mult: np.ndarray,
+                rec_links: Any, sr: Any, stamp: int) -> int:
+    """Spike-recorder rows the spikes of one step (stamp ``stamp``) write."""
+    rows = 0
+    for s in range(n_spiked):
+        gid = spiked_gid[s]
+        for q in range(rec_links.ptr[gid], rec_links.ptr[gid + 1]):
+            rec = rec_links.rec[q]
+            if sr.t_min[rec] < stamp <= sr.t_max[rec]:
+                rows += spiked_mult[s]
+    return rows
 
 
 @nrt_free
@@ -263,9 +269,10 @@ def _advance(
     """The step loop from ``ks[K_STEP]`` to ``end`` (or to the end of the current slice if
     ``one_slice``), without reference counting.
 
-    Stops before a step when the spike-recorder columns might overflow (returns True: the
-    caller grows them and calls again) and after a step when a spike history row is full
-    (``ks[K_HIST_FULL]``).
+    Returns True when the spikes of a step do not fit into the spike-recorder columns: the
+    neurons are updated, their spikes wait in ``scratch`` (``ks[K_UPDATED]``), and the caller
+    grows the columns to ``ks[K_SR_NEED]`` rows and calls again, which goes on with those
+    spikes. Stops after a step when a spike history row is full (``ks[K_HIST_FULL]``).
     """
     md = ks[K_MIN_DELAY]
     ring = ks[K_RING]
@@ -295,12 +302,20 @@ def _advance(
             ks[K_STIM_UNTIL] = chunk_end
         slot = step % ring
         while step < chunk_end:
-            if n_sr + _recorder_rows_needed(slot, neurons, rec_links) > sr_capacity:
+            stamp = step + 1
+            # ---- neurons, model by model in kind order (unless done before the caller made
+            # room for their spikes)
+            if ks[K_UPDATED] > 0:
+                n_spiked = ks[K_UPDATED] - 1
+                ks[K_UPDATED] = 0
+            else:
+                n_spiked = update_neurons(neurons, slot, spiked_gid, spiked_mult)
+            rows = _spike_rows(n_spiked, spiked_gid, spiked_mult, rec_links, sr, stamp)
+            if n_sr + rows > sr_capacity:
+                ks[K_UPDATED] = n_spiked + 1
+                ks[K_SR_NEED] = n_sr + rows
                 full = True
                 break
-            stamp = step + 1
-            # ---- neurons, model by model in kind order
-            n_spiked = update_neurons(neurons, slot, spiked_gid, spiked_mult)
             # ---- their spikes: slice register, spike recorders, histories of plastic targets
             for s in range(n_spiked):
                 gid = spiked_gid[s]
@@ -419,6 +434,6 @@ def run(
                         vt, conns, plastic, dopa, wr, hist, plastic_in, rec_links, reg, cols,
                         scratch, end, one_slice)
         if full:
-            reserve_spike_rows(ev_i, 2 * cols.sr_rec.shape[0])
+            reserve_spike_rows(ev_i, max(2 * cols.sr_rec.shape[0], ks[K_SR_NEED]))
     ks[K_SR_CAPACITY] = ev_i[EV_SR_REC].shape[0]
     ks[K_MM_CAPACITY] = ev_i[EV_MM_REC].shape[0]

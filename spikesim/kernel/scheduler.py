@@ -46,7 +46,11 @@ K_HIST_FULL = 12  # set when a spike history row is full: the run stops to let i
 K_TICS_PER_STEP = 13
 K_SPIKES = 14  # spikes (with multiplicity) the neurons emitted in this Run (NEST's counter)
 K_MM_WIDTH = 15  # values per multimeter row: the most recordables of any model
-K_SIZE = 16
+# 1 + the number of spike entries of a step whose neurons were updated but whose spike
+# recorder rows did not fit (the step loop returned for more room); 0 if none
+K_UPDATED = 16
+K_SR_NEED = 17  # rows the spike-recorder columns need when the step loop returned for room
+K_SIZE = 18
 
 PoissonArrays = namedtuple(
     "PoissonArrays",
@@ -91,12 +95,8 @@ WrArrays = namedtuple("WrArrays", ["of_model", "t_min", "t_max", "sender_ok", "t
 #: ``plastic`` tuple, -1 for stdp_dopamine_synapse) and row, for pruning
 PlasticIn = namedtuple("PlasticIn", ["ptr", "table", "row"])
 #: spike recorders of each neuron (CSR: ``ptr`` by node id, ``rec`` the recorder's local
-#: index); ``fixed_rows``: rows per step of the neurons that spike at most once per step;
-#: the neurons whose multiplicity comes from their input (``linked_kind``/``linked_local``)
-#: with their number of recorders (``linked_rows``)
-RecorderLinks = namedtuple(
-    "RecorderLinks", ["ptr", "rec", "fixed_rows", "linked_kind", "linked_local", "linked_rows"]
-)
+#: index)
+RecorderLinks = namedtuple("RecorderLinks", ["ptr", "rec"])
 Register = namedtuple("Register", ["gid", "stamp", "mult"])
 # Event buffers live in two numba typed Lists (int64 columns and float64 columns) that
 # ``run`` grows between pieces of the step loop; the loop writes into the columns as they

@@ -302,14 +302,14 @@ class NeuronKind(NodeKind):
 
     * ``update(a, slot, out_gid, out_mult, n_out) -> int``: advance every neuron of the
       model by one step reading ring-buffer ``slot``, append node id and multiplicity of
-      each spike from ``n_out`` on, return the new count (``a``: :meth:`kernel_arrays`);
+      each spike from ``n_out`` on (one entry per neuron and step; several spikes of one
+      neuron in a step are one entry with that multiplicity), return the new count (``a``:
+      :meth:`kernel_arrays`);
     * ``receive_spike(a, slot, li, weight, mult, receptor)``: add a spike event of total
       weight ``weight`` (weight × multiplicity) and multiplicity ``mult`` to neuron ``li``;
     * ``receive_current(a, slot, li, current, receptor)`` if :attr:`receives_current`;
     * ``sample(a, li, out) -> bool`` if the model has ``recordables``: write them in that
-      order into ``out``, return False when the neuron logs nothing (frozen);
-    * ``input_multiplicity(a, slot, li) -> int`` if :attr:`multiplicity_from_input`: the
-      most spikes neuron ``li`` emits in the step reading ``slot``.
+      order into ``out``, return False when the neuron logs nothing (frozen).
     """
 
     element_type = "neuron"
@@ -321,9 +321,6 @@ class NeuronKind(NodeKind):
     #: rows of the input ring buffer per neuron; the buffer is (ring, channels, n)
     buffer_channels: ClassVar[int] = 1
     buffer_dtype: ClassVar[Any] = np.float64
-    #: a neuron may emit more than one spike per step (e.g. a parrot repeats multiplicities);
-    #: otherwise the kernel assumes at most one
-    multiplicity_from_input: ClassVar[bool] = False
     #: state columns that must stay finite; checked after every run
     finite_columns: ClassVar[tuple[str, ...]] = ()
     #: columns every neuron kind has besides its own ``internal`` ones

@@ -1,10 +1,11 @@
 """GSL's adaptive Runge-Kutta-Fehlberg (4, 5) integration, as NEST's conductance-based models
 call it (``gsl_odeiv_evolve_apply`` with ``gsl_odeiv_step_rkf45`` and
-``gsl_odeiv_control_y_new(eps_abs, 0)``), written out for Numba.
+``gsl_odeiv_control_y_new`` or ``gsl_odeiv_control_yp_new``), written out for Numba.
 
 The arithmetic follows GSL's ``ode-initval/rkf45.c``, ``cstd.c`` and ``evolve.c`` operation
-for operation (the step, its error estimate, the standard step-size control with a_y = 1,
-a_dydt = 0, and the retry of a step whose error is too large), so that a model integrated
+for operation (the step, its error estimate, GSL's standard step-size control with its
+scaling ``a_y``, ``a_dydt`` (1, 0 for ``control_y_new``; 0, 1 for ``control_yp_new``), and
+the retry of a step whose error is too large), so that a model integrated
 here takes the same steps as in NEST and lands on the same doubles up to the last bits of the
 C library's ``pow``. The system is autonomous (NEST's right-hand sides do not read t):
 ``rhs(y, f, a, i)`` writes dy/dt of neuron ``i`` (parameters in the model's arrays ``a``).
@@ -77,12 +78,13 @@ def rkf45_step(rhs: Any, a: Any, i: int, h: float, y: np.ndarray, w: np.ndarray)
 
 @nrt_free_inline
 def adjusted_step(y: np.ndarray, yerr: np.ndarray, yp: np.ndarray, h_old: float,
-                  eps_abs: float, eps_rel: float) -> tuple[int, float]:
-    """GSL's ``std_control_hadjust`` with a_y = 1, a_dydt = 0: (-1, smaller step) if the
-    error is too large, (1, larger step) if it is small, (0, h_old) otherwise."""
+                  eps_abs: float, eps_rel: float, a_y: float, a_dydt: float
+                  ) -> tuple[int, float]:
+    """GSL's ``std_control_hadjust``: (-1, smaller step) if the error is too large, (1,
+    larger step) if it is small, (0, h_old) otherwise."""
     rmax = DBL_MIN
     for j in range(y.shape[0]):
-        d0 = eps_rel * (1.0 * abs(y[j]) + 0.0 * abs(h_old * yp[j])) + eps_abs
+        d0 = eps_rel * (a_y * abs(y[j]) + a_dydt * abs(h_old * yp[j])) + eps_abs
         r = abs(yerr[j]) / abs(d0)
         rmax = r if r > rmax else rmax
     if rmax > 1.1:
@@ -102,7 +104,8 @@ def adjusted_step(y: np.ndarray, yerr: np.ndarray, yp: np.ndarray, h_old: float,
 
 @nrt_free_inline
 def evolve_apply(rhs: Any, a: Any, i: int, t: float, t1: float, h: float, y: np.ndarray,
-                 w: np.ndarray, eps_abs: float, eps_rel: float) -> tuple[float, float]:
+                 w: np.ndarray, eps_abs: float, eps_rel: float, a_y: float,
+                 a_dydt: float) -> tuple[float, float]:
     """GSL's ``gsl_odeiv_evolve_apply``: one accepted step from ``t`` towards ``t1`` with
     step-size suggestion ``h``; returns (new t, suggested next h); ``y`` is advanced."""
     t0 = t
@@ -119,7 +122,8 @@ def evolve_apply(rhs: Any, a: Any, i: int, t: float, t1: float, h: float, y: np.
         rkf45_step(rhs, a, i, h0, y, w)
         t_new = t1 if final_step else t0 + h0
         h_old = h0
-        status, h0 = adjusted_step(y, w[YERR], w[DYDT_OUT], h_old, eps_abs, eps_rel)
+        status, h0 = adjusted_step(y, w[YERR], w[DYDT_OUT], h_old, eps_abs, eps_rel, a_y,
+                                   a_dydt)
         if status == -1:
             if abs(h0) < abs(h_old) and t_new + h0 != t_new:
                 for j in range(dim):

@@ -46,8 +46,8 @@ PARAMS: dict[str, Param] = {
     "g_in": param(0.0, "nS", "Inhibitory conductance (state)"),
     "dg_in": param(0.0, "nS/ms", "Derivative of the inhibitory conductance (state)"),
 }
-#: GSL's tolerances as NEST sets them (gsl_odeiv_control_y_new(1e-3, 0.0))
-EPS_ABS, EPS_REL = 1e-3, 0.0
+#: GSL's tolerances and scaling as NEST sets them (gsl_odeiv_control_y_new(1e-3, 0.0))
+EPS_ABS, EPS_REL, A_Y, A_DYDT = 1e-3, 0.0, 1.0, 0.0
 
 
 class IafCondAlpha(NeuronKind):
@@ -137,7 +137,7 @@ def update(a: Any, slot: int, out_gid: np.ndarray, out_mult: np.ndarray, n_out: 
         h_int = s[i, H_INT]
         while t < step:
             t, h_int = gsl_odeiv.evolve_apply(rhs, a, i, t, step, h_int, y, a.work, EPS_ABS,
-                                              EPS_REL)
+                                              EPS_REL, A_Y, A_DYDT)
         s[i, H_INT] = h_int
         if a.refractory_left[i] > 0:
             a.refractory_left[i] -= 1

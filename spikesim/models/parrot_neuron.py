@@ -28,7 +28,6 @@ class ParrotNeuron(NeuronKind):
     translated = frozenset({"t_spike"})
     receptor_types = (0, 1)
     buffer_dtype = np.int64  # multiplicities
-    multiplicity_from_input = True
 
     def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
         """Parrots have no derived constants."""
@@ -68,9 +67,3 @@ def receive_spike(a: Any, slot: int, li: int, weight: float, mult: int, receptor
     """Repeat ``mult`` spikes on receptor 0; receptor 1 is ignored."""
     if receptor == 0:
         a.buf[slot, 0, li] += mult
-
-
-@nrt_free_inline
-def input_multiplicity(a: Any, slot: int, li: int) -> int:
-    """The multiplicity parrot ``li`` emits in the step reading ``slot``."""
-    return a.buf[slot, 0, li]

@@ -23,6 +23,7 @@ BUILTIN_NEURON_MODULES = (
     "spikesim.models.iaf_psc_exp",
     "spikesim.models.iaf_psc_delta",
     "spikesim.models.iaf_cond_alpha",
+    "spikesim.models.aeif_cond_alpha",
 )
 
 #: the built-in synapse models that are plug-ins, registered in this order
@@ -42,8 +43,7 @@ SYNAPSE_ATTRIBUTES = ("NAME", "KIND", "PARAMS", "COLUMNS", "COMMON", "ARCHIVES_P
 
 #: the kernel functions a neuron module must define, and the flag that asks for optional ones
 REQUIRED_KERNELS = ("update", "receive_spike")
-OPTIONAL_KERNELS = {"receive_current": "receives_current", "sample": "recordables",
-                    "input_multiplicity": "multiplicity_from_input"}
+OPTIONAL_KERNELS = {"receive_current": "receives_current", "sample": "recordables"}
 
 
 def _register_devices() -> None:

@@ -1,11 +1,12 @@
 """Live cross-check of the neuron models against NEST 3.10: the seeded random single-neuron
 setups of ``tests/data/nest-3.10/neuron_models.py`` (iaf_psc_alpha, iaf_psc_exp,
-iaf_psc_delta, iaf_cond_alpha; singular propagators, V_min, refractory_input, currents
-through receptor 1, parameters set between runs), built with ``nest`` and with ``spikesim``
-through the same PyNEST calls, for more seeds than the stored reference. Spike times must be
-identical and every recorded value equal to 1e-12 (relative); iaf_cond_alpha, which both
+iaf_psc_delta, iaf_cond_alpha, aeif_cond_alpha; singular propagators, V_min,
+refractory_input, currents through receptor 1, bursts of several spikes within one step,
+parameters set between runs), built with ``nest`` and with ``spikesim`` through the same
+PyNEST calls, for more seeds than the stored reference. Spike times must be identical and
+every recorded value equal to 1e-12 (relative); the conductance-based models, which both
 integrate with GSL's adaptive RKF45 (spikesim: the same steps, ``models/gsl_odeiv.py``),
-is held to the same tolerance (it is bit-identical in these cases).
+are held to the same tolerance (they are bit-identical in these cases).
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ _spec = importlib.util.spec_from_file_location("neuron_models_reference", _SCRIP
 assert _spec is not None and _spec.loader is not None
 cases = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(cases)
-SEEDS = range(16, 48)  # 0-15 are the stored reference (tests/validation)
+SEEDS = range(20, 60)  # 0-19 are the stored reference (tests/validation)
 
 
 @pytest.mark.parametrize("seed", SEEDS)
@@ -44,7 +45,7 @@ def test_neuron_model_matches_nest(seed: int) -> None:
 
 def test_models_have_nest_defaults() -> None:
     """Every parameter spikesim reports for the new models has NEST's default."""
-    for model in ("iaf_psc_exp", "iaf_psc_delta", "iaf_cond_alpha"):
+    for model in ("iaf_psc_exp", "iaf_psc_delta", "iaf_cond_alpha", "aeif_cond_alpha"):
         ours = spikesim.GetDefaults(model)
         theirs = nest.GetDefaults(model)
         for key, value in ours.items():
@@ -73,3 +74,41 @@ def test_ignore_and_spike_matches_nest() -> None:
         sim.Simulate(10.0)
         trains.append(sr.events["times"].tolist())
     assert trains[1] == trains[0]
+
+
+def _bursting_network(sim: object) -> tuple[list[float], list[int], list[float]]:
+    """Bursting aeif_cond_alpha neurons (several spikes within one step) drive other aeif
+    neurons through static synapses and iaf_psc_alpha through stdp_synapse: the bursts must
+    reach recorders, targets and the STDP spike histories as NEST's separate events."""
+    sim.ResetKernel()
+    sim.resolution = 0.1
+    sim.rng_seed = 3
+    burst = {"t_ref": 0.0, "V_reset": -40.0, "b": 0.5}
+    sources = sim.Create("aeif_cond_alpha", 12, params=burst)
+    for k, n in enumerate(sources):
+        n.set(I_e=300.0 + 150.0 * k)
+    targets = sim.Create("aeif_cond_alpha", 4)
+    plastic_targets = sim.Create("iaf_psc_alpha", 3, params={"I_e": 300.0})
+    sim.Connect(sources, targets, syn_spec={"weight": 0.8, "delay": 1.0})
+    sim.Connect(sources, plastic_targets,
+                syn_spec={"synapse_model": "stdp_synapse", "weight": 20.0, "delay": 1.5})
+    rec = sim.Create("spike_recorder")
+    sim.Connect(sources + targets + plastic_targets, rec)
+    sim.Simulate(60.0)
+    events = rec.get("events")
+    conns = sim.GetConnections(sources, plastic_targets)
+    return (list(events["times"]), list(events["senders"]),
+            list(conns.get("weight")))
+
+
+def test_aeif_bursts_match_nest() -> None:
+    theirs = _bursting_network(nest)
+    ours = _bursting_network(spikesim)
+    times = np.asarray(theirs[0])
+    pairs = list(zip(theirs[1], theirs[0], strict=True))
+    assert len(set(pairs)) < len(pairs) - 100  # neurons spike several times within a step
+    order_t = np.lexsort((theirs[1], theirs[0]))
+    order_o = np.lexsort((ours[1], ours[0]))
+    np.testing.assert_array_equal(np.asarray(ours[0])[order_o], times[order_t])
+    np.testing.assert_array_equal(np.asarray(ours[1])[order_o], np.asarray(theirs[1])[order_t])
+    np.testing.assert_allclose(ours[2], theirs[2], rtol=1e-12)

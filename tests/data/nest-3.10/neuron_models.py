@@ -1,9 +1,11 @@
-"""Reference data of iaf_psc_alpha, iaf_psc_exp, iaf_psc_delta and iaf_cond_alpha from NEST
-3.10: ``neuron_models.json`` (run with NEST 3.10 installed: ``python neuron_models.py``; ~3 s).
+"""Reference data of iaf_psc_alpha, iaf_psc_exp, iaf_psc_delta, iaf_cond_alpha and
+aeif_cond_alpha from NEST 3.10: ``neuron_models.json`` (run with NEST 3.10 installed: ``python neuron_models.py``; ~3 s).
 
 Each case is one neuron with seeded random parameters (τ_m = τ_syn in some: NEST's singular
-propagators; V_min, refractory_input; g_L and conductance time constants for iaf_cond_alpha,
-which NEST integrates with GSL's adaptive RKF45), 60 spike_generator inputs of both signs, a
+propagators; V_min, refractory_input; g_L and conductance time constants for iaf_cond_alpha
+and aeif_cond_alpha, which NEST integrates with GSL's adaptive RKF45; adaptation and spike
+parameters of aeif_cond_alpha, some with V_reset above V_th and no refractory time, so that
+it bursts several spikes within one step), 60 spike_generator inputs of both signs, a
 dc_generator (through receptor 1 on some iaf_psc_exp), a multimeter recording every
 recordable at every step, a spike recorder, and the run split into three Simulate calls with
 I_e changed after the first. The script is an ordinary PyNEST script; the live cross-check
@@ -19,9 +21,9 @@ from typing import Any
 import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-MODELS = ("iaf_psc_alpha", "iaf_psc_exp", "iaf_psc_delta", "iaf_cond_alpha")
+MODELS = ("iaf_psc_alpha", "iaf_psc_exp", "iaf_psc_delta", "iaf_cond_alpha", "aeif_cond_alpha")
 #: the cases stored in neuron_models.json
-REFERENCE_SEEDS = range(16)
+REFERENCE_SEEDS = range(20)
 
 
 def random_case(seed: int) -> dict[str, Any]:
@@ -38,12 +40,24 @@ def random_case(seed: int) -> dict[str, Any]:
     }
     params["V_th"] = params["E_L"] + round(float(rng.uniform(8, 20)), 2)
     params["V_reset"] = params["E_L"] - round(float(rng.uniform(0, 5)), 2)
-    if model == "iaf_cond_alpha":
+    if model in ("iaf_cond_alpha", "aeif_cond_alpha"):
         del params["tau_m"]  # the membrane time constant is C_m / g_L
         params["g_L"] = round(float(rng.uniform(10, 30)), 3)
         params["tau_syn_ex"] = round(float(rng.uniform(0.1, 3)), 3)
         params["tau_syn_in"] = round(float(rng.uniform(0.5, 5)), 3)
         w_scale = 15.0
+        if model == "aeif_cond_alpha":
+            params["a"] = round(float(rng.uniform(0, 8)), 3)
+            params["b"] = round(float(rng.uniform(0, 100)), 2)
+            params["tau_w"] = round(float(rng.uniform(30, 300)), 2)
+            params["Delta_T"] = float(rng.choice([0.0, 0.5, 2.0]))
+            params["V_peak"] = params["V_th"] + round(float(rng.uniform(5, 30)), 2)
+            if seed % 2:  # bursts: reset above the threshold, no refractory time
+                params["t_ref"] = 0.0
+                params["Delta_T"] = 2.0
+                params["V_reset"] = params["V_th"] + round(float(rng.uniform(5, 8)), 2)
+                params["I_e"] = round(float(rng.uniform(2000, 5000)), 1)
+                params["b"] = round(float(rng.uniform(0, 2)), 2)
     elif model != "iaf_psc_delta":
         tau = round(float(rng.uniform(0.5, 5)), 2)
         params["tau_syn_ex"] = params["tau_m"] if seed % 4 == 0 else tau
