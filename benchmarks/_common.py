@@ -49,10 +49,10 @@ def timed(fn: Callable[[], Any]) -> tuple[float, Any]:
     return time.perf_counter() - start, result
 
 
-def reset(sim: Any, resolution: float = 0.1, seed: int = 12345) -> None:
-    """Fresh kernel: resolution, seed, one thread."""
+def reset(sim: Any, resolution: float = 0.1, seed: int = 12345, threads: int = 1) -> None:
+    """Fresh kernel: resolution, seed, thread count (one unless told)."""
     sim.ResetKernel()
-    sim.set(resolution=resolution, rng_seed=seed, local_num_threads=1)
+    sim.set(resolution=resolution, rng_seed=seed, local_num_threads=threads)
 
 
 def ratio(ours: float | None, theirs: float | None) -> str:

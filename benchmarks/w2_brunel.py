@@ -2,8 +2,9 @@
 
 The network of ``examples/brunel_network.py`` (iaf_psc_alpha, NE = 4 NI, CE = 0.1 NE,
 CI = 0.1 NI, fixed_indegree, delay 1.5 ms, one poisson_generator giving every neuron its own
-train, g = 5, eta = 2, J = 0.1 mV), 1 s at h = 0.1 ms, at N = 2 500 and 12 500. NEST runs
-single-threaded. All neurons are recorded by one spike_recorder (in both simulators).
+train, g = 5, eta = 2, J = 0.1 mV), 1 s at h = 0.1 ms, at N = 2 500 and 12 500. Both run
+single-threaded unless ``--threads`` says otherwise. All neurons are recorded by one
+spike_recorder (in both simulators).
 
 Delivered synaptic events are counted per simulator on its own graph:
 ``sum over neurons (spikes of the neuron x its number of outgoing neuron->neuron
@@ -18,6 +19,7 @@ W3 (issue 3) is the same network with E->E ``stdp_synapse`` (``w3_brunel_stdp.py
     python benchmarks/w2_brunel.py --small         # N = 2500 only
     python benchmarks/w2_brunel.py --n 5000 --time 500 --only spikesim
     python benchmarks/w2_brunel.py --n 50000 --indegree 1000 --only spikesim   # + peak RSS
+    python benchmarks/w2_brunel.py --n 12500 --only spikesim --threads 2
 """
 
 from __future__ import annotations
@@ -47,15 +49,15 @@ J = 0.1
 
 def build(sim: Any, n_total: int, seed: int = 1,
           ee_synapse: tuple[str, dict[str, Any]] | None = None,
-          indegree: int | None = None) -> dict[str, Any]:
-    """The Brunel network on ``sim``.
+          indegree: int | None = None, threads: int = 1) -> dict[str, Any]:
+    """The Brunel network on ``sim`` with ``threads`` threads.
 
     ``ee_synapse`` = (synapse model, its CopyModel parameters) replaces the static
     excitatory synapse on E->E connections (W3 uses ``stdp_synapse``). ``indegree`` K fixes
     the in-degree instead of 10 % of the population (CE = 0.8 K, CI = 0.2 K; the external
     rate follows CE as in the model, so the regime stays asynchronous irregular).
     """
-    reset(sim, 0.1, seed)
+    reset(sim, 0.1, seed, threads)
     NI = n_total // 5
     NE = 4 * NI
     CE = int(EPSILON * NE) if indegree is None else int(0.8 * indegree)
@@ -105,9 +107,10 @@ def outdegrees(sim: Any, neurons: Any, chunk: int = 1000) -> np.ndarray:
 
 def measure(sim: Any, n_total: int, t_sim: float = 1000.0,
             ee_synapse: tuple[str, dict[str, Any]] | None = None,
-            indegree: int | None = None) -> dict[str, Any]:
+            indegree: int | None = None, threads: int = 1) -> dict[str, Any]:
     """Build and simulate once; times, rates and delivered synaptic events."""
-    build_s, net = timed(lambda: build(sim, n_total, ee_synapse=ee_synapse, indegree=indegree))
+    build_s, net = timed(lambda: build(sim, n_total, ee_synapse=ee_synapse, indegree=indegree,
+                                       threads=threads))
     sim_s, _ = timed(lambda: sim.Simulate(t_sim))
     ev = net["spikes"].events
     neurons = net["neurons"]
@@ -128,24 +131,26 @@ def measure(sim: Any, n_total: int, t_sim: float = 1000.0,
     }
 
 
-def warm_up(sim: Any, ee_synapse: tuple[str, dict[str, Any]] | None = None) -> None:
+def warm_up(sim: Any, ee_synapse: tuple[str, dict[str, Any]] | None = None,
+            threads: int = 1) -> None:
     """A tiny Brunel run so that spikesim's first-call JIT (or cache load) is not timed."""
-    build(sim, 100, ee_synapse=ee_synapse)
+    build(sim, 100, ee_synapse=ee_synapse, threads=threads)
     sim.Simulate(10.0)
 
 
 def run(sizes: list[int], t_sim: float = 1000.0, which: str = "both",
         ee_synapse: tuple[str, dict[str, Any]] | None = None,
-        label: str = "W2", indegree: int | None = None) -> list[dict[str, Any]]:
+        label: str = "W2", indegree: int | None = None, threads: int = 1
+        ) -> list[dict[str, Any]]:
     """Measure every simulator and size; print a table; return the rows."""
     sims = simulators(which)
     for sim in sims.values():
-        warm_up(sim, ee_synapse)
+        warm_up(sim, ee_synapse, threads)
     rows = []
     for n in sizes:
         row: dict[str, Any] = {"n": n}
         for name, sim in sims.items():
-            r = measure(sim, n, t_sim, ee_synapse, indegree)
+            r = measure(sim, n, t_sim, ee_synapse, indegree, threads)
             row[name] = r
             print(f"{label} N={n:6d} {name:8s}: build {r['build_s']:6.2f} s, simulate "
                   f"{r['sim_s']:7.2f} s, rates E {r['rate_ex']:5.1f} / I {r['rate_in']:5.1f} Hz, "
@@ -163,7 +168,7 @@ def run(sizes: list[int], t_sim: float = 1000.0, which: str = "both",
                       f(ours, "sim_s"), f(nest_r, "events_per_s", 1e6, ".1f"),
                       f(ours, "events_per_s", 1e6, ".1f"),
                       ratio(ours and ours["events_per_s"], nest_r and nest_r["events_per_s"])])
-    print_table(f"{label} Brunel network, {t_sim:g} ms at h = 0.1 ms (NEST single-threaded)",
+    print_table(f"{label} Brunel network, {t_sim:g} ms at h = 0.1 ms, {threads} thread(s)",
                 ["N", "build NEST s", "build spikesim s", "sim NEST s", "sim spikesim s",
                  "NEST Mev/s", "spikesim Mev/s", "spikesim/NEST"], table)
     return rows
@@ -181,9 +186,12 @@ def main() -> None:
     ap.add_argument("--indegree", type=int, default=None,
                     help="fixed in-degree K instead of 10 %% of the population (N = 50 000 "
                          "with K = 1 000: 50 M synapses)")
+    ap.add_argument("--threads", type=int, default=1,
+                    help="local_num_threads of both simulators (default 1; NEST's results "
+                         "then differ from its single-threaded ones, spikesim's do not)")
     args = ap.parse_args()
     sizes = args.n or ([2500] if args.small else [2500, 12500])
-    rows = run(sizes, args.time, args.only, indegree=args.indegree)
+    rows = run(sizes, args.time, args.only, indegree=args.indegree, threads=args.threads)
     if args.only != "both":  # one simulator in this process: its peak memory
         import resource
 

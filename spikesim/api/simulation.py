@@ -101,7 +101,7 @@ def build_info() -> dict[str, Any]:
     """What this build supports, with the keys of NEST's ``nest.build_info``.
 
     ``have_threads`` is True: spikesim accepts any ``local_num_threads`` and its results do
-    not depend on it (it computes on one thread; see ``SetKernelStatus``). ``have_gsl`` is
+    not depend on it (see ``SetKernelStatus``). ``have_gsl`` is
     True: the models NEST integrates with GSL (``iaf_cond_alpha``, ``aeif_cond_alpha``) take
     GSL's RKF45 steps here (``spikesim.models.gsl_odeiv``), so scripts that check it before
     using them run. No MPI and none of the other libraries NEST can link (Boost, HDF5,
@@ -299,7 +299,10 @@ def _set_threads(params: dict[str, Any]) -> None:
     """``local_num_threads`` / ``total_num_virtual_procs``, with NEST's checks and errors.
 
     spikesim accepts any thread count (one process: both keys are the same number) and
-    gives the same results for every count; it computes on one thread. Node ids map to
+    gives the same results for every count: with k > 1 the delivery of spikes and the
+    Poisson trains run on k threads (one range of target ids each, so every target sees its
+    input in the same order; at most as many at once as Numba has workers), the neuron
+    updates on one. Node ids map to
     virtual processes as in NEST (``vp = global_id % total_num_virtual_procs``), so the
     ``vp`` and ``thread`` of nodes read back as NEST's. As in NEST the count can only
     change while no node exists, no delay extremum was set, nothing was simulated and no
@@ -332,7 +335,7 @@ def _set_threads(params: dict[str, Any]) -> None:
     if errors:
         raise KernelException("Number of threads unchanged. Error conditions: "
                               + " ".join(errors))
-    kernel.local_num_threads = threads
+    kernel.set_local_num_threads(threads)
 
 
 def set(**kwargs: Any) -> None:

@@ -35,7 +35,7 @@ _loaded: dict[tuple[Any, ...], ModuleType] = {}
 
 #: the network features the loop is specialised for (see loop.py)
 FEATURES = ("DOPAMINE", "PLASTIC", "WEIGHT_RECORDERS", "MULTIMETERS",
-            "DEVICES_TO_RECORDERS")
+            "DEVICES_TO_RECORDERS", "THREADS")
 
 
 def _function(header: str, body: list[str]) -> list[str]:
@@ -52,12 +52,53 @@ def _branches(var: str, cases: list[tuple[int, list[str]]], fallback: str) -> li
     return [*lines, fallback]
 
 
+def _parallel_source(n_models: int, n_synapses: int) -> list[str]:
+    """The thread-parallel parts: one ``prange`` iteration per target range calls the
+    template's ``deliver_range`` / ``poisson_range``.
+
+    Numba's parallel loops take named tuples of arrays as arguments but not tuples of them,
+    so ``neurons`` and ``plastic`` are passed element by element and rebuilt in the loop
+    body; the body calls an ordinary (not inlined) function, since an inlined callee that
+    gets such a rebuilt tuple was seen to write nothing (Numba 0.6x)."""
+    neuron_args = "".join(f", n{i}" for i in range(n_models))
+    plastic_args = "".join(f", p{i}" for i in range(n_synapses))
+    neurons = "(" + "".join(f"n{i}, " for i in range(n_models)) + ")"
+    plastic = "(" + "".join(f"p{i}, " for i in range(n_synapses)) + ")"
+    unpack_n = "".join(f", neurons[{i}]" for i in range(n_models))
+    unpack_p = "".join(f", plastic[{i}]" for i in range(n_synapses))
+    return [
+        "", "", "@njit(cache=True, _nrt=False, parallel=True)",
+        f"def _deliver_threads(ks, ms_per_tic, node_kind, node_local, reg, conns, dopa, vt, "
+        f"hist, wr, cols, bounds{neuron_args}{plastic_args}):",
+        "    for c in prange(bounds.shape[0] - 1):",
+        f"        deliver_range(ks, ms_per_tic, node_kind, node_local, reg, conns, {plastic}, "
+        f"dopa, vt, hist, wr, {neurons}, cols, bounds[c], bounds[c + 1])",
+        *_function(
+            "deliver_in_parallel(ks, ms_per_tic, node_kind, node_local, reg, conns, plastic, "
+            "dopa, vt, hist, wr, neurons, cols, bounds)",
+            [f"_deliver_threads(ks, ms_per_tic, node_kind, node_local, reg, conns, dopa, vt, "
+             f"hist, wr, cols, bounds{unpack_n}{unpack_p})"]),
+        "", "", "@njit(cache=True, _nrt=False, parallel=True)",
+        f"def _poisson_threads(first, last, ring, node_kind, node_local, pg, conns, "
+        f"scratch{neuron_args}):",
+        "    for c in prange(scratch.bounds.shape[0] - 1):",
+        f"        poisson_range(first, last, ring, node_kind, node_local, {neurons}, pg, conns, "
+        "scratch, c)",
+        *_function(
+            "poisson_in_parallel(first, last, ring, node_kind, node_local, neurons, pg, conns, "
+            "scratch)",
+            [f"_poisson_threads(first, last, ring, node_kind, node_local, pg, conns, "
+             f"scratch{unpack_n})"]),
+    ]
+
+
 def dispatch_source(models: list[Any], synapses: list[Any], features: dict[str, bool]) -> str:
     """Python source of the dispatch over ``models`` (NeuronKind classes with their kind
     codes, in kind order; position i in the loop's ``neurons`` tuple is ``models[i]``), over
     the synapse plug-in modules ``synapses`` (position i in its ``plastic`` tuple) and of the
     feature constants."""
-    lines = [f"import {cls.__module__} as _m{i}" for i, cls in enumerate(models)]
+    lines = ["from numba import prange"]
+    lines += [f"import {cls.__module__} as _m{i}" for i, cls in enumerate(models)]
     lines += [f"import {module.__name__} as _s{i}" for i, module in enumerate(synapses)]
     lines += [f"{name} = {bool(features[name])}" for name in FEATURES]
 
@@ -88,11 +129,13 @@ def dispatch_source(models: list[Any], synapses: list[Any], features: dict[str, 
             "return None"))
     lines += _function(
         "deliver_plastic(plastic, neurons, node_kind, node_local, src, stamp, t_spike, base, "
-        "ring, tics, ms_per_tic, hist, wr, cols, n_wr, any_wr)",
+        "ring, tics, ms_per_tic, hist, wr, cols, n_wr, any_wr, lo, hi)",
         [*[line for i in range(len(synapses)) for line in (
             f"c = plastic[{i}]",
             "for j in range(c.ptr[src], c.ptr[src + 1]):",
             "    t = c.tgt[j]",
+            "    if t < lo or t >= hi:",
+            "        continue",
             f"    w = _s{i}.send(c, j, t_spike, c.delay[j] * tics * ms_per_tic, t, hist)",
             "    slot = base + c.delay[j]",
             "    if slot >= ring:",
@@ -102,6 +145,7 @@ def dispatch_source(models: list[Any], synapses: list[Any], features: dict[str, 
             "        n_wr = _weight_row(cols, n_wr, wr, c.synapse_id[j], src, t, stamp, "
             "c.receptor[j], j, w)")],
          "return n_wr"])
+    lines += _parallel_source(len(models), len(synapses))
     lines += _function("plastic_out_degree(plastic, src)", [
         "n = 0", *[f"n += plastic[{i}].ptr[src + 1] - plastic[{i}].ptr[src]"
                    for i in range(len(synapses))], "return n"])

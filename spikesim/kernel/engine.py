@@ -30,7 +30,7 @@ from spikesim.errors import (
     UnknownReceptorType,
     did_you_mean,
 )
-from spikesim.kernel import archiving, assemble, kinds, scheduler
+from spikesim.kernel import archiving, assemble, connections, kinds, scheduler
 from spikesim.kernel.connections import ConnectionTable, values_to_check
 from spikesim.kernel.rng import (
     BIT_GENERATORS,
@@ -868,12 +868,18 @@ class Kernel:
         self.static_tgt_kind = tgt_kind.astype(np.int32)
         self.static_tgt_local = self.node_local[tgt].astype(np.int32) if len(tgt) else \
             np.zeros(0, np.int32)
+        self.ks[scheduler.K_TARGETS_SORTED] = connections.targets_sorted(static.ptr, tgt)
         self._build_poisson_streams(static, src_kind)
         self._build_plastic_structure(ring, md)
         self.ks[scheduler.K_TICS_PER_STEP] = self.grid.tics_per_step
         self.structure_dirty = False
         for impl in self.kinds.values():
             impl.dirty = True
+
+    def set_local_num_threads(self, threads: int) -> None:
+        """The thread count of the loop (set while no node exists)."""
+        self.local_num_threads = threads
+        self.tables["static"].by_target = threads > 1
 
     def _features(self) -> dict[str, bool]:
         """What the network uses, for the assembled loop (``assemble.FEATURES``)."""
@@ -888,7 +894,8 @@ class Kernel:
         return {"DOPAMINE": dopamine, "PLASTIC": archives or dopamine,
                 "WEIGHT_RECORDERS": self.kinds[kinds.WEIGHT_RECORDER].n > 0,
                 "MULTIMETERS": self.kinds[kinds.MULTIMETER].n > 0,
-                "DEVICES_TO_RECORDERS": bool(to_recorders.any())}
+                "DEVICES_TO_RECORDERS": bool(to_recorders.any()),
+                "THREADS": self.local_num_threads > 1}
 
     def _synapse_plugins_in_use(self) -> list[Any]:
         """The synapse plug-ins that have connections, in registration order (their place
@@ -1051,6 +1058,8 @@ class Kernel:
                 kinds.is_neuron(kind) for kind in dirty):
             parts["synapses"] = self._synapse_args()
         vt, conns, plastic, dopa, wr, hist = parts["synapses"]
+        if self.local_num_threads > 1:
+            _check_distinct_array_types([parts[impl.kind] for impl in used], plastic)
         self._loop = assemble.loop_module([type(impl) for impl in used],
                                           self._synapse_plugins_in_use(), self._features())
         self.args = (tuple(parts[impl.kind] for impl in used),
@@ -1167,6 +1176,9 @@ class Kernel:
             self._new_rates_restart_streams(self._derived(kinds.POISSON_GENERATOR)["lam"])
         self.simulated = True
         self.ks[scheduler.K_SPIKES] = 0
+        self.ks[scheduler.K_THREADS] = self.local_num_threads
+        if self.local_num_threads > 1:  # Numba's workers for the loop's parallel parts
+            numba.set_num_threads(min(self.local_num_threads, numba.config.NUMBA_NUM_THREADS))
         start = int(self.ks[scheduler.K_STEP])
         end = start + n_steps
         slice_steps = n_steps if progress is None else max(1, -(-n_steps // 100))
@@ -1536,6 +1548,20 @@ def _select(value: Any, sel: np.ndarray, n: int) -> Any:
     if len(sel) == n or not isinstance(value, (list, tuple, np.ndarray)) or len(value) != n:
         return value
     return [value[i] for i in sel]
+
+
+def _check_distinct_array_types(neurons: list[Any], plastic: tuple[Any, ...]) -> None:
+    """Numba's parallel loops tell named tuples apart by class name only (two models whose
+    kernel arrays share a name would read each other's fields): refuse that with threads."""
+    seen: dict[str, Any] = {}
+    for arrays in [*neurons, *plastic]:
+        cls = type(arrays)
+        other = seen.setdefault(cls.__name__, cls)
+        if other is not cls:
+            raise BadProperty(
+                f"local_num_threads > 1 needs distinct class names for the kernel arrays of "
+                f"the models in use: {other.__module__}.{cls.__name__} and "
+                f"{cls.__module__}.{cls.__name__}; rename one (allowed: any unique name).")
 
 
 def _csr(src: np.ndarray, payload: np.ndarray, n_nodes: int) -> tuple[np.ndarray, np.ndarray]:

@@ -6,7 +6,8 @@ The assembled module holds the generated dispatch over the neuron models of the 
 (the names this file uses without defining them: ``update_neurons``, ``spike_to_neuron``,
 ``spike_to_node`` (neurons and volume transmitters), ``device_events_to_neuron``,
 ``current_to_neuron``, ``sample_neuron``; over the synapse plug-ins
-with connections: ``deliver_plastic``, ``plastic_out_degree``, ``history_needed_by``), so the
+with connections: ``deliver_plastic``, ``plastic_out_degree``, ``history_needed_by``; and the
+thread-parallel ``deliver_in_parallel`` and ``poisson_in_parallel``), so the
 loop compiles only the models in use and calls their kernels as if written out here, and the
 network's features as constants (``DOPAMINE``, ``PLASTIC``, ``WEIGHT_RECORDERS``, ``MULTIMETERS``,
 ``DEVICES_TO_RECORDERS``): Numba drops the branches of a feature the network lacks before
@@ -57,6 +58,8 @@ from spikesim.kernel.scheduler import (
     K_SR_NEED,
     K_STEP,
     K_STIM_UNTIL,
+    K_TARGETS_SORTED,
+    K_THREADS,
     K_TICS_PER_STEP,
     K_UPDATED,
     POISSON_SKIP_MAX_LAMBDA,
@@ -78,6 +81,46 @@ from spikesim.synapses import stdp_dopamine_synapse
 # ---- GENERATED DISPATCH (assemble.py puts the dispatch of the neuron models here) ----
 
 
+@nrt_free
+def poisson_range(first: int, last: int, ring: int, node_kind: np.ndarray,
+                  node_local: np.ndarray, neurons: Any, pg: Any, conns: Any, scratch: Any,
+                  c: int) -> None:
+    """The Poisson trains of thread ``c``'s targets (``scratch.bounds``), drawn into its own
+    scratch rows (called by the generated ``poisson_in_parallel``)."""
+    _poisson_to_neurons(first, last, ring, node_kind, node_local, neurons, pg, conns,
+                        scratch.thread_steps[c], scratch.thread_mults[c], scratch.bounds[c],
+                        scratch.bounds[c + 1])
+
+
+@nrt_free_inline
+def _poisson_to_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
+                        node_local: np.ndarray, neurons: Any, pg: Any, conns: Any,
+                        ev_steps: np.ndarray, ev_mults: np.ndarray, lo: int, hi: int) -> None:
+    """The events of every poisson_generator → neuron connection with its target in
+    ``lo … hi-1`` for update steps ``first … last-1`` (each connection draws from its own
+    stream, so the trains do not depend on which thread draws them)."""
+    for q in range(pg.conn_rows.shape[0]):
+        j = pg.conn_rows[q]
+        t = conns.tgt[j]
+        if t < lo or t >= hi:
+            continue
+        g = pg.conn_owner[q]
+        lam = pg.lam[g]
+        if lam <= 0.0:
+            continue
+        lo_step = max(first, pg.t_min[g] + 1)  # active update steps: t_min < k <= t_max
+        nxt = pg.next_step[q]
+        if lam <= POISSON_SKIP_MAX_LAMBDA and nxt >= lo_step and nxt >= last:
+            continue  # the next event lies beyond this slice (what draw_poisson would find)
+        kind = node_kind[t]
+        if kind < kinds.FIRST_NEURON_KIND:
+            continue  # a spike recorder: stimulate_recorders
+        hi_step = min(last, pg.t_max[g] + 1)
+        n = draw_poisson(pg, q, g, lo_step, hi_step, ev_steps, ev_mults)
+        device_events_to_neuron(neurons, kind, node_local[t], ring, conns.delay[j],
+                                conns.weight[j], conns.receptor[j], ev_steps, ev_mults, n)
+
+
 @nrt_free_inline
 def stimulate_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
                       node_local: np.ndarray, neurons: Any, pg: Any, sg: Any, dc: Any,
@@ -89,30 +132,13 @@ def stimulate_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
     slice long, writing a whole slice's device events at its start fills only ring slots
     that no target has read yet.
     """
-    ev_steps, ev_mults = scratch.ev_steps, scratch.ev_mults
     # poisson_generator: an independent train per connection, one stream per connection
-    for q in range(pg.conn_rows.shape[0]):
-        g = pg.conn_owner[q]
-        lam = pg.lam[g]
-        if lam <= 0.0:
-            continue
-        lo = max(first, pg.t_min[g] + 1)  # active update steps: t_min < k <= t_max
-        nxt = pg.next_step[q]
-        if lam <= POISSON_SKIP_MAX_LAMBDA and nxt >= lo and nxt >= last:
-            continue  # the next event lies beyond this slice (what draw_poisson would find)
-        j = pg.conn_rows[q]
-        t = conns.tgt[j]
-        kind = node_kind[t]
-        if kind < kinds.FIRST_NEURON_KIND:
-            continue  # a spike recorder: stimulate_recorders
-        hi = min(last, pg.t_max[g] + 1)
-        n = draw_poisson(pg, q, g, lo, hi, ev_steps, ev_mults)
-        li = node_local[t]
-        delay = conns.delay[j]
-        weight = conns.weight[j]
-        receptor = conns.receptor[j]
-        device_events_to_neuron(neurons, kind, li, ring, delay, weight, receptor, ev_steps,
-                                ev_mults, n)
+    if THREADS:
+        poisson_in_parallel(first, last, ring, node_kind, node_local, neurons, pg, conns,
+                            scratch)
+    else:
+        _poisson_to_neurons(first, last, ring, node_kind, node_local, neurons, pg, conns,
+                            scratch.ev_steps, scratch.ev_mults, 0, node_kind.shape[0])
     # spike_generator: spikes with stamps first+1 … last, earlier ones are dropped
     for g in range(sg.gid.shape[0]):
         base = sg.ptr[g]
@@ -154,7 +180,8 @@ def stimulate_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
 @nrt_free_inline
 def deliver_register(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
                      node_local: np.ndarray, reg: Any, conns: Any, plastic: Any, dopa: Any,
-                     vt: Any, hist: Any, wr: Any, neurons: Any, cols: Any) -> None:
+                     vt: Any, hist: Any, wr: Any, neurons: Any, cols: Any,
+                     bounds: np.ndarray) -> None:
     """Deliver the neuron spikes of the last full slice, in time order, through every
     connection of their sources (static, the synapse plug-ins, stdp_dopamine_synapse).
 
@@ -162,52 +189,106 @@ def deliver_register(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
     neuron-emitted spikes); plastic synapses update their weight for each. Weight-recorder
     rows go to ``cols`` (the caller made room for ``weight_rows_bound`` of them).
     Plastic synapses connect neurons only (Connect checks it).
+
+    With threads (``THREADS``; not with weight recorders or stdp_dopamine_synapse, whose
+    rows and trigger lists are shared) thread c delivers to the targets with node ids in
+    ``bounds[c] … bounds[c+1]-1``: every target sees its events in the same order for every
+    thread count, so the results do not depend on it.
     """
+    any_wr = wr.t_min.shape[0] > 0
+    if THREADS and not (WEIGHT_RECORDERS and any_wr) and not DOPAMINE:
+        deliver_in_parallel(ks, ms_per_tic, node_kind, node_local, reg, conns, plastic, dopa,
+                            vt, hist, wr, neurons, cols, bounds)
+    else:
+        n_wr = ks[K_N_WR]
+        for r in range(ks[K_N_REG]):
+            n_wr = _deliver_spike(ks, ms_per_tic, node_kind, node_local, reg, r, conns,
+                                  plastic, dopa, vt, hist, wr, neurons, cols, n_wr, any_wr, 0,
+                                  node_kind.shape[0])
+        ks[K_N_WR] = n_wr
+    ks[K_N_REG] = 0
+
+
+@nrt_free
+def deliver_range(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
+                  node_local: np.ndarray, reg: Any, conns: Any, plastic: Any, dopa: Any,
+                  vt: Any, hist: Any, wr: Any, neurons: Any, cols: Any, lo: int,
+                  hi: int) -> None:
+    """The register delivered to targets ``lo … hi-1``, one thread's share (called by the
+    generated ``deliver_in_parallel``)."""
+    for r in range(ks[K_N_REG]):
+        _deliver_spike(ks, ms_per_tic, node_kind, node_local, reg, r, conns, plastic, dopa, vt,
+                       hist, wr, neurons, cols, 0, False, lo, hi)
+
+
+@nrt_free_inline
+def _deliver_spike(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
+                   node_local: np.ndarray, reg: Any, r: int, conns: Any, plastic: Any,
+                   dopa: Any, vt: Any, hist: Any, wr: Any, neurons: Any, cols: Any, n_wr: int,
+                   any_wr: bool, lo: int, hi: int) -> int:
+    """Register entry ``r`` through the connections to targets ``lo … hi-1``; returns the
+    weight-recorder row count."""
     ring = ks[K_RING]
     tics = ks[K_TICS_PER_STEP]
-    n_wr = ks[K_N_WR]
-    any_wr = wr.t_min.shape[0] > 0
-    for r in range(ks[K_N_REG]):
-        src = reg.gid[r]
-        stamp = reg.stamp[r]
-        t_spike = stamp * tics * ms_per_tic
-        base = (stamp - 1) % ring  # every delay is shorter than the ring
-        for _ in range(reg.mult[r]):
-            for j in range(conns.ptr[src], conns.ptr[src + 1]):
-                kind = conns.tgt_kind[j]
-                w = conns.weight[j]
-                slot = base + conns.delay[j]
+    src = reg.gid[r]
+    stamp = reg.stamp[r]
+    t_spike = stamp * tics * ms_per_tic
+    base = (stamp - 1) % ring  # every delay is shorter than the ring
+    first = conns.ptr[src]
+    end = conns.ptr[src + 1]
+    if THREADS and ks[K_TARGETS_SORTED] and (lo > 0 or hi < node_kind.shape[0]):
+        first = _first_target_at_least(conns.tgt, first, end, lo)
+        end = _first_target_at_least(conns.tgt, first, end, hi)
+    for _ in range(reg.mult[r]):
+        for j in range(first, end):
+            t = conns.tgt[j]
+            if t < lo or t >= hi:
+                continue
+            w = conns.weight[j]
+            slot = base + conns.delay[j]
+            if slot >= ring:
+                slot -= ring
+            if not spike_to_node(neurons, vt.buf, conns.tgt_kind[j], conns.tgt_local[j], slot,
+                                 w, conns.receptor[j]):
+                continue  # spike recorders saw the spike when it was emitted
+            if WEIGHT_RECORDERS and any_wr:
+                n_wr = _weight_row(cols, n_wr, wr, conns.synapse_id[j], src, t, stamp,
+                                   conns.receptor[j], j, w)
+        n_wr = deliver_plastic(plastic, neurons, node_kind, node_local, src, stamp, t_spike,
+                               base, ring, tics, ms_per_tic, hist, wr, cols, n_wr, any_wr, lo,
+                               hi)
+        if DOPAMINE:
+            for j in range(dopa.ptr[src], dopa.ptr[src + 1]):
+                t = dopa.tgt[j]
+                model = dopa.synapse_id[j]
+                v = dopa.vt_of_model[model]
+                w = stdp_dopamine_synapse.send(
+                    j, t_spike, dopa.delay[j] * tics * ms_per_tic, t, dopa.weight,
+                    dopa.c, dopa.n, dopa.Kplus, dopa.t_last_update, dopa.dopa_index,
+                    dopa.common, model, vt.dopa_t, vt.dopa_m, v, vt.dopa_count[v], hist.t,
+                    hist.k, hist.m, hist.count, hist.tau_minus,
+                )
+                slot = base + dopa.delay[j]
                 if slot >= ring:
                     slot -= ring
-                if not spike_to_node(neurons, vt.buf, kind, conns.tgt_local[j], slot, w,
-                                     conns.receptor[j]):
-                    continue  # spike recorders saw the spike when it was emitted
+                spike_to_neuron(neurons, node_kind[t], node_local[t], slot, w, 1,
+                                dopa.receptor[j])
                 if WEIGHT_RECORDERS and any_wr:
-                    n_wr = _weight_row(cols, n_wr, wr, conns.synapse_id[j], src, conns.tgt[j],
-                                       stamp, conns.receptor[j], j, w)
-            n_wr = deliver_plastic(plastic, neurons, node_kind, node_local, src, stamp, t_spike,
-                                   base, ring, tics, ms_per_tic, hist, wr, cols, n_wr, any_wr)
-            if DOPAMINE:
-                for j in range(dopa.ptr[src], dopa.ptr[src + 1]):
-                    t = dopa.tgt[j]
-                    model = dopa.synapse_id[j]
-                    v = dopa.vt_of_model[model]
-                    w = stdp_dopamine_synapse.send(
-                        j, t_spike, dopa.delay[j] * tics * ms_per_tic, t, dopa.weight,
-                        dopa.c, dopa.n, dopa.Kplus, dopa.t_last_update, dopa.dopa_index,
-                        dopa.common, model, vt.dopa_t, vt.dopa_m, v, vt.dopa_count[v], hist.t,
-                        hist.k, hist.m, hist.count, hist.tau_minus,
-                    )
-                    slot = base + dopa.delay[j]
-                    if slot >= ring:
-                        slot -= ring
-                    spike_to_neuron(neurons, node_kind[t], node_local[t], slot, w, 1,
-                                    dopa.receptor[j])
-                    if WEIGHT_RECORDERS and any_wr:
-                        n_wr = _weight_row(cols, n_wr, wr, model, src, t, stamp,
-                                           dopa.receptor[j], j, w)
-    ks[K_N_REG] = 0
-    ks[K_N_WR] = n_wr
+                    n_wr = _weight_row(cols, n_wr, wr, model, src, t, stamp,
+                                       dopa.receptor[j], j, w)
+    return n_wr
+
+
+@nrt_free_inline
+def _first_target_at_least(tgt: np.ndarray, first: int, end: int, bound: int) -> int:
+    """The first row in ``first … end-1`` (sorted by target) whose target is ≥ ``bound``."""
+    while first < end:
+        mid = (first + end) // 2
+        if tgt[mid] < bound:
+            first = mid + 1
+        else:
+            end = mid
+    return first
 
 
 @nrt_free
@@ -292,7 +373,8 @@ def _advance(
             if ks[K_PENDING]:
                 if ks[K_N_REG] > 0:
                     deliver_register(ks, ms_per_tic, node_kind, node_local, reg, conns,
-                                     plastic, dopa, vt, hist, wr, neurons, cols)
+                                     plastic, dopa, vt, hist, wr, neurons, cols,
+                                     scratch.bounds)
                 ks[K_PENDING] = 0
             ks[K_MM_VISIBLE] = step
         chunk_end = min(end, (step // md + 1) * md)
@@ -408,10 +490,17 @@ def run(
     end = ks[K_STEP] + n_steps
     width = ks[K_MM_WIDTH]
     spikes_max = max(node_kind.shape[0], 1)  # at most one entry per neuron and step
+    n_threads = max(ks[K_THREADS], 1) if THREADS else 1
+    bounds = np.empty(n_threads + 1, np.int64)
+    for c in range(n_threads + 1):  # node ids split into equal ranges
+        bounds[c] = c * node_kind.shape[0] // n_threads
+    # each thread's scratch row padded to whole cache lines of its own (no false sharing)
+    row = (md + 7) // 8 * 8 + 8
     scratch = Scratch(np.empty(spikes_max, np.int64), np.empty(spikes_max, np.int64),
                       np.empty(md, np.int64), np.empty(md, np.int64),
                       np.empty((5, hist.t.shape[1] + 1)),
-                      np.empty(hist.t.shape[1] + 1, np.int64), np.zeros(width))
+                      np.empty(hist.t.shape[1] + 1, np.int64), np.zeros(width), bounds,
+                      np.empty((n_threads, row), np.int64), np.empty((n_threads, row), np.int64))
     if MULTIMETERS:
         reserve_sample_rows(ev_i, ev_f, ks[K_N_MM] + sample_rows_bound(mm, n_steps), width)
     refresh_inversion_tables(pg)

@@ -50,7 +50,9 @@ K_MM_WIDTH = 15  # values per multimeter row: the most recordables of any model
 # recorder rows did not fit (the step loop returned for more room); 0 if none
 K_UPDATED = 16
 K_SR_NEED = 17  # rows the spike-recorder columns need when the step loop returned for room
-K_SIZE = 18
+K_THREADS = 18  # local_num_threads: the loop divides the targets into this many ranges
+K_TARGETS_SORTED = 19  # 1 if the static rows of every source are sorted by target
+K_SIZE = 20
 
 PoissonArrays = namedtuple(
     "PoissonArrays",
@@ -130,7 +132,10 @@ EventColumns = namedtuple(
 #: sample
 Scratch = namedtuple(
     "Scratch",
-    ["spiked_gid", "spiked_mult", "ev_steps", "ev_mults", "trig", "trig_mult", "values"],
+    ["spiked_gid", "spiked_mult", "ev_steps", "ev_mults", "trig", "trig_mult", "values",
+     # with threads: the first node id of each thread's targets (and the end), and each
+     # thread's scratch for Poisson draws
+     "bounds", "thread_steps", "thread_mults"],
 )
 
 

@@ -45,8 +45,8 @@ TAU_PLUS_INV, LAMBDA, ALPHA, MU = range(4)
 
 COLUMNS = {"Kplus": np.float64, "t_lastspike": np.float64}
 
-Conns = namedtuple("Conns", ["ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "Kplus",
-                             "t_lastspike", "common"])
+StdpPlConns = namedtuple("StdpPlConns", [
+    "ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "Kplus", "t_lastspike", "common"])
 
 
 def common_row(common: dict[str, Any]) -> list[float]:
@@ -54,12 +54,12 @@ def common_row(common: dict[str, Any]) -> list[float]:
     return [1.0 / common["tau_plus"], common["lambda"], common["alpha"], common["mu"]]
 
 
-def conn_arrays(table: Any, common: np.ndarray) -> Conns:
+def conn_arrays(table: Any, common: np.ndarray) -> StdpPlConns:
     """The arrays :func:`send` reads; ``common`` has one :func:`common_row` per synapse
     model id."""
     c = table.cols
-    return Conns(table.ptr, c["target"], c["weight"], c["delay"], c["receptor"], c["synapse_id"],
-                 c["Kplus"], c["t_lastspike"], common)
+    return StdpPlConns(table.ptr, c["target"], c["weight"], c["delay"], c["receptor"],
+                       c["synapse_id"], c["Kplus"], c["t_lastspike"], common)
 
 
 def new_columns(name: str, weights: np.ndarray, n: int, extra: dict[str, np.ndarray],

@@ -64,17 +64,17 @@ def _power(x: float, mu: float) -> float:
     return math.pow(x, mu)
 
 
-Conns = namedtuple("Conns", ["ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "Kplus",
-                             "t_lastspike", "tau_plus", "lam", "alpha", "mu_plus", "mu_minus",
-                             "Wmax"])
+StdpConns = namedtuple("StdpConns", [
+    "ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "Kplus", "t_lastspike", "tau_plus",
+    "lam", "alpha", "mu_plus", "mu_minus", "Wmax"])
 
 
-def conn_arrays(table: Any, common: np.ndarray) -> Conns:
+def conn_arrays(table: Any, common: np.ndarray) -> StdpConns:
     """The arrays :func:`send` reads (``common``: no common properties)."""
     c = table.cols
-    return Conns(table.ptr, c["target"], c["weight"], c["delay"], c["receptor"], c["synapse_id"],
-                 c["Kplus"], c["t_lastspike"], c["tau_plus"], c["lambda"], c["alpha"],
-                 c["mu_plus"], c["mu_minus"], c["Wmax"])
+    return StdpConns(table.ptr, c["target"], c["weight"], c["delay"], c["receptor"],
+                     c["synapse_id"], c["Kplus"], c["t_lastspike"], c["tau_plus"], c["lambda"],
+                     c["alpha"], c["mu_plus"], c["mu_minus"], c["Wmax"])
 
 
 def new_columns(name: str, weights: np.ndarray, n: int, extra: dict[str, np.ndarray],

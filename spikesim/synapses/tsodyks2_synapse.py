@@ -41,15 +41,17 @@ PARAMS: dict[str, Param] = {
 COLUMNS = {"U": np.float64, "u": np.float64, "x": np.float64, "tau_rec": np.float64,
            "tau_fac": np.float64, "t_lastspike": np.float64}
 
-Conns = namedtuple("Conns", ["ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "U",
-                             "u", "x", "tau_rec", "tau_fac", "t_lastspike"])
+Tsodyks2Conns = namedtuple("Tsodyks2Conns", [
+    "ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "U", "u", "x", "tau_rec", "tau_fac",
+    "t_lastspike"])
 
 
-def conn_arrays(table: Any, common: np.ndarray) -> Conns:
+def conn_arrays(table: Any, common: np.ndarray) -> Tsodyks2Conns:
     """The arrays :func:`send` reads."""
     c = table.cols
-    return Conns(table.ptr, c["target"], c["weight"], c["delay"], c["receptor"], c["synapse_id"],
-                 c["U"], c["u"], c["x"], c["tau_rec"], c["tau_fac"], c["t_lastspike"])
+    return Tsodyks2Conns(table.ptr, c["target"], c["weight"], c["delay"], c["receptor"],
+                         c["synapse_id"], c["U"], c["u"], c["x"], c["tau_rec"], c["tau_fac"],
+                         c["t_lastspike"])
 
 
 def _check_unit_interval(name: str, values: dict[str, Any]) -> None:
