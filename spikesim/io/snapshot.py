@@ -47,8 +47,9 @@ import numpy as np
 from spikesim.errors import KernelException, KernelStateError
 
 FORMAT = "spikesim-snapshot"
-VERSION = 4  # 2: the iaf_psc_alpha ring buffer is (ring, 3, n); 3: frozen, spike counter;
-# 4: neuron models as plug-ins (kind codes with model names, ring buffers by kind)
+VERSION = 5  # 2: the iaf_psc_alpha ring buffer is (ring, 3, n); 3: frozen, spike counter;
+# 4: neuron models as plug-ins (kind codes with model names, ring buffers by kind);
+# 5: more kernel scalars (threads), 16-bit delay/receptor/synapse-id columns
 _SKIPPED = {"args"}  # rebuilt from the rest at the next run
 
 

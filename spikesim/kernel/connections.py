@@ -13,15 +13,19 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-#: column name -> dtype of the columns every table has
+#: column name -> dtype of the columns every table has: delays (steps), receptors and
+#: synapse model ids (at most 511, NEST's limit) in 16 bits, fewer bytes per connection for
+#: the loop to read; delays and receptors are checked against the limit where they come in
 BASE_COLUMNS: dict[str, Any] = {
     "source": np.int32,
     "target": np.int32,
     "weight": np.float64,
-    "delay": np.int32,
-    "receptor": np.int32,
-    "synapse_id": np.int32,
+    "delay": np.int16,
+    "receptor": np.int16,
+    "synapse_id": np.int16,
 }
+#: the largest delay (steps), receptor type and synapse model id the columns hold
+MAX_INT16 = int(np.iinfo(np.int16).max)
 
 
 class ConnectionTable:

@@ -527,6 +527,9 @@ class Kernel:
         if not np.all(np.isfinite(probe)):
             bad = probe[~np.isfinite(probe)][0]
             raise BadProperty(f"{syn.name}: weight must be finite, got {bad}.")
+        if int(values_to_check(receptors).max()) > connections.MAX_INT16:
+            raise BadProperty(f"{syn.name}: receptor_type {int(np.max(receptors))} is beyond "
+                              f"the largest one spikesim stores ({connections.MAX_INT16}).")
         extra = self._plastic_columns(syn, weights, len(sources), dict(extra or {}),
                                       params_given)
         delay_steps = self.grid.check_delays(delays_ms)
@@ -535,7 +538,7 @@ class Kernel:
         cols = {
             "source": sources, "target": targets, "weight": weights, "delay": delay_steps,
             "receptor": receptors,
-            "synapse_id": np.broadcast_to(np.int32(syn.synapse_id), (len(sources),)),
+            "synapse_id": np.broadcast_to(np.int16(syn.synapse_id), (len(sources),)),
             **extra,
         }
         ids = table.append(cols)
@@ -865,7 +868,7 @@ class Kernel:
         mm_local = self.node_local[src[mm_rows]]
         self.mm_targets = _csr_local(mm_local, tgt[mm_rows].astype(np.int64),
                                      self.kinds[kinds.MULTIMETER].n)
-        self.static_tgt_kind = tgt_kind.astype(np.int32)
+        self.static_tgt_kind = tgt_kind.astype(np.int16)
         self.static_tgt_local = self.node_local[tgt].astype(np.int32) if len(tgt) else \
             np.zeros(0, np.int32)
         self.ks[scheduler.K_TARGETS_SORTED] = connections.targets_sorted(static.ptr, tgt)

@@ -14,7 +14,10 @@ import math
 import numpy as np
 
 from spikesim.errors import BadDelay, BadProperty
-from spikesim.kernel.connections import is_constant
+from spikesim.kernel.connections import MAX_INT16, is_constant
+
+#: the longest delay a connection holds (its 16-bit delay column)
+MAX_DELAY_STEPS = MAX_INT16
 
 TICS_PER_MS_DEFAULT = 1000.0
 
@@ -106,6 +109,13 @@ class TimeGrid:
             raise BadDelay(
                 f"Delay {bad} ms is invalid: Delay must be greater than or equal to resolution "
                 f"({self.resolution} ms)."
+            )
+        if steps.size and steps.max() > MAX_DELAY_STEPS:
+            bad = arr[np.argmax(steps)]
+            raise BadDelay(
+                f"Delay {bad} ms is too long: spikesim stores delays as 16-bit step counts, at "
+                f"most {MAX_DELAY_STEPS} steps ({self.steps_to_ms(MAX_DELAY_STEPS)} ms at "
+                f"resolution {self.resolution} ms)."
             )
         return steps
 

@@ -314,3 +314,16 @@ def test_ring_buffer_wraparound_long_run() -> None:
     base = np.round(times / 0.1).astype(int)
     for p, d in zip(ps.tolist(), (1, 17, 42), strict=True):
         np.testing.assert_array_equal(ev["times"][ev["senders"] == p], base + d)
+
+
+def test_longest_delay_is_16_bit() -> None:
+    """Delays are stored as 16-bit step counts: 32767 steps connect, one more is refused
+    with the limit in ms, never wrapped."""
+    a, b = nest.Create("parrot_neuron", 2)
+    nest.Connect(a, b, syn_spec={"delay": 3276.7})
+    with pytest.raises(nest.NESTErrors.BadDelay, match=r"3276.8 ms is too long.*32767 steps"):
+        nest.Connect(a, b, syn_spec={"delay": 3276.8})
+    conns = nest.GetConnections(a, b)
+    with pytest.raises(nest.NESTErrors.BadDelay, match="too long"):
+        conns.set(delay=5000.0)
+    assert conns.get("delay") == pytest.approx(3276.7, abs=1e-9)  # NEST: 3276.7000000000003
