@@ -15,9 +15,14 @@ The plastic variant (issue 3) replaces the static synapses by ``stdp_dopamine_sy
 (volume transmitter, ``n`` set on all 128 connections every step); it runs only when
 spikesim's ``synapse_models`` contains ``stdp_dopamine_synapse``.
 
+``--thesis`` is the R-STDP controller's workload (docs/study.md): rates up to 300 Hz and an
+initial weight of 200 pA per synapse (the lighter default: up to 100 Hz, 20 pA), so the
+output neurons fire often and every post spike goes through the plastic synapses.
+
     python benchmarks/w1_closed_loop.py                 # 2000 steps per variant
     python benchmarks/w1_closed_loop.py --steps 200     # shorter
     python benchmarks/w1_closed_loop.py --only spikesim
+    python benchmarks/w1_closed_loop.py --thesis --steps 400
 """
 
 from __future__ import annotations
@@ -35,15 +40,17 @@ from _common import has_synapse_models, print_table, ratio, reset, simulators, t
 N_IN = 64
 STEP_MS = 50.0
 WEIGHT = 20.0          # pA per input spike; with rates in [0, 100] Hz the outputs fire
+MAX_RATE = 100.0       # Hz
+THESIS_WEIGHT, THESIS_MAX_RATE = 200.0, 300.0  # the R-STDP controller's workload
 PLASTIC_MODEL = "w1_dopa_synapse"
 
 
-def rate_schedule(n_steps: int, seed: int = 2024) -> np.ndarray:
+def rate_schedule(n_steps: int, seed: int = 2024, max_rate: float = MAX_RATE) -> np.ndarray:
     """The rates (Hz) of the 64 generators for every step, shape (n_steps, 64)."""
-    return np.random.default_rng(seed).uniform(0.0, 100.0, (n_steps, N_IN))
+    return np.random.default_rng(seed).uniform(0.0, max_rate, (n_steps, N_IN))
 
 
-def build(sim: Any, plastic: bool = False) -> dict[str, Any]:
+def build(sim: Any, plastic: bool = False, weight: float = WEIGHT) -> dict[str, Any]:
     """The W1 network on ``sim``; returns the handles a control step needs."""
     reset(sim)
     gens = sim.Create("poisson_generator", N_IN)
@@ -59,11 +66,11 @@ def build(sim: Any, plastic: bool = False) -> dict[str, Any]:
             "volume_transmitter": vt, "A_plus": 1.0, "A_minus": 1.0, "tau_c": 1000.0,
             "tau_n": 200.0, "tau_plus": 20.0, "b": 0.0, "Wmin": 0.0, "Wmax": 3000.0})
         sim.Connect(parrots, outputs, "all_to_all",
-                    syn_spec={"synapse_model": PLASTIC_MODEL, "weight": WEIGHT, "delay": 1.0})
+                    syn_spec={"synapse_model": PLASTIC_MODEL, "weight": weight, "delay": 1.0})
         handles["conns"] = sim.GetConnections(parrots, outputs, synapse_model=PLASTIC_MODEL)
     else:
         sim.Connect(parrots, outputs, "all_to_all",
-                    syn_spec={"weight": WEIGHT, "delay": 1.0})
+                    syn_spec={"weight": weight, "delay": 1.0})
     return handles
 
 
@@ -94,13 +101,14 @@ def control_steps(sim: Any, h: dict[str, Any], rates: np.ndarray, use_run: bool,
     return counts
 
 
-def measure(sim: Any, rates: np.ndarray, use_run: bool, plastic: bool = False) -> dict[str, Any]:
+def measure(sim: Any, rates: np.ndarray, use_run: bool, plastic: bool = False,
+            weight: float = WEIGHT) -> dict[str, Any]:
     """Steps per second of one simulator and variant.
 
     Not timed: building the network and one warm-up step (Numba compilation or cache load,
     NEST's first Prepare).
     """
-    h = build(sim, plastic)
+    h = build(sim, plastic, weight)
     dopamine = None
     if plastic:
         n_conn = len(h["conns"])
@@ -116,11 +124,13 @@ def measure(sim: Any, rates: np.ndarray, use_run: bool, plastic: bool = False) -
             "mean_count": counts.mean(axis=0)}
 
 
-def run(steps: int = 2000, which: str = "both",
-        plastic: bool | None = None) -> list[dict[str, Any]]:
-    """Measure every simulator and variant; print the table; return the rows."""
+def run(steps: int = 2000, which: str = "both", plastic: bool | None = None,
+        thesis: bool = False) -> list[dict[str, Any]]:
+    """Measure every simulator and variant (``thesis``: the controller's workload); print
+    the table; return the rows."""
     sims = simulators(which)
-    rates = rate_schedule(steps)
+    rates = rate_schedule(steps, max_rate=THESIS_MAX_RATE if thesis else MAX_RATE)
+    weight = THESIS_WEIGHT if thesis else WEIGHT
     results = []
     variants = [("static", "Simulate", False, False), ("static", "RunManager+Run", True, False)]
     spikesim = sims.get("spikesim")
@@ -134,7 +144,7 @@ def run(steps: int = 2000, which: str = "both",
     for synapses, mode, use_run, is_plastic in variants:
         row: dict[str, Any] = {"synapses": synapses, "mode": mode}
         for name, sim in sims.items():
-            r = measure(sim, rates, use_run, is_plastic)
+            r = measure(sim, rates, use_run, is_plastic, weight)
             row[name] = r["steps_per_s"]
             row[f"{name}_counts"] = r["mean_count"]
             print(f"W1 {synapses:7s} {mode:15s} {name:8s}: {r['steps_per_s']:9.1f} steps/s "
@@ -145,7 +155,9 @@ def run(steps: int = 2000, which: str = "both",
                       "applies a poisson_generator rate set between Run calls only at the next "
                       "Prepare, so its generators stay at the initial rate 0 Hz here")
         results.append(row)
-    print_table(f"W1 closed loop, {steps} control steps of {STEP_MS:g} ms (steps/s)",
+    workload = "thesis workload" if thesis else "lighter workload"
+    print_table(f"W1 closed loop ({workload}), {steps} control steps of {STEP_MS:g} ms "
+                "(steps/s)",
                 ["synapses", "mode", "NEST 3.10", "spikesim", "spikesim/NEST"],
                 [[r["synapses"], r["mode"], f"{r.get('nest', 0):.1f}",
                   f"{r.get('spikesim', 0):.1f}", ratio(r.get("spikesim"), r.get("nest"))]
@@ -161,8 +173,10 @@ def main() -> None:
     ap.add_argument("--only", choices=["both", "nest", "spikesim"], default="both",
                     help="which simulators to time (default both)")
     ap.add_argument("--no-plastic", action="store_true", help="skip the plastic variant")
+    ap.add_argument("--thesis", action="store_true",
+                    help="the R-STDP controller's workload: rates up to 300 Hz, weight 200 pA")
     args = ap.parse_args()
-    run(args.steps, args.only, plastic=False if args.no_plastic else None)
+    run(args.steps, args.only, plastic=False if args.no_plastic else None, thesis=args.thesis)
 
 
 if __name__ == "__main__":

@@ -53,9 +53,10 @@ Arrays = namedtuple("Arrays", ["gid", "frozen", "buf", "v", "theta", "v_th", "v_
 
 
 @nrt_free
-def update(a: Any, slot: int, out_gid: np.ndarray, out_mult: np.ndarray, n_out: int) -> int:
+def update(a: Any, slot: int, lo: int, hi: int, part: int, out_gid: np.ndarray,
+           out_mult: np.ndarray, n_out: int) -> int:
     """One step of every neuron; append the node ids of those that fire."""
-    for i in range(a.v.shape[0]):
+    for i in range(lo, hi):
         if a.frozen[i]:
             continue
         a.v[i] = a.v[i] * a.decay_m[i] + a.buf[slot, 0, i]

@@ -299,10 +299,10 @@ def _set_threads(params: dict[str, Any]) -> None:
     """``local_num_threads`` / ``total_num_virtual_procs``, with NEST's checks and errors.
 
     spikesim accepts any thread count (one process: both keys are the same number) and
-    gives the same results for every count: with k > 1 the delivery of spikes and the
-    Poisson trains run on k threads (one range of target ids each, so every target sees its
-    input in the same order; at most as many at once as Numba has workers), the neuron
-    updates on one. Node ids map to
+    gives the same results for every count: with k > 1 the neuron updates, the delivery of
+    spikes and the Poisson trains run on k threads (one range of neurons or target ids
+    each, so every target sees its input in the same order; at most as many at once as
+    Numba has workers). Node ids map to
     virtual processes as in NEST (``vp = global_id % total_num_virtual_procs``), so the
     ``vp`` and ``thread`` of nodes read back as NEST's. As in NEST the count can only
     change while no node exists, no delay extremum was set, nothing was simulated and no

@@ -53,8 +53,10 @@ def _branches(var: str, cases: list[tuple[int, list[str]]], fallback: str) -> li
 
 
 def _parallel_source(n_models: int, n_synapses: int) -> list[str]:
-    """The thread-parallel parts: one ``prange`` iteration per target range calls the
-    template's ``deliver_range`` / ``poisson_range``.
+    """The thread-parallel parts: one ``prange`` iteration per range of neurons calls each
+    model's ``update`` for its range (``update_in_parallel``, which then puts the spikes in
+    the order of one thread), and one per range of targets the template's
+    ``deliver_range`` / ``poisson_range``.
 
     Numba's parallel loops take named tuples of arrays as arguments but not tuples of them,
     so ``neurons`` and ``plastic`` are passed element by element and rebuilt in the loop
@@ -66,7 +68,31 @@ def _parallel_source(n_models: int, n_synapses: int) -> list[str]:
     plastic = "(" + "".join(f"p{i}, " for i in range(n_synapses)) + ")"
     unpack_n = "".join(f", neurons[{i}]" for i in range(n_models))
     unpack_p = "".join(f", plastic[{i}]" for i in range(n_synapses))
+    # thread c updates neurons c·n/parts … (c+1)·n/parts - 1 of every model and writes its
+    # spikes from that offset on (at most one entry per neuron); counts[i, c] says how many
+    update_part = ["parts = counts.shape[1]", "base = 0"]
+    for i in range(n_models):
+        update_part += [f"a = neurons[{i}]", "n = a.gid.shape[0]", "lo = c * n // parts",
+                        "hi = (c + 1) * n // parts",
+                        f"counts[{i}, c] = _m{i}.update(a, slot, lo, hi, c, out_gid, out_mult, "
+                        "base + lo) - (base + lo)", "base += n"]
+    compact = ["_update_threads(slot, out_gid, out_mult, counts" + unpack_n + ")",
+               "parts = counts.shape[1]", "n = 0", "base = 0"]
+    for i in range(n_models):
+        compact += [f"m = neurons[{i}].gid.shape[0]", "for c in range(parts):",
+                    "    first = base + c * m // parts", f"    for e in range(counts[{i}, c]):",
+                    "        out_gid[n] = out_gid[first + e]",
+                    "        out_mult[n] = out_mult[first + e]", "        n += 1",
+                    "base += m"]
     return [
+        "", "", "@nrt_free", "def update_part(neurons, slot, out_gid, out_mult, counts, c):",
+        *[f"    {line}" for line in update_part],
+        "", "", "@njit(cache=True, _nrt=False, parallel=True)",
+        f"def _update_threads(slot, out_gid, out_mult, counts{neuron_args}):",
+        "    for c in prange(counts.shape[1]):",
+        f"        update_part({neurons}, slot, out_gid, out_mult, counts, c)",
+        *_function("update_in_parallel(neurons, slot, out_gid, out_mult, counts)",
+                   [*compact, "return n"]),
         "", "", "@njit(cache=True, _nrt=False, parallel=True)",
         f"def _deliver_threads(ks, ms_per_tic, node_kind, node_local, reg, conns, dopa, vt, "
         f"hist, wr, cols, bounds{neuron_args}{plastic_args}):",
@@ -108,8 +134,8 @@ def dispatch_source(models: list[Any], synapses: list[Any], features: dict[str, 
                 if flag is None or getattr(cls, flag)]
 
     lines += _function("update_neurons(neurons, slot, out_gid, out_mult)", [
-        "n = 0", *[f"n = _m{i}.update(neurons[{i}], slot, out_gid, out_mult, n)"
-                   for i in range(len(models))], "return n"])
+        "n = 0", *[f"n = _m{i}.update(neurons[{i}], slot, 0, neurons[{i}].gid.shape[0], 0, "
+                   "out_gid, out_mult, n)" for i in range(len(models))], "return n"])
     lines += _function("spike_to_neuron(neurons, kind, li, slot, weight, mult, receptor)",
                        _branches("kind", per_model(
                            "_m{i}.receive_spike(neurons[{i}], slot, li, weight, mult, receptor)"),

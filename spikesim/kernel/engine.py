@@ -1048,6 +1048,7 @@ class Kernel:
                 continue
             used.append(impl)
             if impl.kind in dirty:
+                impl.parts = self.local_num_threads
                 parts[impl.kind] = impl.kernel_arrays(self._derived(impl.kind),
                                                       self.buffers[impl.kind])
         for kind, build in ((kinds.POISSON_GENERATOR, self._poisson_args),

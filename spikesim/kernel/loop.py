@@ -7,7 +7,8 @@ The assembled module holds the generated dispatch over the neuron models of the 
 ``spike_to_node`` (neurons and volume transmitters), ``device_events_to_neuron``,
 ``current_to_neuron``, ``sample_neuron``; over the synapse plug-ins
 with connections: ``deliver_plastic``, ``plastic_out_degree``, ``history_needed_by``; and the
-thread-parallel ``deliver_in_parallel`` and ``poisson_in_parallel``), so the
+thread-parallel ``update_in_parallel``, ``deliver_in_parallel`` and ``poisson_in_parallel``),
+so the
 loop compiles only the models in use and calls their kernels as if written out here, and the
 network's features as constants (``DOPAMINE``, ``PLASTIC``, ``WEIGHT_RECORDERS``, ``MULTIMETERS``,
 ``DEVICES_TO_RECORDERS``): Numba drops the branches of a feature the network lacks before
@@ -390,6 +391,9 @@ def _advance(
             if ks[K_UPDATED] > 0:
                 n_spiked = ks[K_UPDATED] - 1
                 ks[K_UPDATED] = 0
+            elif THREADS:
+                n_spiked = update_in_parallel(neurons, slot, spiked_gid, spiked_mult,
+                                              scratch.part_counts)
             else:
                 n_spiked = update_neurons(neurons, slot, spiked_gid, spiked_mult)
             rows = _spike_rows(n_spiked, spiked_gid, spiked_mult, rec_links, sr, stamp)
@@ -500,7 +504,8 @@ def run(
                       np.empty(md, np.int64), np.empty(md, np.int64),
                       np.empty((5, hist.t.shape[1] + 1)),
                       np.empty(hist.t.shape[1] + 1, np.int64), np.zeros(width), bounds,
-                      np.empty((n_threads, row), np.int64), np.empty((n_threads, row), np.int64))
+                      np.empty((n_threads, row), np.int64), np.empty((n_threads, row), np.int64),
+                      np.zeros((len(neurons), n_threads), np.int64))
     if MULTIMETERS:
         reserve_sample_rows(ev_i, ev_f, ks[K_N_MM] + sample_rows_bound(mm, n_steps), width)
     refresh_inversion_tables(pg)

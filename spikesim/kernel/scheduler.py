@@ -133,9 +133,9 @@ EventColumns = namedtuple(
 Scratch = namedtuple(
     "Scratch",
     ["spiked_gid", "spiked_mult", "ev_steps", "ev_mults", "trig", "trig_mult", "values",
-     # with threads: the first node id of each thread's targets (and the end), and each
-     # thread's scratch for Poisson draws
-     "bounds", "thread_steps", "thread_mults"],
+     # with threads: the first node id of each thread's targets (and the end), each
+     # thread's scratch for Poisson draws, the spikes of each (model, thread) in a step
+     "bounds", "thread_steps", "thread_mults", "part_counts"],
 )
 
 

@@ -149,7 +149,7 @@ class AeifCondAlpha(NeuronKind):
         """The arrays :func:`update` reads."""
         return AeifArrays(self.gids, self.packed, derived["derived"],
                           self.cols["refractory_steps_left"], self.cols["unstable"],
-                          self.cols["frozen"], buf, gsl_odeiv.new_work(6))
+                          self.cols["frozen"], buf, gsl_odeiv.new_work(self.parts, 6))
 
 
 MODEL = AeifCondAlpha
@@ -187,13 +187,14 @@ def rhs(y: np.ndarray, f: np.ndarray, a: Any, i: int) -> None:
 
 
 @nrt_free
-def update(a: Any, slot: int, out_gid: np.ndarray, out_mult: np.ndarray, n_out: int) -> int:
-    """Advance every ``aeif_cond_alpha`` by one step reading ring-buffer ``slot`` (NEST's
-    ``aeif_cond_alpha::update``): integrate over h with the reset and threshold after every
-    accepted integration step, count down the refractory period, then add the spikes and
-    current of this step. Frozen and unstable neurons are not integrated."""
+def update(a: Any, slot: int, lo: int, hi: int, part: int, out_gid: np.ndarray,
+           out_mult: np.ndarray, n_out: int) -> int:
+    """Advance the ``aeif_cond_alpha`` neurons ``lo … hi-1`` by one step reading ring-buffer
+    ``slot`` (NEST's ``aeif_cond_alpha::update``): integrate over h with the reset and threshold
+    after every accepted integration step, count down the refractory period, then add the spikes
+    and current of this step. Frozen and unstable neurons are not integrated."""
     s, d, buf = a.state, a.derived, a.buf
-    for i in range(s.shape[0]):
+    for i in range(lo, hi):
         if a.frozen[i]:
             continue
         if not a.unstable[i]:
@@ -204,8 +205,8 @@ def update(a: Any, slot: int, out_gid: np.ndarray, out_mult: np.ndarray, n_out: 
             h_int = s[i, H_INT]
             spikes = 0
             while t < step:
-                t, h_int = gsl_odeiv.evolve_apply(rhs, a, i, t, step, h_int, y, a.work, tol,
-                                                  tol, A_Y, A_DYDT)
+                t, h_int = gsl_odeiv.evolve_apply(rhs, a, i, t, step, h_int, y, a.work[part],
+                                                  tol, tol, A_Y, A_DYDT)
                 if y[V_M] < V_MIN_STABLE or y[W] < -W_MAX_STABLE or y[W] > W_MAX_STABLE:
                     a.unstable[i] = True  # the engine raises NumericalInstability
                     break

@@ -66,6 +66,9 @@ class NodeKind:
 
     def __init__(self) -> None:
         self.n = 0
+        #: ranges of nodes the loop updates at once (its thread count; set before
+        #: kernel_arrays, which makes per-thread scratch space for that many)
+        self.parts = 1
         self.gids = np.zeros(0, dtype=np.int64)
         self.model_names: list[str] = []
         self.cols: dict[str, np.ndarray] = {}
@@ -300,11 +303,12 @@ class NeuronKind(NodeKind):
     :meth:`kernel_arrays`, and, in the same module, the Numba kernels the loop calls
     (``spikesim/kernel/README.md``, "Neuron models as plug-ins"):
 
-    * ``update(a, slot, out_gid, out_mult, n_out) -> int``: advance every neuron of the
-      model by one step reading ring-buffer ``slot``, append node id and multiplicity of
-      each spike from ``n_out`` on (one entry per neuron and step; several spikes of one
-      neuron in a step are one entry with that multiplicity), return the new count (``a``:
-      :meth:`kernel_arrays`);
+    * ``update(a, slot, lo, hi, part, out_gid, out_mult, n_out) -> int``: advance the
+      neurons ``lo … hi-1`` of the model by one step reading ring-buffer ``slot`` (with
+      threads, thread ``part`` of ``parts`` takes one such range; scratch space must be one
+      per part), append node id and multiplicity of each spike from ``n_out`` on (one entry
+      per neuron and step; several spikes of one neuron in a step are one entry with that
+      multiplicity), return the new count (``a``: :meth:`kernel_arrays`);
     * ``receive_spike(a, slot, li, weight, mult, receptor)``: add a spike event of total
       weight ``weight`` (weight × multiplicity) and multiplicity ``mult`` to neuron ``li``;
     * ``receive_current(a, slot, li, current, receptor)`` if :attr:`receives_current`;

@@ -11,8 +11,9 @@ C library's ``pow``. The system is autonomous (NEST's right-hand sides do not re
 ``rhs(y, f, a, i)`` writes dy/dt of neuron ``i`` (parameters in the model's arrays ``a``).
 
 ``work`` holds the scratch vectors, one row each (:data:`WORK_ROWS` rows of the system's
-dimension). The functions are inlined into the model's update (Numba cannot cache a function
-that calls a function passed as an argument from a loop unless the call is inlined).
+dimension), one such block per thread. The functions are inlined into the model's update
+(Numba cannot cache a function that calls a function passed as an argument from a loop
+unless the call is inlined).
 """
 
 from __future__ import annotations
@@ -39,9 +40,10 @@ K1, K2, K3, K4, K5, K6, YTMP, Y0, YERR, DYDT_IN, DYDT_OUT = range(11)
 WORK_ROWS = 11
 
 
-def new_work(dim: int) -> np.ndarray:
-    """Scratch space for one integration at a time."""
-    return np.zeros((WORK_ROWS, dim))
+def new_work(parts: int, dim: int) -> np.ndarray:
+    """Scratch space for one integration at a time in each of ``parts`` threads (the loop's
+    ranges of neurons): ``work[part]`` is (:data:`WORK_ROWS`, dim)."""
+    return np.zeros((parts, WORK_ROWS, dim))
 
 
 @nrt_free_inline

@@ -92,7 +92,7 @@ class IafCondAlpha(NeuronKind):
         """The arrays :func:`update` reads."""
         return CondArrays(self.gids, self.packed, derived["derived"],
                           self.cols["refractory_steps_left"], self.cols["frozen"], buf,
-                          gsl_odeiv.new_work(5))
+                          gsl_odeiv.new_work(self.parts, 5))
 
 
 MODEL = IafCondAlpha
@@ -123,12 +123,13 @@ def rhs(y: np.ndarray, f: np.ndarray, a: Any, i: int) -> None:
 
 
 @nrt_free
-def update(a: Any, slot: int, out_gid: np.ndarray, out_mult: np.ndarray, n_out: int) -> int:
-    """Advance every ``iaf_cond_alpha`` by one step reading ring-buffer ``slot`` (NEST's
-    ``iaf_cond_alpha::update``): integrate over h, then refractoriness and threshold, then
-    the spikes and current of this step. Frozen neurons are skipped."""
+def update(a: Any, slot: int, lo: int, hi: int, part: int, out_gid: np.ndarray,
+           out_mult: np.ndarray, n_out: int) -> int:
+    """Advance the ``iaf_cond_alpha`` neurons ``lo … hi-1`` by one step reading ring-buffer
+    ``slot`` (NEST's ``iaf_cond_alpha::update``): integrate over h, then refractoriness and
+    threshold, then the spikes and current of this step. Frozen neurons are skipped."""
     s, d, buf = a.state, a.derived, a.buf
-    for i in range(s.shape[0]):
+    for i in range(lo, hi):
         if a.frozen[i]:
             continue
         y = s[i, 0:5]
@@ -136,8 +137,8 @@ def update(a: Any, slot: int, out_gid: np.ndarray, out_mult: np.ndarray, n_out: 
         t = 0.0
         h_int = s[i, H_INT]
         while t < step:
-            t, h_int = gsl_odeiv.evolve_apply(rhs, a, i, t, step, h_int, y, a.work, EPS_ABS,
-                                              EPS_REL, A_Y, A_DYDT)
+            t, h_int = gsl_odeiv.evolve_apply(rhs, a, i, t, step, h_int, y, a.work[part],
+                                              EPS_ABS, EPS_REL, A_Y, A_DYDT)
         s[i, H_INT] = h_int
         if a.refractory_left[i] > 0:
             a.refractory_left[i] -= 1

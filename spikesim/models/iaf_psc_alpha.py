@@ -161,8 +161,9 @@ BUF_EX, BUF_IN, BUF_CUR = range(3)
 
 
 @nrt_free
-def update(a: Any, slot: int, out_gid: np.ndarray, out_mult: np.ndarray, n_out: int) -> int:
-    """Advance every ``iaf_psc_alpha`` by one step reading ring-buffer ``slot``.
+def update(a: Any, slot: int, lo: int, hi: int, part: int, out_gid: np.ndarray,
+           out_mult: np.ndarray, n_out: int) -> int:
+    """Advance the ``iaf_psc_alpha`` neurons ``lo … hi-1`` by one step (ring slot ``slot``).
 
     ``a.state`` is the packed state (n, 11), ``a.propagators`` (n, 14), ``a.buf`` the input
     ring buffer (ring, 3, n). Appends the node ids of the neurons that spiked (multiplicity
@@ -173,7 +174,7 @@ def update(a: Any, slot: int, out_gid: np.ndarray, out_mult: np.ndarray, n_out: 
     """
     s, p, buf = a.state, a.propagators, a.buf
     refractory_left = a.refractory_left
-    for i in range(s.shape[0]):
+    for i in range(lo, hi):
         if a.frozen[i]:
             continue
         if refractory_left[i] == 0:

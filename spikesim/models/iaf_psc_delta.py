@@ -129,14 +129,15 @@ BUF_SPIKES, BUF_CUR = range(2)
 
 
 @nrt_free
-def update(a: Any, slot: int, out_gid: np.ndarray, out_mult: np.ndarray, n_out: int) -> int:
-    """Advance every ``iaf_psc_delta`` by one step reading ring-buffer ``slot`` (NEST's
-    ``iaf_psc_delta::update``); append the node ids of those that spike to
+def update(a: Any, slot: int, lo: int, hi: int, part: int, out_gid: np.ndarray,
+           out_mult: np.ndarray, n_out: int) -> int:
+    """Advance the ``iaf_psc_delta`` neurons ``lo … hi-1`` by one step reading ring-buffer
+    ``slot`` (NEST's ``iaf_psc_delta::update``); append the node ids of those that spike to
     ``out_gid``/``out_mult`` from ``n_out`` on and return the new count. Frozen neurons are
     skipped (their buffer slot waits)."""
     s, p, buf = a.state, a.propagators, a.buf
     refractory_left = a.refractory_left
-    for i in range(s.shape[0]):
+    for i in range(lo, hi):
         if a.frozen[i]:
             continue
         spikes = buf[slot, BUF_SPIKES, i]

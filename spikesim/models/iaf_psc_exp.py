@@ -128,14 +128,15 @@ BUF_EX, BUF_IN, BUF_I0, BUF_I1 = range(4)
 
 
 @nrt_free
-def update(a: Any, slot: int, out_gid: np.ndarray, out_mult: np.ndarray, n_out: int) -> int:
-    """Advance every ``iaf_psc_exp`` by one step reading ring-buffer ``slot`` (NEST's
-    ``iaf_psc_exp::update``, operation for operation); append the node ids of those that
-    spike to ``out_gid``/``out_mult`` from ``n_out`` on and return the new count. Frozen
-    neurons are skipped (their buffer slot waits)."""
+def update(a: Any, slot: int, lo: int, hi: int, part: int, out_gid: np.ndarray,
+           out_mult: np.ndarray, n_out: int) -> int:
+    """Advance the ``iaf_psc_exp`` neurons ``lo … hi-1`` by one step reading ring-buffer
+    ``slot`` (NEST's ``iaf_psc_exp::update``, operation for operation); append the node ids of
+    those that spike to ``out_gid``/``out_mult`` from ``n_out`` on and return the new count.
+    Frozen neurons are skipped (their buffer slot waits)."""
     s, p, buf = a.state, a.propagators, a.buf
     refractory_left = a.refractory_left
-    for i in range(s.shape[0]):
+    for i in range(lo, hi):
         if a.frozen[i]:
             continue
         if refractory_left[i] == 0:

@@ -44,13 +44,14 @@ ParrotArrays = namedtuple("ParrotArrays", ["gid", "frozen", "buf"])
 
 
 @nrt_free
-def update(a: Any, slot: int, out_gid: np.ndarray, out_mult: np.ndarray, n_out: int) -> int:
+def update(a: Any, slot: int, lo: int, hi: int, part: int, out_gid: np.ndarray,
+           out_mult: np.ndarray, n_out: int) -> int:
     """Emit the spikes that arrive in slot ``slot`` of the ring buffer: append node id and
     multiplicity of every parrot that fires to ``out_gid``/``out_mult`` from index ``n_out``
     on; return the new count. ``frozen`` parrots are skipped (their slot is not read, as in
     NEST)."""
     buf = a.buf
-    for i in range(buf.shape[2]):
+    for i in range(lo, hi):
         if a.frozen[i]:
             continue
         m = buf[slot, 0, i]

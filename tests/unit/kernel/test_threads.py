@@ -1,7 +1,8 @@
-"""``local_num_threads``: the delivery of spikes and the Poisson trains run on k threads, one
-range of target ids each, and the results are the same for every k (NEST's are not: its
-random streams are per thread). Compared: every spike, the final membrane potentials and
-every plastic weight, for 1, 2 and 3 threads (3 ranges on this 2-core machine's 2 workers).
+"""``local_num_threads``: the neuron updates (one range of neurons per thread), the delivery
+of spikes and the Poisson trains (one range of target ids each) run on k threads, and the
+results are the same for every k (NEST's are not: its random streams are per thread).
+Compared: every spike, the final membrane potentials and every plastic weight, for 1, 2 and
+3 threads (3 ranges on this 2-core machine's 2 workers), with every neuron model.
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ def _network(threads: int, plastic: bool) -> dict[str, Any]:
     exc = spikesim.Create("iaf_psc_alpha", 160, params={"I_e": 200.0})
     inh = spikesim.Create("iaf_psc_exp", 40)
     aeif = spikesim.Create("aeif_cond_alpha", 10, params={"I_e": 400.0})
+    aeif += spikesim.Create("iaf_cond_alpha", 10, params={"I_e": 300.0})
+    aeif += spikesim.Create("iaf_psc_delta", 10, params={"I_e": 400.0})
     parrots = spikesim.Create("parrot_neuron", 20)
     noise = spikesim.Create("poisson_generator", params={"rate": 9000.0})
     drive = spikesim.Create("poisson_generator", params={"rate": 40.0})
