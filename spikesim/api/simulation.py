@@ -335,7 +335,7 @@ def _set_threads(params: dict[str, Any]) -> None:
     if errors:
         raise KernelException("Number of threads unchanged. Error conditions: "
                               + " ".join(errors))
-    kernel.set_local_num_threads(threads)
+    kernel.local_num_threads = threads
 
 
 def set(**kwargs: Any) -> None:

@@ -46,9 +46,6 @@ class ConnectionTable:
         self.pending: list[dict[str, np.ndarray]] = []
         self.n_pending = 0
         self.ptr = np.zeros(1, np.int64)
-        #: sort the rows of each source by target too (set with threads: each thread of the
-        #: loop then finds the rows of its targets by bisection)
-        self.by_target = False
         self.sorted_for = -1  # n_nodes the ptr array was built for
 
     def __len__(self) -> int:
@@ -68,11 +65,9 @@ class ConnectionTable:
         return range(first, first + n)
 
     def finalize(self, n_nodes: int) -> None:
-        """Merge queued rows, sort by source (stable) and rebuild ``ptr`` for gids 0..n_nodes;
-        with ``by_target``, also sort the rows of each source by target (stable)."""
+        """Merge queued rows, sort by source (stable) and rebuild ``ptr`` for gids 0..n_nodes."""
         if self.sorted_for == n_nodes and not self.pending:
             return
-        merged = bool(self.pending)
         if self.pending:
             parts = [self.cols, *self.pending]
             ids = [self.conn_id,
@@ -102,11 +97,6 @@ class ConnectionTable:
         self.ptr = np.zeros(n_nodes + 2, np.int64)
         np.cumsum(counts, out=self.ptr[1:])
         self.sorted_for = n_nodes
-        if self.by_target and merged and not targets_sorted(self.ptr, self.cols["target"]):
-            order = _order_by_target(self.ptr, self.cols["target"])
-            self.cols = {k: v[order] for k, v in self.cols.items()}
-            self.conn_id = self.conn_id[order]
-            self.row_of[self.conn_id] = np.arange(len(order))
 
     def rows(self, ids: np.ndarray) -> np.ndarray:
         """Rows of connection ids (the table must be finalized).
@@ -190,23 +180,3 @@ def _scatter(parts: list[np.ndarray], ranks: np.ndarray, bounds: np.ndarray) -> 
         _scatter_into(part, ranks[bounds[i]:bounds[i + 1]], out)
     return out
 
-
-@njit(cache=True)
-def targets_sorted(ptr: np.ndarray, tgt: np.ndarray) -> bool:
-    """True if the rows of every source have non-decreasing targets (what the connection
-    rules that go target by target produce); threads then find their range by bisection."""
-    for s in range(ptr.shape[0] - 1):
-        for j in range(ptr[s] + 1, ptr[s + 1]):
-            if tgt[j] < tgt[j - 1]:
-                return False
-    return True
-
-
-@njit(cache=True)
-def _order_by_target(ptr: np.ndarray, tgt: np.ndarray) -> np.ndarray:
-    """The row order that sorts the rows of each source by target (stable)."""
-    order = np.empty(tgt.shape[0], np.int64)
-    for s in range(ptr.shape[0] - 1):
-        a, b = ptr[s], ptr[s + 1]
-        order[a:b] = np.argsort(tgt[a:b], kind="mergesort") + a
-    return order

@@ -871,18 +871,12 @@ class Kernel:
         self.static_tgt_kind = tgt_kind.astype(np.int16)
         self.static_tgt_local = self.node_local[tgt].astype(np.int32) if len(tgt) else \
             np.zeros(0, np.int32)
-        self.ks[scheduler.K_TARGETS_SORTED] = connections.targets_sorted(static.ptr, tgt)
         self._build_poisson_streams(static, src_kind)
         self._build_plastic_structure(ring, md)
         self.ks[scheduler.K_TICS_PER_STEP] = self.grid.tics_per_step
         self.structure_dirty = False
         for impl in self.kinds.values():
             impl.dirty = True
-
-    def set_local_num_threads(self, threads: int) -> None:
-        """The thread count of the loop (set while no node exists)."""
-        self.local_num_threads = threads
-        self.tables["static"].by_target = threads > 1
 
     def _features(self) -> dict[str, bool]:
         """What the network uses, for the assembled loop (``assemble.FEATURES``)."""

@@ -59,7 +59,6 @@ from spikesim.kernel.scheduler import (
     K_SR_NEED,
     K_STEP,
     K_STIM_UNTIL,
-    K_TARGETS_SORTED,
     K_THREADS,
     K_TICS_PER_STEP,
     K_UPDATED,
@@ -235,16 +234,11 @@ def _deliver_spike(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
     stamp = reg.stamp[r]
     t_spike = stamp * tics * ms_per_tic
     base = (stamp - 1) % ring  # every delay is shorter than the ring
-    first = conns.ptr[src]
-    end = conns.ptr[src + 1]
-    if THREADS and ks[K_TARGETS_SORTED] and (lo > 0 or hi < node_kind.shape[0]):
-        first = _first_target_at_least(conns.tgt, first, end, lo)
-        end = _first_target_at_least(conns.tgt, first, end, hi)
     for _ in range(reg.mult[r]):
-        for j in range(first, end):
+        for j in range(conns.ptr[src], conns.ptr[src + 1]):
             t = conns.tgt[j]
-            if t < lo or t >= hi:
-                continue
+            if THREADS and (t < lo or t >= hi):
+                continue  # another thread's target
             w = conns.weight[j]
             slot = base + conns.delay[j]
             if slot >= ring:
@@ -278,18 +272,6 @@ def _deliver_spike(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
                     n_wr = _weight_row(cols, n_wr, wr, model, src, t, stamp,
                                        dopa.receptor[j], j, w)
     return n_wr
-
-
-@nrt_free_inline
-def _first_target_at_least(tgt: np.ndarray, first: int, end: int, bound: int) -> int:
-    """The first row in ``first … end-1`` (sorted by target) whose target is ≥ ``bound``."""
-    while first < end:
-        mid = (first + end) // 2
-        if tgt[mid] < bound:
-            first = mid + 1
-        else:
-            end = mid
-    return first
 
 
 @nrt_free

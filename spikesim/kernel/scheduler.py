@@ -51,8 +51,7 @@ K_MM_WIDTH = 15  # values per multimeter row: the most recordables of any model
 K_UPDATED = 16
 K_SR_NEED = 17  # rows the spike-recorder columns need when the step loop returned for room
 K_THREADS = 18  # local_num_threads: the loop divides the targets into this many ranges
-K_TARGETS_SORTED = 19  # 1 if the static rows of every source are sorted by target
-K_SIZE = 20
+K_SIZE = 19
 
 PoissonArrays = namedtuple(
     "PoissonArrays",
