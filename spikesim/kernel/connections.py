@@ -55,8 +55,10 @@ class ConnectionTable:
     def append(self, columns: dict[str, np.ndarray]) -> range:
         """Queue new connections; return their permanent ids."""
         n = len(columns["source"])
-        # contiguous copies only where needed (broadcast constants, other dtypes)
-        block = {k: np.ascontiguousarray(columns[k], dtype=d) for k, d in self.dtypes.items()}
+        # a broadcast constant stays one value until the merge; other columns are made
+        # contiguous in the table's dtype (copied only where needed)
+        block = {k: as_dtype(columns[k], d) if is_constant(np.asarray(columns[k]))
+                 else np.ascontiguousarray(columns[k], dtype=d) for k, d in self.dtypes.items()}
         first = self.next_id
         self.next_id += n
         self.pending.append(block)
@@ -171,12 +173,29 @@ def _scatter_into(values: np.ndarray, positions: np.ndarray, out: np.ndarray) ->
         out[positions[i]] = values[i]
 
 
+@njit(cache=True)
+def _fill_at(value: Any, positions: np.ndarray, out: np.ndarray) -> None:
+    """``out[positions[i]] = value`` for every i."""
+    for i in range(positions.shape[0]):
+        out[positions[i]] = value
+
+
 def _scatter(parts: list[np.ndarray], ranks: np.ndarray, bounds: np.ndarray) -> np.ndarray:
     """The rows of ``parts`` (rows ``bounds[i]:bounds[i+1]`` of the merge) moved to their
     ``ranks``: reads in row order and writes to one moving front per key, far kinder to the
-    caches than gathering by a sort order."""
+    caches than gathering by a sort order. Broadcast constants are written as one value; a
+    column that is one value in every part is filled at once."""
+    constant = [is_constant(part) for part in parts]
+    values = {part[0].item() for part, c in zip(parts, constant, strict=True)
+              if c and len(part)}
+    if all(c or not len(part) for part, c in zip(parts, constant, strict=True)) \
+            and len(values) <= 1:
+        return np.full(bounds[-1], values.pop() if values else 0, parts[0].dtype)
     out = np.empty(bounds[-1], parts[0].dtype)
     for i, part in enumerate(parts):
-        _scatter_into(part, ranks[bounds[i]:bounds[i + 1]], out)
+        if constant[i]:
+            _fill_at(part.dtype.type(part[0]), ranks[bounds[i]:bounds[i + 1]], out)
+        else:
+            _scatter_into(part, ranks[bounds[i]:bounds[i + 1]], out)
     return out
 

@@ -855,23 +855,23 @@ class Kernel:
         static = self.tables["static"]
         src = static.cols["source"]
         tgt = static.cols["target"]
-        tgt_kind = self.node_kind[tgt] if len(tgt) else np.zeros(0, np.int64)
-        src_kind = self.node_kind[src] if len(src) else np.zeros(0, np.int64)
-        rec = np.flatnonzero(tgt_kind == kinds.SPIKE_RECORDER)
-        rec = rec[src_kind[rec] >= kinds.FIRST_NEURON_KIND]
-        self.rec_links = self._recorder_links(src[rec], self.node_local[tgt[rec]])
-        mm_rows = src_kind == kinds.MULTIMETER
-        if mm_rows.any():  # a multimeter recording nothing takes no samples (as in NEST)
+        # the target's kind and local index per row, in one pass (read by the loop)
+        self.static_tgt_kind = np.empty(len(tgt), np.int16)
+        self.static_tgt_local = np.empty(len(tgt), np.int32)
+        _target_kind_local(tgt, self.node_kind, self.node_local, self.static_tgt_kind,
+                           self.static_tgt_local)
+        rec = np.flatnonzero(self.static_tgt_kind == kinds.SPIKE_RECORDER)
+        rec = rec[self.node_kind[src[rec]] >= kinds.FIRST_NEURON_KIND]
+        self.rec_links = self._recorder_links(src[rec], self.static_tgt_local[rec])
+        mm_rows = self._rows_from(static, (kinds.MULTIMETER,))
+        if len(mm_rows):  # a multimeter recording nothing takes no samples (as in NEST)
             record_from = self.kinds[kinds.MULTIMETER].lists["record_from"]
             records = np.array([len(names) > 0 for names in record_from], dtype=bool)
-            mm_rows[mm_rows] = records[self.node_local[src[mm_rows]]]
-        mm_local = self.node_local[src[mm_rows]]
-        self.mm_targets = _csr_local(mm_local, tgt[mm_rows].astype(np.int64),
+            mm_rows = mm_rows[records[self.node_local[src[mm_rows]]]]
+        self.mm_targets = _csr_local(self.node_local[src[mm_rows]],
+                                     tgt[mm_rows].astype(np.int64),
                                      self.kinds[kinds.MULTIMETER].n)
-        self.static_tgt_kind = tgt_kind.astype(np.int16)
-        self.static_tgt_local = self.node_local[tgt].astype(np.int32) if len(tgt) else \
-            np.zeros(0, np.int32)
-        self._build_poisson_streams(static, src_kind)
+        self._build_poisson_streams(static, self._rows_from(static, (kinds.POISSON_GENERATOR,)))
         self._build_plastic_structure(ring, md)
         self.ks[scheduler.K_TICS_PER_STEP] = self.grid.tics_per_step
         self.structure_dirty = False
@@ -880,11 +880,9 @@ class Kernel:
 
     def _features(self) -> dict[str, bool]:
         """What the network uses, for the assembled loop (``assemble.FEATURES``)."""
-        static = self.tables["static"]
-        src_kind = self.node_kind[static.cols["source"]]
-        tgt_kind = self.node_kind[static.cols["target"]]
-        to_recorders = np.isin(src_kind, (kinds.POISSON_GENERATOR, kinds.SPIKE_GENERATOR)) \
-            & (tgt_kind == kinds.SPIKE_RECORDER)
+        device_rows = self._rows_from(self.tables["static"],
+                                      (kinds.POISSON_GENERATOR, kinds.SPIKE_GENERATOR))
+        to_recorders = self.static_tgt_kind[device_rows] == kinds.SPIKE_RECORDER
         archives = any(plugin.ARCHIVES_POST for plugin in self._synapse_plugins_in_use())
         dopamine = len(self.tables["dopa"].conn_id) > 0 or self.kinds[
             kinds.VOLUME_TRANSMITTER].n > 0
@@ -893,6 +891,11 @@ class Kernel:
                 "MULTIMETERS": self.kinds[kinds.MULTIMETER].n > 0,
                 "DEVICES_TO_RECORDERS": bool(to_recorders.any()),
                 "THREADS": self.local_num_threads > 1}
+
+    def _rows_from(self, table: ConnectionTable, source_kinds: tuple[int, ...]) -> np.ndarray:
+        """The rows (ascending) of ``table`` whose source is a node of one of these kinds."""
+        gids = np.flatnonzero(np.isin(self.node_kind[:len(table.ptr) - 1], source_kinds))
+        return _ranges(table.ptr, gids)
 
     def _synapse_plugins_in_use(self) -> list[Any]:
         """The synapse plug-ins that have connections, in registration order (their place
@@ -978,10 +981,9 @@ class Kernel:
                     vt_of[m.synapse_id] = self.node_local[int(np.atleast_1d(np.asarray(vt))[0])]
         return common, vt_of, wr_of
 
-    def _build_poisson_streams(self, static: ConnectionTable, src_kind: np.ndarray) -> None:
-        """List the generator→target connections with their streams; keep the stream state
-        (draw counter, next non-empty step) of connections that existed before."""
-        rows = np.flatnonzero(src_kind == kinds.POISSON_GENERATOR)
+    def _build_poisson_streams(self, static: ConnectionTable, rows: np.ndarray) -> None:
+        """List the generator→target connections (``rows``) with their streams; keep the
+        stream state (draw counter, next non-empty step) of connections that existed before."""
         owner = self.node_local[static.cols["source"][rows]]
         order = np.argsort(owner, kind="stable")
         rows, owner = rows[order], owner[order]
@@ -1546,6 +1548,30 @@ def _select(value: Any, sel: np.ndarray, n: int) -> Any:
     if len(sel) == n or not isinstance(value, (list, tuple, np.ndarray)) or len(value) != n:
         return value
     return [value[i] for i in sel]
+
+
+@numba.njit(cache=True)
+def _target_kind_local(tgt: np.ndarray, node_kind: np.ndarray, node_local: np.ndarray,
+                       kind_out: np.ndarray, local_out: np.ndarray) -> None:
+    """The kind and local index of every row's target."""
+    for j in range(tgt.shape[0]):
+        kind_out[j] = node_kind[tgt[j]]
+        local_out[j] = node_local[tgt[j]]
+
+
+@numba.njit(cache=True)
+def _ranges(ptr: np.ndarray, gids: np.ndarray) -> np.ndarray:
+    """The rows ``ptr[g] … ptr[g+1]-1`` of every node ``g`` in ``gids``, one after the other."""
+    n = 0
+    for g in gids:
+        n += ptr[g + 1] - ptr[g]
+    out = np.empty(n, np.int64)
+    k = 0
+    for g in gids:
+        for j in range(ptr[g], ptr[g + 1]):
+            out[k] = j
+            k += 1
+    return out
 
 
 def _check_distinct_array_types(neurons: list[Any], plastic: tuple[Any, ...]) -> None:
