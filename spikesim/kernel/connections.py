@@ -173,13 +173,6 @@ def _scatter_into(values: np.ndarray, positions: np.ndarray, out: np.ndarray) ->
         out[positions[i]] = values[i]
 
 
-@njit(cache=True)
-def _fill_at(value: Any, positions: np.ndarray, out: np.ndarray) -> None:
-    """``out[positions[i]] = value`` for every i."""
-    for i in range(positions.shape[0]):
-        out[positions[i]] = value
-
-
 def _scatter(parts: list[np.ndarray], ranks: np.ndarray, bounds: np.ndarray) -> np.ndarray:
     """The rows of ``parts`` (rows ``bounds[i]:bounds[i+1]`` of the merge) moved to their
     ``ranks``: reads in row order and writes to one moving front per key, far kinder to the
@@ -194,7 +187,7 @@ def _scatter(parts: list[np.ndarray], ranks: np.ndarray, bounds: np.ndarray) -> 
     out = np.empty(bounds[-1], parts[0].dtype)
     for i, part in enumerate(parts):
         if constant[i]:
-            _fill_at(part.dtype.type(part[0]), ranks[bounds[i]:bounds[i + 1]], out)
+            out[ranks[bounds[i]:bounds[i + 1]]] = part[0]
         else:
             _scatter_into(part, ranks[bounds[i]:bounds[i + 1]], out)
     return out

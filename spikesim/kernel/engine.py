@@ -855,11 +855,10 @@ class Kernel:
         static = self.tables["static"]
         src = static.cols["source"]
         tgt = static.cols["target"]
-        # the target's kind and local index per row, in one pass (read by the loop)
-        self.static_tgt_kind = np.empty(len(tgt), np.int16)
-        self.static_tgt_local = np.empty(len(tgt), np.int32)
-        _target_kind_local(tgt, self.node_kind, self.node_local, self.static_tgt_kind,
-                           self.static_tgt_local)
+        # the target's kind and local index per row (read by the loop), gathered from tables
+        # in the rows' own dtypes (no int64 arrays over all rows)
+        self.static_tgt_kind = np.take(self.node_kind.astype(np.int16), tgt)
+        self.static_tgt_local = np.take(self.node_local.astype(np.int32), tgt)
         rec = np.flatnonzero(self.static_tgt_kind == kinds.SPIKE_RECORDER)
         rec = rec[self.node_kind[src[rec]] >= kinds.FIRST_NEURON_KIND]
         self.rec_links = self._recorder_links(src[rec], self.static_tgt_local[rec])
@@ -1550,28 +1549,11 @@ def _select(value: Any, sel: np.ndarray, n: int) -> Any:
     return [value[i] for i in sel]
 
 
-@numba.njit(cache=True)
-def _target_kind_local(tgt: np.ndarray, node_kind: np.ndarray, node_local: np.ndarray,
-                       kind_out: np.ndarray, local_out: np.ndarray) -> None:
-    """The kind and local index of every row's target."""
-    for j in range(tgt.shape[0]):
-        kind_out[j] = node_kind[tgt[j]]
-        local_out[j] = node_local[tgt[j]]
-
-
-@numba.njit(cache=True)
 def _ranges(ptr: np.ndarray, gids: np.ndarray) -> np.ndarray:
     """The rows ``ptr[g] … ptr[g+1]-1`` of every node ``g`` in ``gids``, one after the other."""
-    n = 0
-    for g in gids:
-        n += ptr[g + 1] - ptr[g]
-    out = np.empty(n, np.int64)
-    k = 0
-    for g in gids:
-        for j in range(ptr[g], ptr[g + 1]):
-            out[k] = j
-            k += 1
-    return out
+    lengths = ptr[gids + 1] - ptr[gids]
+    starts = np.repeat(ptr[gids] - (np.cumsum(lengths) - lengths), lengths)
+    return starts + np.arange(int(lengths.sum()), dtype=np.int64)
 
 
 def _check_distinct_array_types(neurons: list[Any], plastic: tuple[Any, ...]) -> None:
