@@ -38,6 +38,13 @@ from spikesim.errors import BadProperty
 from spikesim.kernel.jit import nrt_free, nrt_free_inline
 from spikesim.models import gsl_odeiv
 from spikesim.models.base import NEURON_PARAMS, NeuronKind
+
+# the input side is iaf_cond_alpha's: the same ring buffer channels and conductance jumps
+from spikesim.models.iaf_cond_alpha import (  # noqa: F401 (receive_*: the loop's kernels)
+    receive_current,
+    receive_spike,
+    take_step_input,
+)
 from spikesim.params import Param, param
 
 PARAMS: dict[str, Param] = {
@@ -79,7 +86,7 @@ class AeifCondAlpha(NeuronKind):
     params: ClassVar[dict[str, Param]] = PARAMS
     recordables = ("V_m", "g_ex", "g_in", "w")
     receives_current = True
-    buffer_channels = 3  # BUF_EX, BUF_IN, BUF_CUR
+    buffer_channels = 3  # iaf_cond_alpha's BUF_EX, BUF_IN, BUF_CUR
     prepare_derived = ("derived",)
     translated = frozenset({"t_spike"})
     # the ODE state first, in NEST's order (the integrator works on state[i, :6])
@@ -159,7 +166,6 @@ AeifArrays = namedtuple(
 V_M, DG_EX, G_EX, DG_IN, G_IN, W, I_STIM, H_INT, V_PEAK, V_RESET, G_L, C_M, E_EX, E_IN, E_L, \
     DELTA_T, TAU_W, A, B, V_TH, TAU_EX, TAU_IN, I_E, GSL_ERROR_TOL = range(24)
 PSC_EX, PSC_IN, REFRACTORY_COUNTS, H, SPIKE_AT = range(5)
-BUF_EX, BUF_IN, BUF_CUR = range(3)
 #: GSL's scaling of control_yp_new: the error is measured against h·|dy/dt|
 A_Y, A_DYDT = 0.0, 1.0
 
@@ -193,7 +199,7 @@ def update(a: Any, slot: int, lo: int, hi: int, part: int, out_gid: np.ndarray,
     ``slot`` (NEST's ``aeif_cond_alpha::update``): integrate over h with the reset and threshold
     after every accepted integration step, count down the refractory period, then add the spikes
     and current of this step. Frozen and unstable neurons are not integrated."""
-    s, d, buf = a.state, a.derived, a.buf
+    s, d = a.state, a.derived
     for i in range(lo, hi):
         if a.frozen[i]:
             continue
@@ -226,29 +232,8 @@ def update(a: Any, slot: int, lo: int, hi: int, part: int, out_gid: np.ndarray,
                 out_gid[n_out] = a.gid[i]
                 out_mult[n_out] = spikes
                 n_out += 1
-        s[i, DG_EX] += buf[slot, BUF_EX, i] * d[i, PSC_EX]
-        s[i, DG_IN] += buf[slot, BUF_IN, i] * d[i, PSC_IN]
-        s[i, I_STIM] = buf[slot, BUF_CUR, i]
-        buf[slot, BUF_EX, i] = 0.0
-        buf[slot, BUF_IN, i] = 0.0
-        buf[slot, BUF_CUR, i] = 0.0
+        take_step_input(a, slot, i, DG_EX, DG_IN, I_STIM, PSC_EX, PSC_IN)
     return n_out
-
-
-@nrt_free_inline
-def receive_spike(a: Any, slot: int, li: int, weight: float, mult: int, receptor: int) -> None:
-    """A spike of total weight ``weight`` (nS): excitatory if positive, else inhibitory
-    (stored positive)."""
-    if weight > 0.0:
-        a.buf[slot, BUF_EX, li] += weight
-    else:
-        a.buf[slot, BUF_IN, li] += -weight
-
-
-@nrt_free_inline
-def receive_current(a: Any, slot: int, li: int, current: float, receptor: int) -> None:
-    """A current (pA) for the step reading ``slot``."""
-    a.buf[slot, BUF_CUR, li] += current
 
 
 @nrt_free_inline

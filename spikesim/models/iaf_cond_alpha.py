@@ -128,7 +128,7 @@ def update(a: Any, slot: int, lo: int, hi: int, part: int, out_gid: np.ndarray,
     """Advance the ``iaf_cond_alpha`` neurons ``lo … hi-1`` by one step reading ring-buffer
     ``slot`` (NEST's ``iaf_cond_alpha::update``): integrate over h, then refractoriness and
     threshold, then the spikes and current of this step. Frozen neurons are skipped."""
-    s, d, buf = a.state, a.derived, a.buf
+    s, d = a.state, a.derived
     for i in range(lo, hi):
         if a.frozen[i]:
             continue
@@ -149,13 +149,24 @@ def update(a: Any, slot: int, lo: int, hi: int, part: int, out_gid: np.ndarray,
             out_gid[n_out] = a.gid[i]
             out_mult[n_out] = 1
             n_out += 1
-        s[i, DG_EX] += buf[slot, BUF_EX, i] * d[i, PSC_EX]
-        s[i, DG_IN] += buf[slot, BUF_IN, i] * d[i, PSC_IN]
-        s[i, I_STIM] = buf[slot, BUF_CUR, i]
-        buf[slot, BUF_EX, i] = 0.0
-        buf[slot, BUF_IN, i] = 0.0
-        buf[slot, BUF_CUR, i] = 0.0
+        take_step_input(a, slot, i, DG_EX, DG_IN, I_STIM, PSC_EX, PSC_IN)
     return n_out
+
+
+@nrt_free_inline
+def take_step_input(a: Any, slot: int, i: int, dg_ex: int, dg_in: int, i_stim: int,
+                    psc_ex: int, psc_in: int) -> None:
+    """The end of NEST's update of the alpha-conductance models (also aeif_cond_alpha):
+    this step's spikes jump the conductance derivatives (state columns ``dg_ex``, ``dg_in``;
+    by weight·e/τ, derived columns ``psc_ex``, ``psc_in``), its current becomes ``i_stim``,
+    and ring slot ``slot`` of neuron ``i`` is cleared."""
+    s, d, buf = a.state, a.derived, a.buf
+    s[i, dg_ex] += buf[slot, BUF_EX, i] * d[i, psc_ex]
+    s[i, dg_in] += buf[slot, BUF_IN, i] * d[i, psc_in]
+    s[i, i_stim] = buf[slot, BUF_CUR, i]
+    buf[slot, BUF_EX, i] = 0.0
+    buf[slot, BUF_IN, i] = 0.0
+    buf[slot, BUF_CUR, i] = 0.0
 
 
 @nrt_free_inline
