@@ -32,6 +32,7 @@ from spikesim.errors import (
 )
 from spikesim.kernel import archiving, assemble, connections, kinds, scheduler
 from spikesim.kernel.connections import ConnectionTable, values_to_check
+from spikesim.kernel.jit import choose_threading_layer
 from spikesim.kernel.rng import (
     BIT_GENERATORS,
     DEFAULT_RNG_TYPE,
@@ -1177,6 +1178,7 @@ class Kernel:
         self.ks[scheduler.K_SPIKES] = 0
         self.ks[scheduler.K_THREADS] = self.local_num_threads
         if self.local_num_threads > 1:  # Numba's workers for the loop's parallel parts
+            choose_threading_layer()
             numba.set_num_threads(min(self.local_num_threads, numba.config.NUMBA_NUM_THREADS))
         start = int(self.ks[scheduler.K_STEP])
         end = start + n_steps

@@ -10,6 +10,10 @@ event buffers stays in ordinary ``@njit`` functions.
 
 from __future__ import annotations
 
+import os
+import sys
+
+import numba
 from numba import njit
 
 #: ``@nrt_free`` compiles a kernel without reference counting (cached on disk)
@@ -17,3 +21,14 @@ nrt_free = njit(cache=True, _nrt=False)
 #: ``@nrt_free_inline``: the same, inlined into its callers (no argument copying per call);
 #: for kernels called once per slice with many arrays
 nrt_free_inline = njit(cache=True, _nrt=False, inline="always")
+
+
+def choose_threading_layer() -> None:
+    """Before a run on several threads: Numba's default threading layer (OpenMP here: the
+    least overhead per parallel loop), except when NEST is loaded in this process: NEST
+    brings its own OpenMP runtime, which a second one beside it crashes (seen in
+    ``nest.ResetKernel``), so then Numba's own thread pool ("workqueue", slower to start each
+    parallel loop). The layer is fixed by the first parallel run of the process;
+    ``NUMBA_THREADING_LAYER``, if set, decides instead."""
+    if "NUMBA_THREADING_LAYER" not in os.environ and "nest" in sys.modules:
+        numba.config.THREADING_LAYER = "workqueue"
