@@ -15,7 +15,7 @@ multiplicity, delivered as that many events, as NEST sends them.
 
 The integrator (:mod:`spikesim.models.gsl_odeiv`) keeps its step size between steps per
 neuron; the control is GSL's ``control_yp_new(gsl_error_tol, gsl_error_tol)`` as in NEST.
-V < −1000 mV or |w| > 10⁶ pA ends the run with :class:`spikesim.errors.NumericalInstability`
+V < −1000 mV or w beyond ±10⁶ pA ends the run with :class:`spikesim.errors.NumericalInstability`
 (NEST's test); the neuron is not integrated any further.
 
 Difference from NEST: NEST reads ``gsl_error_tol`` once, when a neuron is first simulated
@@ -166,7 +166,7 @@ AeifArrays = namedtuple(
 V_M, DG_EX, G_EX, DG_IN, G_IN, W, I_STIM, H_INT, V_PEAK, V_RESET, G_L, C_M, E_EX, E_IN, E_L, \
     DELTA_T, TAU_W, A, B, V_TH, TAU_EX, TAU_IN, I_E, GSL_ERROR_TOL = range(24)
 PSC_EX, PSC_IN, REFRACTORY_COUNTS, H, SPIKE_AT = range(5)
-#: GSL's scaling of control_yp_new: the error is measured against h·|dy/dt|
+#: GSL's scaling of control_yp_new: the error is measured against h times the size of dy/dt
 A_Y, A_DYDT = 0.0, 1.0
 
 
