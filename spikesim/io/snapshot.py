@@ -47,9 +47,10 @@ import numpy as np
 from spikesim.errors import KernelException, KernelStateError
 
 FORMAT = "spikesim-snapshot"
-VERSION = 5  # 2: the iaf_psc_alpha ring buffer is (ring, 3, n); 3: frozen, spike counter;
+VERSION = 6  # 2: the iaf_psc_alpha ring buffer is (ring, 3, n); 3: frozen, spike counter;
 # 4: neuron models as plug-ins (kind codes with model names, ring buffers by kind);
-# 5: more kernel scalars (threads), 16-bit delay/receptor/synapse-id columns
+# 5: more kernel scalars (threads), 16-bit delay/receptor/synapse-id columns;
+# 6: recorder events in one named tuple of arrays (no typed lists), fewer kernel scalars
 _SKIPPED = {"args"}  # rebuilt from the rest at the next run
 
 
@@ -63,8 +64,6 @@ class _Writer:
         return {"__array__": key}
 
     def encode(self, value: Any) -> Any:
-        from numba.typed import List as TypedList
-
         from spikesim.api.nodes import NodeCollection
         from spikesim.kernel.connections import ConnectionTable
         from spikesim.kernel.engine import NodeModel, SynapseModel
@@ -83,8 +82,6 @@ class _Writer:
             return {"__dtype__": np.dtype(value).str}
         if isinstance(value, TimeGrid):
             return {"__grid__": [value.resolution, value.tics_per_ms]}
-        if isinstance(value, TypedList):
-            return {"__typed_list__": [self.encode(a) for a in value]}
         if isinstance(value, NodeKind):
             state = {k: v for k, v in vars(value).items()
                      if not k.startswith("_") and k not in ("kernel", "grid", "packed")}
@@ -129,10 +126,6 @@ class _Reader:
             from spikesim.kernel.timeconv import TimeGrid
 
             return TimeGrid(*value["__grid__"])
-        if "__typed_list__" in value:
-            from numba.typed import List as TypedList
-
-            return TypedList([self.decode(v) for v in value["__typed_list__"]])
         if "__node_kind__" in value:
             from spikesim.kernel.engine import KIND_CLASSES
 
@@ -278,4 +271,3 @@ def load(path: str | Path) -> None:
         impl.dirty = True
     kernel.refresh_neuron_list()
     kernel.args = None
-    kernel._ev_views = None

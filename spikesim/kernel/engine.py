@@ -159,9 +159,8 @@ class Kernel:
         self.ks[scheduler.K_MM_WIDTH] = _sample_width()
         self.buffers: dict[Any, np.ndarray] = {}
         self.ring_len = 0
-        self.ev_int, self.ev_float = scheduler.new_event_buffers(int(
-            self.ks[scheduler.K_MM_WIDTH]))
-        self._ev_views: tuple[list[np.ndarray], list[np.ndarray]] | None = None
+        #: the recorders' event rows (``ks`` counts them; ``run`` returns grown copies)
+        self.events = scheduler.new_event_columns(int(self.ks[scheduler.K_MM_WIDTH]))
         self._run_entry: tuple[Any, Any] | None = None
         self.register: Any = None
         self.pg_streams: dict[str, np.ndarray] | None = None
@@ -209,11 +208,10 @@ class Kernel:
         if width > old:
             n = int(self.ks[scheduler.K_N_MM])
             vals = self._sample_rows()[3]
-            wide = np.zeros((max(n, 1), width))
+            wide = np.zeros((len(self.events.mm_rec), width))
             wide[:n, :old] = vals
-            self.ev_float[scheduler.EVF_MM_VALS] = wide.ravel()
+            self.events = self.events._replace(mm_vals=wide.ravel())
             self.ks[scheduler.K_MM_WIDTH] = width
-            self._ev_views = None
             self.args = None
 
     def _add_synapse_plugin(self, plugin: Any) -> None:
@@ -1184,9 +1182,9 @@ class Kernel:
         end = start + n_steps
         slice_steps = n_steps if progress is None else max(1, -(-n_steps // 100))
         while (step := int(self.ks[scheduler.K_STEP])) < end:
-            self._compiled_run()(
+            self.events = self._compiled_run()(
                 self.ks, self.grid.ms_per_tic, self.node_kind, self.node_local, *self.args,
-                self.ev_int, self.ev_float, min(slice_steps, end - step),
+                self.events, min(slice_steps, end - step),
             )
             if self.ks[scheduler.K_HIST_FULL]:
                 self._grow_history()
@@ -1210,9 +1208,9 @@ class Kernel:
         if cached is not None and cached[0] is self.args:
             return cached[1]
         args = (self.ks, self.grid.ms_per_tic, self.node_kind, self.node_local, *self.args,
-                self.ev_int, self.ev_float, 0)
+                self.events, 0)
         run = self._loop.run
-        run(*args)  # compiles (or loads) this signature; advances no step
+        self.events = run(*args)  # compiles (or loads) this signature; advances no step
         overloads = run.overloads
         if len(overloads) == 1:  # the one just used: no need to type the ~110 arrays
             compiled = next(iter(overloads.values()))
@@ -1329,44 +1327,24 @@ class Kernel:
             )
 
     # ================================================================ recorder data
-    def _event_views(self) -> tuple[list[np.ndarray], list[np.ndarray]]:
-        """numpy views of the event buffers, refreshed only when the kernel grew them (the
-        weight-recorder columns grow only when their rows outnumber the old capacity)."""
-        views = self._ev_views
-        if (views is None
-                or len(views[0][scheduler.EV_SR_REC]) != self.ks[scheduler.K_SR_CAPACITY]
-                or len(views[0][scheduler.EV_MM_REC]) != self.ks[scheduler.K_MM_CAPACITY]
-                or self.ks[scheduler.K_N_WR] > len(views[0][scheduler.EV_WR_REC])):
-            views = ([scheduler.event_column(self.ev_int, i)
-                      for i in range(scheduler.N_EV_INT)],
-                     [scheduler.event_column(self.ev_float, i)
-                      for i in range(scheduler.N_EV_FLOAT)])
-            self.ks[scheduler.K_SR_CAPACITY] = len(views[0][scheduler.EV_SR_REC])
-            self.ks[scheduler.K_MM_CAPACITY] = len(views[0][scheduler.EV_MM_REC])
-            self._ev_views = views
-        return views
-
     def _spike_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         n = int(self.ks[scheduler.K_N_SR])
-        ev = self._event_views()[0]
-        return (ev[scheduler.EV_SR_REC][:n], ev[scheduler.EV_SR_SENDER][:n],
-                ev[scheduler.EV_SR_STAMP][:n])
+        ev = self.events
+        return ev.sr_rec[:n], ev.sr_sender[:n], ev.sr_stamp[:n]
 
     def _sample_rows(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         n = int(self.ks[scheduler.K_N_MM])
-        ev, evf = self._event_views()
+        ev = self.events
         width = int(self.ks[scheduler.K_MM_WIDTH])
-        vals = evf[scheduler.EVF_MM_VALS][: n * width]
-        return (ev[scheduler.EV_MM_REC][:n], ev[scheduler.EV_MM_SENDER][:n],
-                ev[scheduler.EV_MM_STAMP][:n], vals.reshape(n, width))
+        vals = ev.mm_vals[: n * width]
+        return ev.mm_rec[:n], ev.mm_sender[:n], ev.mm_stamp[:n], vals.reshape(n, width)
 
     def _weight_rows(self) -> tuple[list[np.ndarray], np.ndarray]:
         n = int(self.ks[scheduler.K_N_WR])
-        ev, evf = self._event_views()
-        cols = [ev[c][:n] for c in (scheduler.EV_WR_REC, scheduler.EV_WR_SENDER,
-                                    scheduler.EV_WR_TARGET, scheduler.EV_WR_STAMP,
-                                    scheduler.EV_WR_RECEPTOR, scheduler.EV_WR_PORT)]
-        return cols, evf[scheduler.EVF_WR_WEIGHT][:n]
+        ev = self.events
+        cols = [c[:n] for c in (ev.wr_rec, ev.wr_sender, ev.wr_target, ev.wr_stamp,
+                                ev.wr_receptor, ev.wr_port)]
+        return cols, ev.wr_weight[:n]
 
     def recorder_events(self, kind: int, i: int) -> dict[str, np.ndarray]:
         """``events`` dict of recorder ``i`` (local index) of ``kind``; with

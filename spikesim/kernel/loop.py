@@ -41,11 +41,8 @@ from numba import njit
 from spikesim.kernel import archiving, kinds
 from spikesim.kernel.jit import nrt_free, nrt_free_inline
 from spikesim.kernel.scheduler import (
-    EV_MM_REC,
-    EV_SR_REC,
     K_HIST_FULL,
     K_MIN_DELAY,
-    K_MM_CAPACITY,
     K_MM_VISIBLE,
     K_MM_WIDTH,
     K_N_MM,
@@ -55,7 +52,6 @@ from spikesim.kernel.scheduler import (
     K_PENDING,
     K_RING,
     K_SPIKES,
-    K_SR_CAPACITY,
     K_SR_NEED,
     K_STEP,
     K_STIM_UNTIL,
@@ -63,18 +59,18 @@ from spikesim.kernel.scheduler import (
     K_TICS_PER_STEP,
     K_UPDATED,
     POISSON_SKIP_MAX_LAMBDA,
+    EventColumns,
     Scratch,
     _weight_row,
     devices_feed_recorders,
     draw_poisson,
-    event_columns,
     refresh_inversion_tables,
-    reserve_sample_rows,
-    reserve_spike_rows,
-    reserve_weight_rows,
     sample_rows_bound,
     stimulate_recorders,
     trigger_volume_transmitters,
+    with_sample_rows,
+    with_spike_rows,
+    with_weight_rows,
 )
 from spikesim.synapses import stdp_dopamine_synapse
 
@@ -462,12 +458,13 @@ def run(
     ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray, node_local: np.ndarray,
     neurons: Any, pg: Any, sg: Any, dc: Any, sr: Any, mm: Any, vt: Any,
     conns: Any, plastic: Any, dopa: Any, wr: Any, hist: Any, plastic_in: Any,
-    rec_links: Any, reg: Any, ev_i: Any, ev_f: Any, n_steps: int,
-) -> None:
-    """Advance the network by up to ``n_steps`` steps from ``ks[K_STEP]``.
+    rec_links: Any, reg: Any, cols: EventColumns, n_steps: int,
+) -> EventColumns:
+    """Advance the network by up to ``n_steps`` steps from ``ks[K_STEP]``; return the
+    event columns (``cols``, or bigger copies where they needed room).
 
-    Makes room in the event buffers and hands the step loop to :func:`_advance` (compiled
-    without reference counting). Work that grows buffers per slice (weight-recorder rows,
+    Makes room in the event columns and hands the step loop to :func:`_advance` (compiled
+    without reference counting). Work that grows columns per slice (weight-recorder rows,
     stimulators feeding spike recorders) is done here between slices. Returns early (after
     a whole step) when a spike history row needs to grow (``ks[K_HIST_FULL]``); the caller
     grows it and calls again for the remaining steps.
@@ -489,7 +486,7 @@ def run(
                       np.empty((n_threads, row), np.int64), np.empty((n_threads, row), np.int64),
                       np.zeros((len(neurons), n_threads), np.int64))
     if MULTIMETERS:
-        reserve_sample_rows(ev_i, ev_f, ks[K_N_MM] + sample_rows_bound(mm, n_steps), width)
+        cols = with_sample_rows(cols, ks[K_N_MM] + sample_rows_bound(mm, n_steps), width)
     refresh_inversion_tables(pg)
     any_wr = WEIGHT_RECORDERS and wr.t_min.shape[0] > 0
     to_recorders = DEVICES_TO_RECORDERS and devices_feed_recorders(node_kind, pg, sg, conns)
@@ -499,17 +496,16 @@ def run(
         if one_slice:
             chunk_end = min(end, (step // md + 1) * md)
             if WEIGHT_RECORDERS and any_wr and step % md == 0 and ks[K_PENDING]:
-                reserve_weight_rows(ev_i, ev_f, ks[K_N_WR] + weight_rows_bound(
+                cols = with_weight_rows(cols, ks[K_N_WR] + weight_rows_bound(
                     ks, reg, conns, plastic, dopa))
             if DEVICES_TO_RECORDERS and to_recorders and ks[K_STIM_UNTIL] < chunk_end:
-                ks[K_N_SR] = stimulate_recorders(max(step, ks[K_STIM_UNTIL]), chunk_end,
+                cols, n_sr = stimulate_recorders(max(step, ks[K_STIM_UNTIL]), chunk_end,
                                                  node_kind, node_local, pg, sg, sr, conns,
-                                                 ev_i, ks[K_N_SR], scratch)
-        cols = event_columns(ev_i, ev_f)
+                                                 cols, ks[K_N_SR], scratch)
+                ks[K_N_SR] = n_sr
         full = _advance(ks, ms_per_tic, node_kind, node_local, neurons, pg, sg, dc, sr, mm,
                         vt, conns, plastic, dopa, wr, hist, plastic_in, rec_links, reg, cols,
                         scratch, end, one_slice)
         if full:
-            reserve_spike_rows(ev_i, max(2 * cols.sr_rec.shape[0], ks[K_SR_NEED]))
-    ks[K_SR_CAPACITY] = ev_i[EV_SR_REC].shape[0]
-    ks[K_MM_CAPACITY] = ev_i[EV_MM_REC].shape[0]
+            cols = with_spike_rows(cols, max(2 * cols.sr_rec.shape[0], ks[K_SR_NEED]))
+    return cols

@@ -14,7 +14,6 @@ from typing import Any
 
 import numpy as np
 from numba import njit, uint64
-from numba.typed import List
 
 from spikesim.kernel import kinds
 from spikesim.kernel.jit import nrt_free, nrt_free_inline
@@ -39,19 +38,17 @@ K_N_REG = 5
 K_N_SR = 6
 K_N_MM = 7
 K_N_WR = 8
-K_SR_CAPACITY = 9
-K_MM_CAPACITY = 10
-K_STIM_UNTIL = 11  # stimulator events are generated up to this step
-K_HIST_FULL = 12  # set when a spike history row is full: the run stops to let it grow
-K_TICS_PER_STEP = 13
-K_SPIKES = 14  # spikes (with multiplicity) the neurons emitted in this Run (NEST's counter)
-K_MM_WIDTH = 15  # values per multimeter row: the most recordables of any model
+K_STIM_UNTIL = 9  # stimulator events are generated up to this step
+K_HIST_FULL = 10  # set when a spike history row is full: the run stops to let it grow
+K_TICS_PER_STEP = 11
+K_SPIKES = 12  # spikes (with multiplicity) the neurons emitted in this Run (NEST's counter)
+K_MM_WIDTH = 13  # values per multimeter row: the most recordables of any model
 # 1 + the number of spike entries of a step whose neurons were updated but whose spike
 # recorder rows did not fit (the step loop returned for more room); 0 if none
-K_UPDATED = 16
-K_SR_NEED = 17  # rows the spike-recorder columns need when the step loop returned for room
-K_THREADS = 18  # local_num_threads: the loop divides the targets into this many ranges
-K_SIZE = 19
+K_UPDATED = 14
+K_SR_NEED = 15  # rows the spike-recorder columns need when the step loop returned for room
+K_THREADS = 16  # local_num_threads: the loop divides the targets into this many ranges
+K_SIZE = 17
 
 PoissonArrays = namedtuple(
     "PoissonArrays",
@@ -99,28 +96,11 @@ PlasticIn = namedtuple("PlasticIn", ["ptr", "table", "row"])
 #: index)
 RecorderLinks = namedtuple("RecorderLinks", ["ptr", "rec"])
 Register = namedtuple("Register", ["gid", "stamp", "mult"])
-# Event buffers live in two numba typed Lists (int64 columns and float64 columns) that
-# ``run`` grows between pieces of the step loop; the loop writes into the columns as they
-# are (EventColumns). Rows: spike recorder (rec, sender, stamp); multimeter (rec, sender,
-# stamp) with ks[K_MM_WIDTH] values per row in EVF_MM_VALS; weight recorder (rec, sender,
-# target, stamp, receptor, port) with the weight in EVF_WR_WEIGHT.
-EV_SR_REC = 0
-EV_SR_SENDER = 1
-EV_SR_STAMP = 2
-EV_MM_REC = 3
-EV_MM_SENDER = 4
-EV_MM_STAMP = 5
-EV_WR_REC = 6
-EV_WR_SENDER = 7
-EV_WR_TARGET = 8
-EV_WR_STAMP = 9
-EV_WR_RECEPTOR = 10
-EV_WR_PORT = 11
-N_EV_INT = 12
-EVF_MM_VALS = 0
-EVF_WR_WEIGHT = 1
-N_EV_FLOAT = 2
-#: the event columns as one tuple, for the loop compiled without reference counting
+# Event columns of the recorders, plain numpy arrays in one named tuple: ``run`` grows them
+# (a bigger copy) where a piece of the step loop needs room and returns the tuple it ended
+# with. Rows: spike recorder (rec, sender, stamp); multimeter (rec, sender, stamp) with
+# ks[K_MM_WIDTH] values per row in ``mm_vals``; weight recorder (rec, sender, target,
+# stamp, receptor, port) with the weight in ``wr_weight``.
 EventColumns = namedtuple(
     "EventColumns",
     ["sr_rec", "sr_sender", "sr_stamp", "mm_rec", "mm_sender", "mm_stamp", "mm_vals",
@@ -138,91 +118,67 @@ Scratch = namedtuple(
 )
 
 
-def new_event_buffers(width: int) -> tuple[Any, Any]:
-    """Empty event buffers (typed Lists of int64 and float64 arrays) for multimeter rows of
-    ``width`` values."""
-    return _new_event_buffers(N_EV_INT, 1024, width)
+def new_event_columns(width: int, rows: int = 1024) -> EventColumns:
+    """Empty event columns with room for ``rows`` rows of each recorder type (multimeter
+    rows of ``width`` values)."""
+    ints = [np.zeros(rows, np.int64) for _ in range(len(EventColumns._fields) - 2)]
+    return EventColumns(*ints[:6], np.zeros(rows * width), *ints[6:],
+                        np.zeros(rows))
 
 
 @njit(cache=True)
-def _new_event_buffers(n_int: int, rows: int, values_per_row: int) -> tuple[Any, Any]:
-    """The typed Lists, made in compiled code: building them from Python would compile
-    the typed List's own methods again in every process (about half a second)."""
-    ints = List()
-    for _ in range(n_int):
-        ints.append(np.zeros(rows, np.int64))
-    floats = List()
-    floats.append(np.zeros(rows * values_per_row, np.float64))
-    floats.append(np.zeros(rows, np.float64))
-    return ints, floats
+def _grown(arr: np.ndarray, need: int) -> np.ndarray:
+    """``arr`` if it has ``need`` entries, else a copy with room for max(need, 2·len).
+    The copy is an explicit loop: a slice assignment would compile Numba's shape-mismatch
+    error message (about 2 s on a fresh machine)."""
+    if need <= arr.shape[0]:
+        return arr
+    out = np.empty(max(need, 2 * arr.shape[0]), arr.dtype)
+    for i in range(arr.shape[0]):
+        out[i] = arr[i]
+    return out
 
 
 @njit(cache=True)
-def event_column(holder: Any, i: int) -> np.ndarray:
-    """Column ``i`` of an event holder, for Python (the typed List's own ``__getitem__``
-    compiles on first use in every process)."""
-    return holder[i]
+def with_spike_rows(cols: EventColumns, need: int) -> EventColumns:
+    """``cols`` with room for ``need`` spike-recorder rows."""
+    return EventColumns(_grown(cols.sr_rec, need), _grown(cols.sr_sender, need),
+                        _grown(cols.sr_stamp, need), cols.mm_rec, cols.mm_sender,
+                        cols.mm_stamp, cols.mm_vals, cols.wr_rec, cols.wr_sender,
+                        cols.wr_target, cols.wr_stamp, cols.wr_receptor, cols.wr_port,
+                        cols.wr_weight)
 
 
 @njit(cache=True)
-def _column(holder: Any, i: int, need: int) -> np.ndarray:
-    """Column ``i`` of an event holder with room for ``need`` entries (grown if needed).
-    Callers pass ``i`` as ``np.int64``: a constant would make Numba compile one version per
-    literal column number."""
-    arr = holder[i]
-    if need > arr.shape[0]:
-        out = np.empty(max(need, 2 * arr.shape[0]), dtype=arr.dtype)
-        out[: arr.shape[0]] = arr
-        holder[i] = out
-        arr = out
-    return arr
+def with_sample_rows(cols: EventColumns, need: int, width: int) -> EventColumns:
+    """``cols`` with room for ``need`` multimeter rows of ``width`` values."""
+    return EventColumns(cols.sr_rec, cols.sr_sender, cols.sr_stamp,
+                        _grown(cols.mm_rec, need), _grown(cols.mm_sender, need),
+                        _grown(cols.mm_stamp, need), _grown(cols.mm_vals, need * width),
+                        cols.wr_rec, cols.wr_sender, cols.wr_target, cols.wr_stamp,
+                        cols.wr_receptor, cols.wr_port, cols.wr_weight)
 
 
 @njit(cache=True)
-def record_spikes(ev_i: Any, n: int, rec: int, sender: int, stamp: int, m: int) -> int:
-    """Append ``m`` spike-recorder rows; return the new row count."""
-    need = n + m
-    recs = _column(ev_i, np.int64(EV_SR_REC), need)
-    senders = _column(ev_i, np.int64(EV_SR_SENDER), need)
-    stamps = _column(ev_i, np.int64(EV_SR_STAMP), need)
-    for r in range(n, need):
-        recs[r] = rec
-        senders[r] = sender
-        stamps[r] = stamp
-    return need
+def with_weight_rows(cols: EventColumns, need: int) -> EventColumns:
+    """``cols`` with room for ``need`` weight-recorder rows."""
+    return EventColumns(cols.sr_rec, cols.sr_sender, cols.sr_stamp, cols.mm_rec,
+                        cols.mm_sender, cols.mm_stamp, cols.mm_vals,
+                        _grown(cols.wr_rec, need), _grown(cols.wr_sender, need),
+                        _grown(cols.wr_target, need), _grown(cols.wr_stamp, need),
+                        _grown(cols.wr_receptor, need), _grown(cols.wr_port, need),
+                        _grown(cols.wr_weight, need))
 
 
-@njit(cache=True)
-def reserve_weight_rows(ev_i: Any, ev_f: Any, need: int) -> None:
-    """Make room for ``need`` rows in every weight-recorder column."""
-    for c in (EV_WR_REC, EV_WR_SENDER, EV_WR_TARGET, EV_WR_STAMP, EV_WR_RECEPTOR, EV_WR_PORT):
-        _column(ev_i, np.int64(c), need)
-    _column(ev_f, np.int64(EVF_WR_WEIGHT), need)
-
-
-@njit(cache=True)
-def reserve_spike_rows(ev_i: Any, need: int) -> None:
-    """Make room for ``need`` rows in every spike-recorder column."""
-    for c in (EV_SR_REC, EV_SR_SENDER, EV_SR_STAMP):
-        _column(ev_i, np.int64(c), need)
-
-
-@njit(cache=True)
-def reserve_sample_rows(ev_i: Any, ev_f: Any, need: int, width: int) -> None:
-    """Make room for ``need`` rows of ``width`` values in every multimeter column."""
-    for c in (EV_MM_REC, EV_MM_SENDER, EV_MM_STAMP):
-        _column(ev_i, np.int64(c), need)
-    _column(ev_f, np.int64(EVF_MM_VALS), need * width)
-
-
-@njit(cache=True)
-def event_columns(ev_i: Any, ev_f: Any) -> EventColumns:
-    """The current event columns, for the ``nrt_free`` loop."""
-    return EventColumns(ev_i[EV_SR_REC], ev_i[EV_SR_SENDER], ev_i[EV_SR_STAMP],
-                        ev_i[EV_MM_REC], ev_i[EV_MM_SENDER], ev_i[EV_MM_STAMP],
-                        ev_f[EVF_MM_VALS], ev_i[EV_WR_REC], ev_i[EV_WR_SENDER],
-                        ev_i[EV_WR_TARGET], ev_i[EV_WR_STAMP], ev_i[EV_WR_RECEPTOR],
-                        ev_i[EV_WR_PORT], ev_f[EVF_WR_WEIGHT])
+@nrt_free_inline
+def record_spikes(cols: EventColumns, n: int, rec: int, sender: int, stamp: int, m: int) -> int:
+    """Write ``m`` spike-recorder rows after row ``n`` (the columns have room); return the
+    new row count."""
+    for r in range(n, n + m):
+        cols.sr_rec[r] = rec
+        cols.sr_sender[r] = sender
+        cols.sr_stamp[r] = stamp
+    return n + m
 
 
 @nrt_free_inline
@@ -282,11 +238,12 @@ def refresh_inversion_tables(pg: Any) -> None:
 
 @njit(cache=True)
 def stimulate_recorders(first: int, last: int, node_kind: np.ndarray, node_local: np.ndarray,
-                        pg: Any, sg: Any, sr: Any, conns: Any, ev_i: Any, n_sr: int,
-                        scratch: Any) -> int:
+                        pg: Any, sg: Any, sr: Any, conns: Any, cols: EventColumns,
+                        n_sr: int, scratch: Any) -> tuple[EventColumns, int]:
     """Events of stimulators connected straight to spike recorders, for update steps
     ``first … last-1``; runs before :func:`stimulate_neurons` of the same steps (which
-    moves the spike generators on). Returns the new spike-recorder row count."""
+    moves the spike generators on). Returns the event columns (grown if needed) and the
+    new spike-recorder row count."""
     for q in range(pg.conn_rows.shape[0]):
         g = pg.conn_owner[q]
         j = pg.conn_rows[q]
@@ -301,7 +258,8 @@ def stimulate_recorders(first: int, last: int, node_kind: np.ndarray, node_local
             stamp = scratch.ev_steps[e] + 1
             m = scratch.ev_mults[e]
             if sr.t_min[li] < stamp <= sr.t_max[li]:
-                n_sr = record_spikes(ev_i, n_sr, li, pg.gid[g], stamp, m)
+                cols = with_spike_rows(cols, n_sr + m)
+                n_sr = record_spikes(cols, n_sr, li, pg.gid[g], stamp, m)
                 sr.n_events[li] += m
     for g in range(sg.gid.shape[0]):
         p = sg.ptr[g] + sg.position[g]
@@ -316,10 +274,11 @@ def stimulate_recorders(first: int, last: int, node_kind: np.ndarray, node_local
                     if node_kind[t] != kinds.SPIKE_RECORDER:
                         continue
                     if sr.t_min[li] < stamp <= sr.t_max[li]:
-                        n_sr = record_spikes(ev_i, n_sr, li, src, stamp, m)
+                        cols = with_spike_rows(cols, n_sr + m)
+                        n_sr = record_spikes(cols, n_sr, li, src, stamp, m)
                         sr.n_events[li] += m
             p += 1
-    return n_sr
+    return cols, n_sr
 
 
 @njit(cache=True)
