@@ -50,7 +50,8 @@ FORMAT = "spikesim-snapshot"
 VERSION = 6  # 2: the iaf_psc_alpha ring buffer is (ring, 3, n); 3: frozen, spike counter;
 # 4: neuron models as plug-ins (kind codes with model names, ring buffers by kind);
 # 5: more kernel scalars (threads), 16-bit delay/receptor/synapse-id columns;
-# 6: recorder events in one named tuple of arrays (no typed lists), fewer kernel scalars
+# 6: recorder events in one named tuple of arrays (no typed lists), fewer kernel scalars,
+# int32 connection ids
 _SKIPPED = {"args"}  # rebuilt from the rest at the next run
 
 
@@ -145,8 +146,6 @@ class _Reader:
 
             obj = ConnectionTable.__new__(ConnectionTable)
             vars(obj).update(self.decode(value["__table__"]))
-            # files written before Disconnect existed: ids were 0..n-1, none queued
-            vars(obj).setdefault("next_id", len(obj.row_of))
             return obj
         if "__node_model__" in value:
             from spikesim.kernel.engine import NodeModel

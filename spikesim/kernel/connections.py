@@ -4,6 +4,8 @@ Rows live in source-sorted order (stable, so connections of one source keep thei
 order); every connection also has a permanent id so a ``SynapseCollection`` stays valid when
 later ``Connect`` calls re-sort the table. Ids are never reused: after ``Disconnect`` the
 removed ids map to no row. ``ptr[g]:ptr[g+1]`` are the rows whose source is node ``g``.
+Ids and rows are int32 below 2**31 connections; the id → row map is made only when asked
+for (``GetConnections`` results, ``Disconnect``), not for simulating.
 """
 
 from __future__ import annotations
@@ -28,6 +30,11 @@ BASE_COLUMNS: dict[str, Any] = {
 MAX_INT16 = int(np.iinfo(np.int16).max)
 
 
+def index_dtype(n: int) -> Any:
+    """The integer type of ids or rows below ``n``: int32 while they fit, else int64."""
+    return np.int32 if n < 2**31 else np.int64
+
+
 class ConnectionTable:
     """Growable, source-sorted columns of one synapse implementation.
 
@@ -40,8 +47,8 @@ class ConnectionTable:
     def __init__(self, extra: dict[str, Any] | None = None) -> None:
         self.dtypes = {**BASE_COLUMNS, **(extra or {})}
         self.cols: dict[str, np.ndarray] = {k: np.zeros(0, d) for k, d in self.dtypes.items()}
-        self.conn_id = np.zeros(0, np.int64)
-        self.row_of = np.zeros(0, np.int64)  # conn id -> row (-1: disconnected)
+        self.conn_id = np.zeros(0, np.int32)
+        self._row_of: np.ndarray | None = None  # conn id -> row (-1: disconnected), on demand
         self.next_id = 0  # queued rows hold the ids next_id - n_pending .. next_id - 1
         self.pending: list[dict[str, np.ndarray]] = []
         self.n_pending = 0
@@ -72,8 +79,9 @@ class ConnectionTable:
             return
         if self.pending:
             parts = [self.cols, *self.pending]
-            ids = [self.conn_id,
-                   np.arange(self.next_id - self.n_pending, self.next_id, dtype=np.int64)]
+            id_type = index_dtype(self.next_id)
+            ids = [self.conn_id.astype(id_type, copy=False),
+                   np.arange(self.next_id - self.n_pending, self.next_id, dtype=id_type)]
             self.pending = []
             self.n_pending = 0
             keys = np.concatenate([part["source"] for part in parts])
@@ -86,19 +94,26 @@ class ConnectionTable:
                 bounds = np.cumsum([0, *(len(part["source"]) for part in parts)])
                 self.cols = {k: _scatter([part.pop(k) for part in parts], ranks, bounds)
                              for k in self.dtypes}
-                self.row_of = np.full(self.next_id, -1, np.int64)
-                _scatter_into(ranks, np.concatenate(ids), self.row_of)
                 self.conn_id = _scatter(ids, ranks, bounds[[0, 1, -1]])
             else:
                 self.cols = {k: np.concatenate([part.pop(k) for part in parts])
                              for k in self.dtypes}
                 self.conn_id = np.concatenate(ids)
-                self.row_of = np.full(self.next_id, -1, np.int64)
-                self.row_of[self.conn_id] = np.arange(total)
+            self._row_of = None
         counts = np.bincount(self.cols["source"], minlength=n_nodes + 1)[: n_nodes + 1]
         self.ptr = np.zeros(n_nodes + 2, np.int64)
         np.cumsum(counts, out=self.ptr[1:])
         self.sorted_for = n_nodes
+
+    @property
+    def row_of(self) -> np.ndarray:
+        """Row of every connection id (-1: disconnected), made at the first use after the
+        rows changed (the table must be finalized)."""
+        if self._row_of is None:
+            n = len(self.conn_id)
+            self._row_of = np.full(self.next_id, -1, index_dtype(n))
+            self._row_of[self.conn_id] = np.arange(n, dtype=self._row_of.dtype)
+        return self._row_of
 
     def rows(self, ids: np.ndarray) -> np.ndarray:
         """Rows of connection ids (the table must be finalized).
@@ -119,9 +134,8 @@ class ConnectionTable:
         keep = np.ones(len(self.conn_id), bool)
         keep[self.rows(ids)] = False
         self.cols = {k: v[keep] for k, v in self.cols.items()}
-        self.row_of[self.conn_id] = -1
         self.conn_id = self.conn_id[keep]
-        self.row_of[self.conn_id] = np.arange(len(self.conn_id))
+        self._row_of = None
         self.sorted_for = -1
         self.finalize(n_nodes)
 
