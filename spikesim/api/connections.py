@@ -502,7 +502,7 @@ class SynapseCollection:
             table = kernel.tables[impl]
             c = table.cols
             if key == "source":
-                parts.append(c["source"][rows].astype(np.int64))
+                parts.append(table.sources_of(rows))
             elif key == "target":
                 parts.append(c["target"][rows].astype(np.int64))
             elif key == "delay":
@@ -687,13 +687,13 @@ def GetConnections(
         mask = np.ones(len(table.conn_id), bool)
         if source is not None:
             s = np.asarray(source)
-            if len(s) < 64 and len(c["source"]) > 0:
+            if len(s) < 64 and len(table.conn_id) > 0:
                 rows = np.concatenate([np.arange(table.ptr[g], table.ptr[g + 1]) for g in s]) \
                     if len(s) else np.zeros(0, np.int64)
                 mask = np.zeros(len(table.conn_id), bool)
                 mask[rows] = True
             else:
-                mask &= np.isin(c["source"], s)
+                mask &= np.isin(table.sources(), s)
         if target is not None:
             mask &= np.isin(c["target"], np.asarray(target))
         if syn_id is not None:
@@ -775,7 +775,7 @@ def Disconnect(*args: Any, conn_spec: str | dict[str, Any] | None = None,
     table.finalize(kernel.n_nodes)
     c = table.cols
     mine = np.flatnonzero(c["synapse_id"] == model.synapse_id)
-    keys = c["source"][mine].astype(np.int64) * (kernel.n_nodes + 1) + c["target"][mine]
+    keys = table.sources_of(mine) * (kernel.n_nodes + 1) + c["target"][mine]
     # rows are sorted by source, in creation order: the first row of a key is NEST's pick
     unique, first = np.unique(keys, return_index=True)
     wanted = sources * (kernel.n_nodes + 1) + targets

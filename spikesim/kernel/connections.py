@@ -5,7 +5,8 @@ order); every connection also has a permanent id so a ``SynapseCollection`` stay
 later ``Connect`` calls re-sort the table. Ids are never reused: after ``Disconnect`` the
 removed ids map to no row. ``ptr[g]:ptr[g+1]`` are the rows whose source is node ``g``.
 Ids and rows are int32 below 2**31 connections; the id → row map is made only when asked
-for (``GetConnections`` results, ``Disconnect``), not for simulating.
+for (``GetConnections`` results, ``Disconnect``), not for simulating. Merged rows keep no
+source column: ``ptr`` says it (:meth:`ConnectionTable.sources`, :meth:`sources_of`).
 """
 
 from __future__ import annotations
@@ -46,7 +47,9 @@ class ConnectionTable:
 
     def __init__(self, extra: dict[str, Any] | None = None) -> None:
         self.dtypes = {**BASE_COLUMNS, **(extra or {})}
-        self.cols: dict[str, np.ndarray] = {k: np.zeros(0, d) for k, d in self.dtypes.items()}
+        #: the merged rows' columns (all but ``source``)
+        self.cols: dict[str, np.ndarray] = {k: np.zeros(0, d) for k, d in self.dtypes.items()
+                                            if k != "source"}
         self.conn_id = np.zeros(0, np.int32)
         self._row_of: np.ndarray | None = None  # conn id -> row (-1: disconnected), on demand
         self.next_id = 0  # queued rows hold the ids next_id - n_pending .. next_id - 1
@@ -77,33 +80,50 @@ class ConnectionTable:
         """Merge queued rows, sort by source (stable) and rebuild ``ptr`` for gids 0..n_nodes."""
         if self.sorted_for == n_nodes and not self.pending:
             return
-        if self.pending:
-            parts = [self.cols, *self.pending]
-            id_type = index_dtype(self.next_id)
-            ids = [self.conn_id.astype(id_type, copy=False),
-                   np.arange(self.next_id - self.n_pending, self.next_id, dtype=id_type)]
-            self.pending = []
-            self.n_pending = 0
-            keys = np.concatenate([part["source"] for part in parts])
-            total = len(keys)
-            if total > 1 and np.any(keys[1:] < keys[:-1]):
-                # the merged rows go straight to their sorted places, part by part; each
-                # part's column is let go once merged, so the next column can reuse its memory
-                ranks = stable_ranks(keys, n_nodes + 1)
-                del keys
-                bounds = np.cumsum([0, *(len(part["source"]) for part in parts)])
-                self.cols = {k: _scatter([part.pop(k) for part in parts], ranks, bounds)
-                             for k in self.dtypes}
-                self.conn_id = _scatter(ids, ranks, bounds[[0, 1, -1]])
-            else:
-                self.cols = {k: np.concatenate([part.pop(k) for part in parts])
-                             for k in self.dtypes}
-                self.conn_id = np.concatenate(ids)
-            self._row_of = None
-        counts = np.bincount(self.cols["source"], minlength=n_nodes + 1)[: n_nodes + 1]
+        if not self.pending:  # only more nodes: the new ones have no rows
+            counts = np.zeros(n_nodes + 1, np.int64)
+            old = np.diff(self.ptr)
+            counts[: len(old)] = old
+            self._set_ptr(counts, n_nodes)
+            return
+        parts = [self.cols, *self.pending]
+        stored = list(self.cols)
+        id_type = index_dtype(self.next_id)
+        ids = [self.conn_id.astype(id_type, copy=False),
+               np.arange(self.next_id - self.n_pending, self.next_id, dtype=id_type)]
+        sizes = [len(self.conn_id), *(len(part["source"]) for part in self.pending)]
+        keys = np.concatenate([self.sources(), *(part.pop("source") for part in self.pending)])
+        self.pending = []
+        self.n_pending = 0
+        counts = np.bincount(keys, minlength=n_nodes + 1)[: n_nodes + 1]
+        if len(keys) > 1 and np.any(keys[1:] < keys[:-1]):
+            # the merged rows go straight to their sorted places, part by part; each part's
+            # column is let go once merged, so the next column can reuse its memory
+            ranks = stable_ranks(keys, n_nodes + 1)
+            del keys
+            bounds = np.cumsum([0, *sizes])
+            self.cols = {k: _scatter([part.pop(k) for part in parts], ranks, bounds)
+                         for k in stored}
+            self.conn_id = _scatter(ids, ranks, bounds[[0, 1, -1]])
+        else:
+            self.cols = {k: np.concatenate([part.pop(k) for part in parts]) for k in stored}
+            self.conn_id = np.concatenate(ids)
+        self._row_of = None
+        self._set_ptr(counts, n_nodes)
+
+    def _set_ptr(self, counts: np.ndarray, n_nodes: int) -> None:
+        """``ptr`` from the number of rows of each source 0..n_nodes."""
         self.ptr = np.zeros(n_nodes + 2, np.int64)
         np.cumsum(counts, out=self.ptr[1:])
         self.sorted_for = n_nodes
+
+    def sources(self) -> np.ndarray:
+        """Source node id of every merged row (int32; made from ``ptr``)."""
+        return np.repeat(np.arange(len(self.ptr) - 1, dtype=np.int32), np.diff(self.ptr))
+
+    def sources_of(self, rows: np.ndarray) -> np.ndarray:
+        """Source node ids of merged ``rows`` (int64)."""
+        return np.searchsorted(self.ptr, rows, side="right") - 1
 
     @property
     def row_of(self) -> np.ndarray:
@@ -133,11 +153,11 @@ class ConnectionTable:
         self.finalize(n_nodes)
         keep = np.ones(len(self.conn_id), bool)
         keep[self.rows(ids)] = False
+        counts = np.bincount(self.sources()[keep], minlength=n_nodes + 1)[: n_nodes + 1]
         self.cols = {k: v[keep] for k, v in self.cols.items()}
         self.conn_id = self.conn_id[keep]
         self._row_of = None
-        self.sorted_for = -1
-        self.finalize(n_nodes)
+        self._set_ptr(counts, n_nodes)
 
 
 def is_constant(values: np.ndarray) -> bool:

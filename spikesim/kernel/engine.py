@@ -554,7 +554,7 @@ class Kernel:
         if not np.any(mm):
             return receptors
         table = self.tables["static"]
-        old = [np.stack([table.cols["source"], table.cols["target"]], axis=1)]
+        old = [np.stack([table.sources(), table.cols["target"]], axis=1)]
         old += [np.stack([b["source"], b["target"]], axis=1) for b in table.pending]
         old_pairs = np.concatenate(old).astype(np.int64)
         new_pairs = np.stack([sources[mm], targets[mm]], axis=1).astype(np.int64)
@@ -757,9 +757,8 @@ class Kernel:
     def has_outgoing(self, gid: int) -> bool:
         """True if any connection has ``gid`` as source."""
         for table in self.tables.values():
-            if np.any(table.cols["source"] == gid) or any(
-                np.any(b["source"] == gid) for b in table.pending
-            ):
+            merged = gid + 1 < len(table.ptr) and table.ptr[gid + 1] > table.ptr[gid]
+            if merged or any(np.any(b["source"] == gid) for b in table.pending):
                 return True
         return False
 
@@ -852,21 +851,22 @@ class Kernel:
                 for a, b in zip(self.register, old, strict=True):
                     a[:n_reg] = b[:n_reg]
         static = self.tables["static"]
-        src = static.cols["source"]
         tgt = static.cols["target"]
         # the target's kind and local index per row (read by the loop), gathered from tables
         # in the rows' own dtypes (no int64 arrays over all rows)
         self.static_tgt_kind = np.take(self.node_kind.astype(np.int16), tgt)
         self.static_tgt_local = np.take(self.node_local.astype(np.int32), tgt)
         rec = np.flatnonzero(self.static_tgt_kind == kinds.SPIKE_RECORDER)
-        rec = rec[self.node_kind[src[rec]] >= kinds.FIRST_NEURON_KIND]
-        self.rec_links = self._recorder_links(src[rec], self.static_tgt_local[rec])
+        rec_src = static.sources_of(rec)
+        from_neuron = self.node_kind[rec_src] >= kinds.FIRST_NEURON_KIND
+        rec, rec_src = rec[from_neuron], rec_src[from_neuron]
+        self.rec_links = self._recorder_links(rec_src, self.static_tgt_local[rec])
         mm_rows = self._rows_from(static, (kinds.MULTIMETER,))
         if len(mm_rows):  # a multimeter recording nothing takes no samples (as in NEST)
             record_from = self.kinds[kinds.MULTIMETER].lists["record_from"]
             records = np.array([len(names) > 0 for names in record_from], dtype=bool)
-            mm_rows = mm_rows[records[self.node_local[src[mm_rows]]]]
-        self.mm_targets = _csr_local(self.node_local[src[mm_rows]],
+            mm_rows = mm_rows[records[self.node_local[static.sources_of(mm_rows)]]]
+        self.mm_targets = _csr_local(self.node_local[static.sources_of(mm_rows)],
                                      tgt[mm_rows].astype(np.int64),
                                      self.kinds[kinds.MULTIMETER].n)
         self._build_poisson_streams(static, self._rows_from(static, (kinds.POISSON_GENERATOR,)))
@@ -982,7 +982,7 @@ class Kernel:
     def _build_poisson_streams(self, static: ConnectionTable, rows: np.ndarray) -> None:
         """List the generator→target connections (``rows``) with their streams; keep the
         stream state (draw counter, next non-empty step) of connections that existed before."""
-        owner = self.node_local[static.cols["source"][rows]]
+        owner = self.node_local[static.sources_of(rows)]
         order = np.argsort(owner, kind="stable")
         rows, owner = rows[order], owner[order]
         ids = static.conn_id[rows]

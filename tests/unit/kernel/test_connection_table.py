@@ -34,9 +34,12 @@ def test_merging_blocks_into_a_sorted_table_matches_a_stable_sort() -> None:
     table.finalize(n_nodes)
     merged = {k: np.concatenate([b[k] for b in blocks]) for k in blocks[0]}
     order = np.argsort(merged["source"], kind="stable")
-    for k, col in merged.items():
-        np.testing.assert_array_equal(table.cols[k], col[order].astype(table.dtypes[k]), k)
-        assert table.cols[k].dtype == table.dtypes[k]
+    for k, col in merged.items():  # the sources are not stored: ptr says them
+        stored = table.sources() if k == "source" else table.cols[k]
+        np.testing.assert_array_equal(stored, col[order].astype(table.dtypes[k]), k)
+        assert stored.dtype == table.dtypes[k]
+    rows = np.array([0, 5, 299, len(order) - 1])
+    np.testing.assert_array_equal(table.sources_of(rows), merged["source"][order][rows])
     all_ids = np.concatenate([np.arange(r.start, r.stop) for r in ids])
     np.testing.assert_array_equal(table.conn_id, all_ids[order])
     np.testing.assert_array_equal(table.rows(all_ids), np.argsort(order))
