@@ -36,6 +36,7 @@ from spikesim.kernel.jit import choose_threading_layer
 from spikesim.kernel.rng import (
     BIT_GENERATORS,
     DEFAULT_RNG_TYPE,
+    INVERSION_GUIDE_LEN,
     INVERSION_TABLE_LEN,
     connection_keys,
     construction_rng,
@@ -165,7 +166,7 @@ class Kernel:
         self.register: Any = None
         self.pg_streams: dict[str, np.ndarray] | None = None
         self.pg_lam_used = np.zeros(0)
-        self._pg_cdf: tuple[np.ndarray, np.ndarray] | None = None
+        self._pg_cdf: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.args: tuple[Any, ...] | None = None
         self.structure_dirty = True
         self.print_time = False
@@ -1076,13 +1077,14 @@ class Kernel:
                                        streams["keys"], streams["counters"],
                                        streams["next_step"], *self._inversion_tables(pgk.n))
 
-    def _inversion_tables(self, n: int) -> tuple[np.ndarray, np.ndarray]:
-        """CDF tables of the per-step Poisson counts and the λ each was made for (the
-        compiled loop fills them); kept while the number of generators is the same, since a
-        row is valid for whatever generator has the λ it was made for."""
+    def _inversion_tables(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """CDF tables of the per-step Poisson counts, their guides and the λ each was made
+        for (the compiled loop fills them); kept while the number of generators is the same,
+        since a row is valid for whatever generator has the λ it was made for."""
         tables = self._pg_cdf
-        if tables is None or tables[1].shape[0] != n:
-            tables = (np.empty((n, INVERSION_TABLE_LEN)), np.full(n, np.nan))
+        if tables is None or tables[2].shape[0] != n:
+            tables = (np.empty((n, INVERSION_TABLE_LEN)),
+                      np.zeros((n, INVERSION_GUIDE_LEN), np.int64), np.full(n, np.nan))
             self._pg_cdf = tables
         return tables
 

@@ -103,35 +103,48 @@ def _inversion(u: float, lam: float, exp_neg_lam: float) -> int:
 #: entries of a Poisson CDF table (:func:`inversion_table`); P(X ≥ 32) < 3e-8 for λ < 10,
 #: the means that :func:`poisson` draws by inversion
 INVERSION_TABLE_LEN = 32
+#: entries of the guide table of each CDF table (a power of two: u · len is exact)
+INVERSION_GUIDE_LEN = 32
 #: below this mean Poisson counts are drawn by inversion, from it on by PTRS
 INVERSION_MAX_LAMBDA = 10.0
 
 
 @njit
-def inversion_table(lam: float, exp_neg_lam: float, cdf: np.ndarray) -> None:
+def inversion_table(lam: float, exp_neg_lam: float, cdf: np.ndarray, guide: np.ndarray) -> None:
     """Fill ``cdf[k]`` with P(X ≤ k) for X ~ Poisson(``lam``), computed exactly as the
     sequential search of :func:`_inversion` computes it (so a search in the table returns the
     same k for the same u); entries past the first vanishing term are +inf, where the
-    sequential search stops."""
+    sequential search stops. ``guide[i]`` is the first k with ``cdf[k] ≥ i / len(guide)``
+    (the last entry if none): where a search for u in [i/len, (i+1)/len) may start (Chen and
+    Asau's guide table)."""
     p = exp_neg_lam
     total = p
     cdf[0] = total
-    for k in range(1, cdf.shape[0]):
+    n = cdf.shape[0]
+    for k in range(1, n):
         p *= lam / k
         if p == 0.0:
-            for r in range(k, cdf.shape[0]):
+            for r in range(k, n):
                 cdf[r] = np.inf
-            return
+            break
         total += p
         cdf[k] = total
+    k = 0
+    for i in range(guide.shape[0]):
+        while k < n - 1 and cdf[k] < i / guide.shape[0]:
+            k += 1
+        guide[i] = k
 
 
 @njit(inline="always")
-def inversion_in_table(u: float, cdf: np.ndarray, row: int, lam: float,
+def inversion_in_table(u: float, cdf: np.ndarray, guide: np.ndarray, row: int, lam: float,
                        exp_neg_lam: float) -> int:
-    """:func:`_inversion` by search in row ``row`` of a table made by :func:`inversion_table`
-    (comparisons only); past the table's end the sequential search is run from the start."""
-    k = 0
+    """:func:`_inversion` by search in row ``row`` of the tables made by
+    :func:`inversion_table`, from the guide's start (comparisons only, about one for any λ:
+    fewer mispredicted branches than a search from 0); past the table's end the sequential
+    search is run from the start. Every k below the guide's start has cdf[k] < u, so the
+    result is the sequential search's."""
+    k = guide[row, int(u * guide.shape[1])]
     n = cdf.shape[1]
     while u > cdf[row, k]:
         k += 1

@@ -57,8 +57,9 @@ PoissonArrays = namedtuple(
         # per generator→target connection: owner (local generator index), table row,
         # stream key and draw counter, next non-empty step
         "conn_owner", "conn_rows", "keys", "counters", "next_step",
-        # per generator: CDF table of its per-step count and the λ it was made for
-        "cdf", "cdf_lam",
+        # per generator: CDF table of its per-step count, the table's guide, the λ they
+        # were made for
+        "cdf", "guide", "cdf_lam",
     ],
 )
 #: up to this mean per step a generator draws the gap to each target's next non-empty step
@@ -209,7 +210,8 @@ def draw_poisson(pg: Any, q: int, g: int, lo: int, hi: int, steps: np.ndarray,
         c = pg.counters[q]
         for step in range(lo, hi):
             c += uint64(1)
-            m = inversion_in_table(uniform_at(key, c), pg.cdf, g, lam, pg.exp_neg_lam[g])
+            m = inversion_in_table(uniform_at(key, c), pg.cdf, pg.guide, g, lam,
+                                   pg.exp_neg_lam[g])
             if m > 0:
                 steps[n] = step
                 mults[n] = m
@@ -232,7 +234,7 @@ def refresh_inversion_tables(pg: Any) -> None:
     for g in range(pg.lam.shape[0]):
         lam = pg.lam[g]
         if POISSON_SKIP_MAX_LAMBDA < lam < INVERSION_MAX_LAMBDA and pg.cdf_lam[g] != lam:
-            inversion_table(lam, pg.exp_neg_lam[g], pg.cdf[g])
+            inversion_table(lam, pg.exp_neg_lam[g], pg.cdf[g], pg.guide[g])
             pg.cdf_lam[g] = lam
 
 
