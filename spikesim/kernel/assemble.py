@@ -149,10 +149,14 @@ def dispatch_source(models: list[Any], synapses: list[Any], features: dict[str, 
     lines += _function(
         "device_events_to_neuron(neurons, kind, li, ring, delay, weight, receptor, steps, "
         "mults, n)",
-        _branches("kind", per_model(
-            "a = neurons[{i}]\nfor e in range(n):\n    m = mults[e]\n"
-            "    _m{i}.receive_spike(a, (steps[e] + delay) % ring, li, weight * m, m, receptor)"),
-            "return None"))
+        # the events lie in one slice (fewer steps apart than the ring is long): one modulo
+        # for the first, the others' slots follow from it
+        ["if n == 0:", "    return None", "first = steps[0]", "base = (first + delay) % ring",
+         *_branches("kind", per_model(
+             "a = neurons[{i}]\nfor e in range(n):\n    m = mults[e]\n"
+             "    slot = base + (steps[e] - first)\n    if slot >= ring:\n        slot -= ring\n"
+             "    _m{i}.receive_spike(a, slot, li, weight * m, m, receptor)"),
+             "return None")])
     lines += _function(
         "deliver_plastic(plastic, neurons, node_kind, node_local, src, stamp, t_spike, base, "
         "ring, tics, ms_per_tic, hist, wr, cols, n_wr, any_wr, lo, hi)",

@@ -98,8 +98,8 @@ def _poisson_to_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
     for q in range(pg.conn_rows.shape[0]):
         j = pg.conn_rows[q]
         t = conns.tgt[j]
-        if t < lo or t >= hi:
-            continue
+        if THREADS and (t < lo or t >= hi):
+            continue  # another thread's target
         g = pg.conn_owner[q]
         lam = pg.lam[g]
         if lam <= 0.0:
