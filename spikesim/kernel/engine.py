@@ -889,7 +889,8 @@ class Kernel:
                 "WEIGHT_RECORDERS": self.kinds[kinds.WEIGHT_RECORDER].n > 0,
                 "MULTIMETERS": self.kinds[kinds.MULTIMETER].n > 0,
                 "DEVICES_TO_RECORDERS": bool(to_recorders.any()),
-                "THREADS": self.local_num_threads > 1}
+                "THREADS": self.local_num_threads > 1,
+                "POISSON": self.kinds[kinds.POISSON_GENERATOR].n > 0}
 
     def _rows_from(self, table: ConnectionTable, source_kinds: tuple[int, ...]) -> np.ndarray:
         """The rows (ascending) of ``table`` whose source is a node of one of these kinds."""

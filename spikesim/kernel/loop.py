@@ -11,8 +11,8 @@ thread-parallel ``update_in_parallel``, ``deliver_in_parallel`` and ``poisson_in
 so the
 loop compiles only the models in use and calls their kernels as if written out here, and the
 network's features as constants (``DOPAMINE``, ``PLASTIC``, ``WEIGHT_RECORDERS``, ``MULTIMETERS``,
-``DEVICES_TO_RECORDERS``): Numba drops the branches of a feature the network lacks before
-typing them, so their code is not compiled either.
+``DEVICES_TO_RECORDERS``, ``THREADS``, ``POISSON``): Numba drops the branches of a feature
+the network lacks before typing them, so their code is not compiled either.
 ``neurons`` is the tuple of the models' kernel arrays (``NeuronKind.kernel_arrays``), in kind
 order.
 
@@ -129,10 +129,10 @@ def stimulate_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
     that no target has read yet.
     """
     # poisson_generator: an independent train per connection, one stream per connection
-    if THREADS:
+    if POISSON and THREADS:
         poisson_in_parallel(first, last, ring, node_kind, node_local, neurons, pg, conns,
                             scratch)
-    else:
+    elif POISSON:
         _poisson_to_neurons(first, last, ring, node_kind, node_local, neurons, pg, conns,
                             scratch.ev_steps, scratch.ev_mults, 0, node_kind.shape[0])
     # spike_generator: spikes with stamps first+1 … last, earlier ones are dropped
@@ -487,7 +487,8 @@ def run(
                       np.zeros((len(neurons), n_threads), np.int64))
     if MULTIMETERS:
         cols = with_sample_rows(cols, ks[K_N_MM] + sample_rows_bound(mm, n_steps), width)
-    refresh_inversion_tables(pg)
+    if POISSON:
+        refresh_inversion_tables(pg)
     any_wr = WEIGHT_RECORDERS and wr.t_min.shape[0] > 0
     to_recorders = DEVICES_TO_RECORDERS and devices_feed_recorders(node_kind, pg, sg, conns)
     one_slice = any_wr or to_recorders
