@@ -1085,7 +1085,7 @@ class Kernel:
         tables = self._pg_cdf
         if tables is None or tables[2].shape[0] != n:
             tables = (np.empty((n, INVERSION_TABLE_LEN)),
-                      np.zeros((n, INVERSION_GUIDE_LEN), np.int64), np.full(n, np.nan))
+                      np.zeros((n, INVERSION_GUIDE_LEN), np.int16), np.full(n, np.nan))
             self._pg_cdf = tables
         return tables
 

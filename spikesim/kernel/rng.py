@@ -103,8 +103,9 @@ def _inversion(u: float, lam: float, exp_neg_lam: float) -> int:
 #: entries of a Poisson CDF table (:func:`inversion_table`); P(X ≥ 32) < 3e-8 for λ < 10,
 #: the means that :func:`poisson` draws by inversion
 INVERSION_TABLE_LEN = 32
-#: entries of the guide table of each CDF table (a power of two: u · len is exact)
-INVERSION_GUIDE_LEN = 32
+#: entries of the guide table of each CDF table (a power of two: u · len is exact); with 128
+#: a search needs a second comparison for about one u in 20 at λ ≈ 2 (int16 entries: 256 B)
+INVERSION_GUIDE_LEN = 128
 #: below this mean Poisson counts are drawn by inversion, from it on by PTRS
 INVERSION_MAX_LAMBDA = 10.0
 

@@ -24,7 +24,7 @@ def _search(u: float, cdf: np.ndarray, guide: np.ndarray, lam: float, exp_neg_la
 
 def _table(lam: float, length: int = rng.INVERSION_TABLE_LEN) -> tuple[np.ndarray, np.ndarray]:
     cdf = np.empty((1, length))
-    guide = np.zeros((1, rng.INVERSION_GUIDE_LEN), np.int64)
+    guide = np.zeros((1, rng.INVERSION_GUIDE_LEN), np.int16)
     rng.inversion_table(lam, math.exp(-lam), cdf[0], guide[0])
     return cdf, guide
 
