@@ -221,8 +221,17 @@ def _scatter(parts: list[np.ndarray], ranks: np.ndarray, bounds: np.ndarray) -> 
     out = np.empty(bounds[-1], parts[0].dtype)
     for i, part in enumerate(parts):
         if constant[i]:
-            out[ranks[bounds[i]:bounds[i + 1]]] = part[0]
+            _fill_at(ranks[bounds[i]:bounds[i + 1]], out, part[:1])
         else:
             _scatter_into(part, ranks[bounds[i]:bounds[i + 1]], out)
     return out
+
+
+@njit(cache=True)
+def _fill_at(positions: np.ndarray, out: np.ndarray, value: np.ndarray) -> None:
+    """``out[positions] = value[0]`` (numpy's fancy assignment first copies int32 positions
+    to int64: several times slower over millions of rows)."""
+    v = value[0]
+    for i in range(positions.shape[0]):
+        out[positions[i]] = v
 

@@ -854,9 +854,10 @@ class Kernel:
         static = self.tables["static"]
         tgt = static.cols["target"]
         # the target's kind and local index per row (read by the loop), gathered from tables
-        # in the rows' own dtypes (no int64 arrays over all rows)
-        self.static_tgt_kind = np.take(self.node_kind.astype(np.int16), tgt)
-        self.static_tgt_local = np.take(self.node_local.astype(np.int32), tgt)
+        # in the rows' own dtypes (no int64 arrays over all rows; indexing, since np.take
+        # converts int32 indices to a temporary int64 copy first: 3x slower here)
+        self.static_tgt_kind = self.node_kind.astype(np.int16)[tgt]
+        self.static_tgt_local = self.node_local.astype(np.int32)[tgt]
         rec = np.flatnonzero(self.static_tgt_kind == kinds.SPIKE_RECORDER)
         rec_src = static.sources_of(rec)
         from_neuron = self.node_kind[rec_src] >= kinds.FIRST_NEURON_KIND
