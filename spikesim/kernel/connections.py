@@ -210,8 +210,8 @@ def _scatter_into(values: np.ndarray, positions: np.ndarray, out: np.ndarray) ->
 def _scatter(parts: list[np.ndarray], ranks: np.ndarray, bounds: np.ndarray) -> np.ndarray:
     """The rows of ``parts`` (rows ``bounds[i]:bounds[i+1]`` of the merge) moved to their
     ``ranks``: reads in row order and writes to one moving front per key, far kinder to the
-    caches than gathering by a sort order. Broadcast constants are written as one value; a
-    column that is one value in every part is filled at once."""
+    caches than gathering by a sort order (compiled: numpy's fancy assignment would first copy
+    the int32 ranks to int64). A column that is one value in every part is filled at once."""
     constant = [is_constant(part) for part in parts]
     values = {part[0].item() for part, c in zip(parts, constant, strict=True)
               if c and len(part)}
@@ -219,19 +219,7 @@ def _scatter(parts: list[np.ndarray], ranks: np.ndarray, bounds: np.ndarray) -> 
             and len(values) <= 1:
         return np.full(bounds[-1], values.pop() if values else 0, parts[0].dtype)
     out = np.empty(bounds[-1], parts[0].dtype)
-    for i, part in enumerate(parts):
-        if constant[i]:
-            _fill_at(ranks[bounds[i]:bounds[i + 1]], out, part[:1])
-        else:
-            _scatter_into(part, ranks[bounds[i]:bounds[i + 1]], out)
+    for i, part in enumerate(parts):  # a broadcast constant is read through its zero stride
+        _scatter_into(part, ranks[bounds[i]:bounds[i + 1]], out)
     return out
-
-
-@njit(cache=True)
-def _fill_at(positions: np.ndarray, out: np.ndarray, value: np.ndarray) -> None:
-    """``out[positions] = value[0]`` (numpy's fancy assignment first copies int32 positions
-    to int64: several times slower over millions of rows)."""
-    v = value[0]
-    for i in range(positions.shape[0]):
-        out[positions[i]] = v
 

@@ -64,13 +64,12 @@ from spikesim.kernel.scheduler import (
     _weight_row,
     devices_feed_recorders,
     draw_poisson,
+    record_spikes,
     refresh_inversion_tables,
     sample_rows_bound,
     stimulate_recorders,
     trigger_volume_transmitters,
-    with_sample_rows,
-    with_spike_rows,
-    with_weight_rows,
+    with_room,
 )
 from spikesim.synapses import stdp_dopamine_synapse
 
@@ -393,11 +392,7 @@ def _advance(
                 for q in range(rec_links.ptr[gid], rec_links.ptr[gid + 1]):
                     rec = rec_links.rec[q]
                     if sr.t_min[rec] < stamp <= sr.t_max[rec]:
-                        for _ in range(m):
-                            cols.sr_rec[n_sr] = rec
-                            cols.sr_sender[n_sr] = gid
-                            cols.sr_stamp[n_sr] = stamp
-                            n_sr += 1
+                        n_sr = record_spikes(cols, n_sr, rec, gid, stamp, m)
                         sr.n_events[rec] += m
                 if PLASTIC and hist.archiving[gid]:
                     _archive(ks, ms_per_tic, gid, stamp, m, hist, plastic_in, plastic, dopa)
@@ -486,7 +481,7 @@ def run(
                       np.empty((n_threads, row), np.int64), np.empty((n_threads, row), np.int64),
                       np.zeros((len(neurons), n_threads), np.int64))
     if MULTIMETERS:
-        cols = with_sample_rows(cols, ks[K_N_MM] + sample_rows_bound(mm, n_steps), width)
+        cols = with_room(cols, 0, ks[K_N_MM] + sample_rows_bound(mm, n_steps), width, 0)
     if POISSON:
         refresh_inversion_tables(pg)
     any_wr = WEIGHT_RECORDERS and wr.t_min.shape[0] > 0
@@ -497,7 +492,7 @@ def run(
         if one_slice:
             chunk_end = min(end, (step // md + 1) * md)
             if WEIGHT_RECORDERS and any_wr and step % md == 0 and ks[K_PENDING]:
-                cols = with_weight_rows(cols, ks[K_N_WR] + weight_rows_bound(
+                cols = with_room(cols, 0, 0, width, ks[K_N_WR] + weight_rows_bound(
                     ks, reg, conns, plastic, dopa))
             if DEVICES_TO_RECORDERS and to_recorders and ks[K_STIM_UNTIL] < chunk_end:
                 cols, n_sr = stimulate_recorders(max(step, ks[K_STIM_UNTIL]), chunk_end,
@@ -508,5 +503,5 @@ def run(
                         vt, conns, plastic, dopa, wr, hist, plastic_in, rec_links, reg, cols,
                         scratch, end, one_slice)
         if full:
-            cols = with_spike_rows(cols, max(2 * cols.sr_rec.shape[0], ks[K_SR_NEED]))
+            cols = with_room(cols, max(2 * cols.sr_rec.shape[0], ks[K_SR_NEED]), 0, width, 0)
     return cols

@@ -141,34 +141,19 @@ def _grown(arr: np.ndarray, need: int) -> np.ndarray:
 
 
 @njit(cache=True)
-def with_spike_rows(cols: EventColumns, need: int) -> EventColumns:
-    """``cols`` with room for ``need`` spike-recorder rows."""
-    return EventColumns(_grown(cols.sr_rec, need), _grown(cols.sr_sender, need),
-                        _grown(cols.sr_stamp, need), cols.mm_rec, cols.mm_sender,
-                        cols.mm_stamp, cols.mm_vals, cols.wr_rec, cols.wr_sender,
-                        cols.wr_target, cols.wr_stamp, cols.wr_receptor, cols.wr_port,
-                        cols.wr_weight)
-
-
-@njit(cache=True)
-def with_sample_rows(cols: EventColumns, need: int, width: int) -> EventColumns:
-    """``cols`` with room for ``need`` multimeter rows of ``width`` values."""
-    return EventColumns(cols.sr_rec, cols.sr_sender, cols.sr_stamp,
-                        _grown(cols.mm_rec, need), _grown(cols.mm_sender, need),
-                        _grown(cols.mm_stamp, need), _grown(cols.mm_vals, need * width),
-                        cols.wr_rec, cols.wr_sender, cols.wr_target, cols.wr_stamp,
-                        cols.wr_receptor, cols.wr_port, cols.wr_weight)
-
-
-@njit(cache=True)
-def with_weight_rows(cols: EventColumns, need: int) -> EventColumns:
-    """``cols`` with room for ``need`` weight-recorder rows."""
-    return EventColumns(cols.sr_rec, cols.sr_sender, cols.sr_stamp, cols.mm_rec,
-                        cols.mm_sender, cols.mm_stamp, cols.mm_vals,
-                        _grown(cols.wr_rec, need), _grown(cols.wr_sender, need),
-                        _grown(cols.wr_target, need), _grown(cols.wr_stamp, need),
-                        _grown(cols.wr_receptor, need), _grown(cols.wr_port, need),
-                        _grown(cols.wr_weight, need))
+def with_room(cols: EventColumns, spike_rows: int, sample_rows: int, width: int,
+              weight_rows: int) -> EventColumns:
+    """``cols`` with room for ``spike_rows`` spike-recorder rows, ``sample_rows`` multimeter
+    rows of ``width`` values and ``weight_rows`` weight-recorder rows (columns that have it
+    are kept as they are)."""
+    return EventColumns(
+        _grown(cols.sr_rec, spike_rows), _grown(cols.sr_sender, spike_rows),
+        _grown(cols.sr_stamp, spike_rows), _grown(cols.mm_rec, sample_rows),
+        _grown(cols.mm_sender, sample_rows), _grown(cols.mm_stamp, sample_rows),
+        _grown(cols.mm_vals, sample_rows * width), _grown(cols.wr_rec, weight_rows),
+        _grown(cols.wr_sender, weight_rows), _grown(cols.wr_target, weight_rows),
+        _grown(cols.wr_stamp, weight_rows), _grown(cols.wr_receptor, weight_rows),
+        _grown(cols.wr_port, weight_rows), _grown(cols.wr_weight, weight_rows))
 
 
 @nrt_free_inline
@@ -260,7 +245,7 @@ def stimulate_recorders(first: int, last: int, node_kind: np.ndarray, node_local
             stamp = scratch.ev_steps[e] + 1
             m = scratch.ev_mults[e]
             if sr.t_min[li] < stamp <= sr.t_max[li]:
-                cols = with_spike_rows(cols, n_sr + m)
+                cols = with_room(cols, n_sr + m, 0, 0, 0)
                 n_sr = record_spikes(cols, n_sr, li, pg.gid[g], stamp, m)
                 sr.n_events[li] += m
     for g in range(sg.gid.shape[0]):
@@ -276,7 +261,7 @@ def stimulate_recorders(first: int, last: int, node_kind: np.ndarray, node_local
                     if node_kind[t] != kinds.SPIKE_RECORDER:
                         continue
                     if sr.t_min[li] < stamp <= sr.t_max[li]:
-                        cols = with_spike_rows(cols, n_sr + m)
+                        cols = with_room(cols, n_sr + m, 0, 0, 0)
                         n_sr = record_spikes(cols, n_sr, li, src, stamp, m)
                         sr.n_events[li] += m
             p += 1
