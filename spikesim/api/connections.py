@@ -24,7 +24,7 @@ from spikesim.errors import (
     UnknownParameter,
     did_you_mean,
 )
-from spikesim.kernel import kinds
+from spikesim.kernel import connections, kinds
 from spikesim.kernel.connections import as_dtype, values_to_check
 
 CONNECTION_RULES = (
@@ -109,11 +109,11 @@ def _pairs(rule: str, spec: dict[str, Any], pre: np.ndarray, post: np.ndarray,
     if rule == "fixed_indegree":
         k = _count(spec, "indegree", n_pre, multapses, autapses)
         choice = _draw_partners(rng, pre, post, k, autapses, multapses)
-        return choice.ravel(), np.repeat(post, k), (n_post, k)
+        return choice.ravel(), np.repeat(post.astype(choice.dtype), k), (n_post, k)
     if rule == "fixed_outdegree":
         k = _count(spec, "outdegree", n_post, multapses, autapses)
         choice = _draw_partners(rng, post, pre, k, autapses, multapses)
-        return np.repeat(pre, k), choice.ravel(), (n_pre, k)
+        return np.repeat(pre.astype(choice.dtype), k), choice.ravel(), (n_pre, k)
     if rule == "fixed_total_number":
         n = _count(spec, "N", n_pre * n_post, multapses, True)
         if multapses:
@@ -247,25 +247,40 @@ def _count(spec: dict[str, Any], key: str, pool: int, multapses: bool, autapses:
 
 def _draw_partners(rng: np.random.Generator, pool: np.ndarray, owners: np.ndarray, k: int,
                    autapses: bool, multapses: bool) -> np.ndarray:
-    """For each owner draw ``k`` partners from ``pool`` (shape (len(owners), k))."""
+    """For each owner draw ``k`` partners from ``pool`` (shape (len(owners), k); int32 ids
+    while they fit). With multapses the draws go in blocks of rows, the same numbers as one
+    draw, so that no int64 array over all connections is made."""
     n_pool = len(pool)
-    if multapses:
-        idx = rng.integers(0, n_pool, size=(len(owners), k))
-        if not autapses:
-            pos = _position_in(pool, owners)
-            inside = pos >= 0
-            if n_pool < 2 and k and inside.any():
-                raise BadParameter("cannot draw partners without autapses from a single node.")
-            sub = rng.integers(0, n_pool - 1, size=(int(inside.sum()), k)) if inside.any() \
-                else np.zeros((0, k), np.int64)
-            sub += sub >= pos[inside][:, None]
-            idx[inside] = sub
-        return pool[idx]
-    out = np.empty((len(owners), k), np.int64)
-    for i, owner in enumerate(owners):
-        candidates = pool if autapses else pool[pool != owner]
-        out[i] = rng.choice(candidates, size=k, replace=False)
-    return out
+    ids = pool.astype(connections.index_dtype(int(pool.max(initial=0)) + 1))
+    if not multapses:
+        out = np.empty((len(owners), k), ids.dtype)
+        for i, owner in enumerate(owners):
+            candidates = ids if autapses else ids[pool != owner]
+            out[i] = rng.choice(candidates, size=k, replace=False)
+        return out
+    idx = np.empty((len(owners), k), ids.dtype)  # positions in the pool, then the ids
+    for block in _row_blocks(len(owners), k):
+        idx[block] = rng.integers(0, n_pool, size=(block.stop - block.start, k))
+    if not autapses:
+        pos = _position_in(pool, owners)
+        inside = np.flatnonzero(pos >= 0)
+        if n_pool < 2 and k and len(inside):
+            raise BadParameter("cannot draw partners without autapses from a single node.")
+        for block in _row_blocks(len(inside), k):
+            rows = inside[block]
+            sub = rng.integers(0, n_pool - 1, size=(len(rows), k))
+            sub += sub >= pos[rows][:, None]
+            idx[rows] = sub
+    for block in _row_blocks(len(owners), k):
+        idx[block] = ids[idx[block]]
+    return idx
+
+
+def _row_blocks(n_rows: int, k: int) -> Iterator[slice]:
+    """Slices of about a million values over ``n_rows`` rows of ``k``."""
+    rows = max(1, 2**20 // max(k, 1))
+    for start in range(0, n_rows, rows):
+        yield slice(start, min(start + rows, n_rows))
 
 
 def _position_in(pool: np.ndarray, items: np.ndarray) -> np.ndarray:
@@ -368,7 +383,8 @@ def Connect(
         extra = {k: v for k, v in values.items() if k not in ("weight", "delay", "receptor_type")}
         ids = kernel.add_connections(model, src, tgt, values["weight"], values["delay"],
                                      values["receptor_type"], extra, params_given=given)
-        made.setdefault(model.implementation, []).append(np.arange(ids.start, ids.stop))
+        if return_synapsecollection:
+            made.setdefault(model.implementation, []).append(np.arange(ids.start, ids.stop))
     if return_synapsecollection:
         return SynapseCollection({k: np.concatenate(v) for k, v in made.items()})
     return None
@@ -506,22 +522,24 @@ class SynapseCollection:
             elif key == "target":
                 parts.append(c["target"][rows].astype(np.int64))
             elif key == "delay":
-                parts.append(kernel.grid.delay_steps_to_ms(c["delay"][rows].astype(np.int64)))
+                steps = table.values("delay", rows).astype(np.int64)
+                parts.append(kernel.grid.delay_steps_to_ms(steps))
             elif key in ("receptor", "receptor_type"):
-                parts.append(c["receptor"][rows].astype(np.int64))
+                parts.append(table.values("receptor", rows).astype(np.int64))
             elif key == "synapse_model":
                 names = {m.synapse_id: m.name for m in kernel.synapse_models.values()}
-                parts.append(np.array([names[int(s)] for s in c["synapse_id"][rows]], object))
+                ids = table.values("synapse_id", rows)
+                parts.append(np.array([names[int(s)] for s in ids], object))
             elif key == "port":
                 parts.append(rows.astype(np.int64))
             elif key == "synapse_id":  # the model's id (NEST's synapse_modelid)
-                parts.append(c["synapse_id"][rows].astype(np.int64))
+                parts.append(table.values("synapse_id", rows).astype(np.int64))
             elif key in ("target_thread", "thread"):  # NEST's vp of the target
                 parts.append(kernel.vp_of(c["target"][rows].astype(np.int64)))
             elif key in c:
-                parts.append(c[key][rows].copy())
+                parts.append(np.array(table.values(key, rows)))
             elif key in _common_keys(table):
-                parts.append(_common_column(key, c["synapse_id"][rows]))
+                parts.append(_common_column(key, table.values("synapse_id", rows)))
             elif key in self._keys():  # a property of the other connections' models
                 parts.append(np.full(len(rows), None, object))
             else:
@@ -697,7 +715,7 @@ def GetConnections(
         if target is not None:
             mask &= np.isin(c["target"], np.asarray(target))
         if syn_id is not None:
-            mask &= c["synapse_id"] == syn_id
+            mask &= table.values("synapse_id") == syn_id
         rows = np.flatnonzero(mask)
         out[impl] = table.conn_id[rows]
     return SynapseCollection(out)
@@ -774,7 +792,7 @@ def Disconnect(*args: Any, conn_spec: str | dict[str, Any] | None = None,
     table = kernel.tables[model.implementation]
     table.finalize(kernel.n_nodes)
     c = table.cols
-    mine = np.flatnonzero(c["synapse_id"] == model.synapse_id)
+    mine = np.flatnonzero(table.values("synapse_id") == model.synapse_id)
     keys = table.sources_of(mine) * (kernel.n_nodes + 1) + c["target"][mine]
     # rows are sorted by source, in creation order: the first row of a key is NEST's pick
     unique, first = np.unique(keys, return_index=True)

@@ -47,11 +47,12 @@ import numpy as np
 from spikesim.errors import KernelException, KernelStateError
 
 FORMAT = "spikesim-snapshot"
-VERSION = 6  # 2: the iaf_psc_alpha ring buffer is (ring, 3, n); 3: frozen, spike counter;
+VERSION = 7  # 2: the iaf_psc_alpha ring buffer is (ring, 3, n); 3: frozen, spike counter;
 # 4: neuron models as plug-ins (kind codes with model names, ring buffers by kind);
 # 5: more kernel scalars (threads), 16-bit delay/receptor/synapse-id columns;
 # 6: recorder events in one named tuple of arrays (no typed lists), fewer kernel scalars,
-# int32 connection ids
+# int32 connection ids; 7: static rows coded by their (weight, delay, receptor, synapse id),
+# columns of one value stored once
 _SKIPPED = {"args"}  # rebuilt from the rest at the next run
 
 
@@ -72,6 +73,8 @@ class _Writer:
         from spikesim.models.base import NodeKind
 
         if isinstance(value, np.ndarray):
+            if value.ndim == 1 and value.size > 1 and value.strides[0] == 0:
+                return {"__shared__": self.array(value[:1]), "n": len(value)}
             return self.array(value)
         if isinstance(value, np.generic):
             return value.item()
@@ -117,6 +120,8 @@ class _Reader:
             return value
         if "__array__" in value:
             return self.arrays[value["__array__"]].copy()
+        if "__shared__" in value:  # one value broadcast over n rows (read only)
+            return np.broadcast_to(self.decode(value["__shared__"]), (value["n"],))
         if "__nodes__" in value:
             from spikesim.api.nodes import NodeCollection
 

@@ -35,7 +35,7 @@ _loaded: dict[tuple[Any, ...], ModuleType] = {}
 
 #: the network features the loop is specialised for (see loop.py)
 FEATURES = ("DOPAMINE", "PLASTIC", "WEIGHT_RECORDERS", "MULTIMETERS",
-            "DEVICES_TO_RECORDERS", "THREADS", "POISSON")
+            "DEVICES_TO_RECORDERS", "THREADS", "POISSON", "STATIC_CODES")
 
 
 def _function(header: str, body: list[str]) -> list[str]:

@@ -7,6 +7,15 @@ removed ids map to no row. ``ptr[g]:ptr[g+1]`` are the rows whose source is node
 Ids and rows are int32 below 2**31 connections; the id → row map is made only when asked
 for (``GetConnections`` results, ``Disconnect``), not for simulating. Merged rows keep no
 source column: ``ptr`` says it (:meth:`ConnectionTable.sources`, :meth:`sources_of`).
+
+Columns that are the same in every row cost no memory per row: delays, receptors and
+synapse model ids are then one value in a read-only broadcast view (stride 0, which compiled
+code reads like any array). A table made with ``coded=True`` (the static table) stores the
+weight, delay, receptor and synapse model id of its rows as one 16-bit code per row into a
+table of the distinct combinations (at most 65 536 of them; exact: the float64 weights
+themselves, told apart by their bits), which is what ``Connect`` with scalar values makes;
+rows with values drawn from distributions keep their columns. Read and write the columns
+through :meth:`ConnectionTable.values` and :meth:`ConnectionTable.assign`.
 """
 
 from __future__ import annotations
@@ -29,6 +38,13 @@ BASE_COLUMNS: dict[str, Any] = {
 }
 #: the largest delay (steps), receptor type and synapse model id the columns hold
 MAX_INT16 = int(np.iinfo(np.int16).max)
+#: columns kept as one broadcast value while every row has the same (never written by the
+#: compiled loop)
+SHARED_WHEN_EQUAL = ("delay", "receptor", "synapse_id")
+#: the columns a coded table stores once per distinct combination of their values
+CODED_COLUMNS = ("weight", "delay", "receptor", "synapse_id")
+#: the most combinations a coded table holds (16-bit codes)
+MAX_CODES = 2**16
 
 
 def index_dtype(n: int) -> Any:
@@ -43,13 +59,19 @@ class ConnectionTable:
     ----------
     extra
         Additional per-connection columns (name -> dtype), e.g. plastic state.
+    coded
+        Store the :data:`CODED_COLUMNS` as codes into a table of their combinations where
+        they have few (for tables whose values the compiled loop only reads).
     """
 
-    def __init__(self, extra: dict[str, Any] | None = None) -> None:
+    def __init__(self, extra: dict[str, Any] | None = None, coded: bool = False) -> None:
         self.dtypes = {**BASE_COLUMNS, **(extra or {})}
-        #: the merged rows' columns (all but ``source``)
+        self.coded = coded
+        #: the merged rows' columns (all but ``source``); while ``codes`` is set, the
+        #: CODED_COLUMNS hold one value per combination, row i's at ``codes[i]``
         self.cols: dict[str, np.ndarray] = {k: np.zeros(0, d) for k, d in self.dtypes.items()
                                             if k != "source"}
+        self.codes: np.ndarray | None = np.zeros(0, np.uint16) if coded else None
         self.conn_id = np.zeros(0, np.int32)
         self._row_of: np.ndarray | None = None  # conn id -> row (-1: disconnected), on demand
         self.next_id = 0  # queued rows hold the ids next_id - n_pending .. next_id - 1
@@ -86,30 +108,107 @@ class ConnectionTable:
             counts[: len(old)] = old
             self._set_ptr(counts, n_nodes)
             return
+        combinations = self._combinations() if self.coded else None
+        if combinations is None and self.codes is not None:
+            self._expand()
         parts = [self.cols, *self.pending]
-        stored = list(self.cols)
+        stored = [k for k in self.cols if combinations is None or k not in CODED_COLUMNS]
         id_type = index_dtype(self.next_id)
-        ids = [self.conn_id.astype(id_type, copy=False),
-               np.arange(self.next_id - self.n_pending, self.next_id, dtype=id_type)]
+        old_ids = self.conn_id.astype(id_type, copy=False)
+        first_new_id = self.next_id - self.n_pending
         sizes = [len(self.conn_id), *(len(part["source"]) for part in self.pending)]
-        keys = np.concatenate([self.sources(), *(part.pop("source") for part in self.pending)])
+        keys = [self.sources(), *(part.pop("source") for part in self.pending)]
         self.pending = []
         self.n_pending = 0
-        counts = np.bincount(keys, minlength=n_nodes + 1)[: n_nodes + 1]
-        if len(keys) > 1 and np.any(keys[1:] < keys[:-1]):
+        counts, in_order = key_counts(keys, n_nodes + 1)
+        if not in_order:
             # the merged rows go straight to their sorted places, part by part; each part's
             # column is let go once merged, so the next column can reuse its memory
-            ranks = stable_ranks(keys, n_nodes + 1)
+            ranks = stable_ranks(keys, counts)
             del keys
             bounds = np.cumsum([0, *sizes])
-            self.cols = {k: _scatter([part.pop(k) for part in parts], ranks, bounds)
-                         for k in stored}
-            self.conn_id = _scatter(ids, ranks, bounds[[0, 1, -1]])
+            self.cols = {k: _scatter([part.pop(k) for part in parts], ranks, bounds,
+                                     share=k in SHARED_WHEN_EQUAL) for k in stored}
+            if combinations is not None:
+                self.cols.update(combinations[0])
+                self.codes = _scatter(combinations[1], ranks, bounds, share=True)
+            self.conn_id = np.empty(bounds[-1], id_type)
+            _scatter_into(old_ids, ranks[:bounds[1]], self.conn_id)
+            _scatter_range(first_new_id, ranks[bounds[1]:], self.conn_id)
         else:
-            self.cols = {k: np.concatenate([part.pop(k) for part in parts]) for k in stored}
-            self.conn_id = np.concatenate(ids)
+            del keys
+            bounds = np.cumsum([0, *sizes])
+            self.cols = {k: _scatter([part.pop(k) for part in parts], None, bounds,
+                                     share=k in SHARED_WHEN_EQUAL) for k in stored}
+            if combinations is not None:
+                self.cols.update(combinations[0])
+                self.codes = _scatter(combinations[1], None, bounds, share=True)
+            self.conn_id = np.concatenate(
+                [old_ids, np.arange(first_new_id, self.next_id, dtype=id_type)])
         self._row_of = None
         self._set_ptr(counts, n_nodes)
+
+    def _combinations(self) -> tuple[dict[str, np.ndarray], list[np.ndarray]] | None:
+        """The combinations of the coded columns over the merged and the queued rows (one
+        value per combination and column) and the codes of each part's rows; None if there
+        are more than :data:`MAX_CODES` or a queued block has a coded column that is not one
+        value (values from a distribution: not worth sorting out while connecting)."""
+        if self.codes is None and len(self.conn_id):
+            return None  # rows that were given their own values keep them
+        keys = [_keys(self.cols) if self.codes is not None else np.zeros((0, 4), np.int64)]
+        for block in self.pending:
+            if any(len(block[k]) > 1 and not is_constant(block[k]) for k in CODED_COLUMNS):
+                return None
+            keys.append(_keys({k: block[k][:1] for k in CODED_COLUMNS}))  # 0 or 1 rows
+        table, inverse = np.unique(np.concatenate(keys), axis=0, return_inverse=True)
+        if len(table) > MAX_CODES:
+            return None
+        inverse = inverse.ravel().astype(np.uint16)
+        codes = [inverse[:len(keys[0])][self.codes] if self.codes is not None
+                 else np.zeros(0, np.uint16)]
+        first = len(keys[0])
+        for block, key in zip(self.pending, keys[1:], strict=True):
+            codes.append(np.broadcast_to(inverse[first:first + len(key)],
+                                         (len(block["source"]),)))
+            first += len(key)
+        return _columns_of(table), codes
+
+    def _expand(self) -> None:
+        """Give the coded columns one value per row again (no codes)."""
+        assert self.codes is not None
+        for k in CODED_COLUMNS:
+            column = self.cols[k][self.codes]
+            self.cols[k] = _shared_if_equal(column) if k in SHARED_WHEN_EQUAL else column
+        self.codes = None
+
+    def values(self, name: str, rows: np.ndarray | None = None) -> np.ndarray:
+        """Values of column ``name`` in merged ``rows`` (None: every row; read only)."""
+        column = self.cols[name]
+        if self.codes is not None and name in CODED_COLUMNS:
+            return column[self.codes if rows is None else self.codes[rows]]
+        return column if rows is None else column[rows]
+
+    def assign(self, name: str, rows: np.ndarray, values: np.ndarray) -> None:
+        """Write ``values`` to column ``name`` in merged ``rows`` (a coded or shared column
+        takes the form its new values need)."""
+        if self.codes is not None and name in CODED_COLUMNS:
+            old = _keys(self.cols)
+            new = old[self.codes[rows]]
+            new[:, CODED_COLUMNS.index(name)] = _keys({name: np.asarray(values)}, (name,))[:, 0]
+            table, inverse = np.unique(np.concatenate([old, new]), axis=0, return_inverse=True)
+            if len(table) <= MAX_CODES:
+                inverse = inverse.ravel().astype(np.uint16)
+                codes = inverse[:len(old)][self.codes]
+                codes[rows] = inverse[len(old):]
+                self.codes = _shared_if_equal(codes)
+                self.cols.update(_columns_of(table))
+                return
+            self._expand()
+        column = self.cols[name]
+        if not column.flags.writeable:
+            column = column.copy()
+        column[rows] = values
+        self.cols[name] = _shared_if_equal(column) if name in SHARED_WHEN_EQUAL else column
 
     def _set_ptr(self, counts: np.ndarray, n_nodes: int) -> None:
         """``ptr`` from the number of rows of each source 0..n_nodes."""
@@ -154,7 +253,10 @@ class ConnectionTable:
         keep = np.ones(len(self.conn_id), bool)
         keep[self.rows(ids)] = False
         counts = np.bincount(self.sources()[keep], minlength=n_nodes + 1)[: n_nodes + 1]
-        self.cols = {k: v[keep] for k, v in self.cols.items()}
+        if self.codes is not None:
+            self.codes = _kept(self.codes, keep)
+        self.cols = {k: v if self.codes is not None and k in CODED_COLUMNS else _kept(v, keep)
+                     for k, v in self.cols.items()}
         self.conn_id = self.conn_id[keep]
         self._row_of = None
         self._set_ptr(counts, n_nodes)
@@ -178,22 +280,77 @@ def as_dtype(values: np.ndarray, dtype: Any) -> np.ndarray:
     return values.astype(dtype)
 
 
-def stable_ranks(keys: np.ndarray, n_keys: int) -> np.ndarray:
-    """Position of every row in the stable sort of ``keys`` (integers in 0..n_keys-1), by
-    counting sort in O(n): ``ranks[np.argsort(keys, kind="stable")] == arange(n)``. The
+def _kept(column: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """The rows of ``column`` where ``keep`` is True (a shared value stays shared)."""
+    if is_constant(column) and not column.flags.writeable:
+        return np.broadcast_to(column[:1], (int(np.count_nonzero(keep)),))
+    return column[keep]
+
+
+def _shared_if_equal(column: np.ndarray) -> np.ndarray:
+    """``column`` as one broadcast value if every row has the same."""
+    if len(column) and (column == column[0]).all():
+        return np.broadcast_to(column[:1].copy(), column.shape)
+    return column
+
+
+def _keys(cols: dict[str, np.ndarray], names: tuple[str, ...] = CODED_COLUMNS) -> np.ndarray:
+    """The values of columns ``names`` as int64 rows of one key per combination (weights by
+    their bits, so that 0.0 and -0.0 stay apart)."""
+    return np.stack([np.ascontiguousarray(cols[k], np.float64).view(np.int64) if k == "weight"
+                     else np.asarray(cols[k], np.int64) for k in names], axis=1)
+
+
+def _columns_of(keys: np.ndarray) -> dict[str, np.ndarray]:
+    """The coded columns from rows of keys (:func:`_keys`)."""
+    return {k: np.ascontiguousarray(keys[:, i]).view(np.float64) if k == "weight"
+            else keys[:, i].astype(BASE_COLUMNS[k]) for i, k in enumerate(CODED_COLUMNS)}
+
+
+def key_counts(parts: list[np.ndarray], n_keys: int) -> tuple[np.ndarray, bool]:
+    """How often each key 0..n_keys-1 occurs in the key arrays ``parts``, and whether the
+    parts one after the other are in order (compiled: numpy's bincount would first copy
+    int32 keys to int64)."""
+    counts = np.zeros(n_keys, np.int64)
+    in_order = True
+    last = -1
+    for keys in parts:
+        if len(keys):
+            in_order = _count_keys(keys, counts) and in_order and int(keys[0]) >= last
+            last = int(keys[-1])
+    return counts, in_order
+
+
+def stable_ranks(parts: list[np.ndarray], counts: np.ndarray) -> np.ndarray:
+    """Position of every row of the key arrays ``parts`` (one after the other; ``counts``
+    from :func:`key_counts`) in their stable sort, by counting sort in O(n):
+    ``ranks[np.argsort(keys, kind="stable")] == arange(n)`` for the concatenated keys. The
     positions are int32 below 2**31 rows (half the memory of int64)."""
-    ranks = np.empty(len(keys), np.int32 if len(keys) < 2**31 else np.int64)
-    _stable_ranks_into(keys, n_keys, ranks)
+    n = int(counts.sum())
+    ranks = np.empty(n, index_dtype(n))
+    start = np.zeros(len(counts), np.int64)
+    np.cumsum(counts[:-1], out=start[1:])
+    offset = 0
+    for keys in parts:
+        _ranks_into(keys, start, ranks[offset:offset + len(keys)])
+        offset += len(keys)
     return ranks
 
 
 @njit(cache=True)
-def _stable_ranks_into(keys: np.ndarray, n_keys: int, ranks: np.ndarray) -> None:
-    start = np.zeros(n_keys + 1, np.int64)
+def _count_keys(keys: np.ndarray, counts: np.ndarray) -> bool:
+    """Add the occurrences of ``keys`` to ``counts``; whether they are in order."""
+    in_order = True
     for i in range(keys.shape[0]):
-        start[keys[i] + 1] += 1
-    for k in range(n_keys):
-        start[k + 1] += start[k]
+        counts[keys[i]] += 1
+        if i and keys[i] < keys[i - 1]:
+            in_order = False
+    return in_order
+
+
+@njit(cache=True)
+def _ranks_into(keys: np.ndarray, start: np.ndarray, ranks: np.ndarray) -> None:
+    """``ranks[i]``: the next free position of key ``keys[i]`` (``start`` moves on)."""
     for i in range(keys.shape[0]):
         k = keys[i]
         ranks[i] = start[k]
@@ -207,19 +364,31 @@ def _scatter_into(values: np.ndarray, positions: np.ndarray, out: np.ndarray) ->
         out[positions[i]] = values[i]
 
 
-def _scatter(parts: list[np.ndarray], ranks: np.ndarray, bounds: np.ndarray) -> np.ndarray:
+@njit(cache=True)
+def _scatter_range(first: int, positions: np.ndarray, out: np.ndarray) -> None:
+    """``out[positions[i]] = first + i`` for every i (the ids of new rows, no temporary)."""
+    for i in range(positions.shape[0]):
+        out[positions[i]] = first + i
+
+
+def _scatter(parts: list[np.ndarray], ranks: np.ndarray | None, bounds: np.ndarray,
+             share: bool = False) -> np.ndarray:
     """The rows of ``parts`` (rows ``bounds[i]:bounds[i+1]`` of the merge) moved to their
-    ``ranks``: reads in row order and writes to one moving front per key, far kinder to the
-    caches than gathering by a sort order (compiled: numpy's fancy assignment would first copy
-    the int32 ranks to int64). A column that is one value in every part is filled at once."""
-    constant = [is_constant(part) for part in parts]
-    values = {part[0].item() for part, c in zip(parts, constant, strict=True)
-              if c and len(part)}
-    if all(c or not len(part) for part, c in zip(parts, constant, strict=True)) \
-            and len(values) <= 1:
-        return np.full(bounds[-1], values.pop() if values else 0, parts[0].dtype)
+    ``ranks`` (None: kept in order): reads in row order and writes to one moving front per
+    key, far kinder to the caches than gathering by a sort order (compiled: numpy's fancy
+    assignment would first copy the int32 ranks to int64). A column that is one value in
+    every part is filled at once, or with ``share`` kept as that one value broadcast (read
+    only)."""
+    filled = [part for part in parts if len(part)]
+    if all(len(part) == 1 or is_constant(part) for part in filled) \
+            and len({part[:1].tobytes() for part in filled}) <= 1:
+        first = filled[0][:1] if filled else np.zeros(1, parts[0].dtype)
+        if share:
+            return np.broadcast_to(first.copy(), (int(bounds[-1]),))
+        return np.full(int(bounds[-1]), first[0], parts[0].dtype)
+    if ranks is None:
+        return np.concatenate(parts)
     out = np.empty(bounds[-1], parts[0].dtype)
     for i, part in enumerate(parts):  # a broadcast constant is read through its zero stride
         _scatter_into(part, ranks[bounds[i]:bounds[i + 1]], out)
     return out
-

@@ -138,7 +138,7 @@ class Kernel:
         #: nodes that have a thread-local id (NEST assigns them at Connect and Prepare)
         self.n_nodes_placed = 0
         self.tables: dict[str, ConnectionTable] = {
-            "static": ConnectionTable(),
+            "static": ConnectionTable(coded=True),
             "dopa": ConnectionTable(stdp_dopamine_synapse.COLUMNS),
             **{kind: ConnectionTable(plugin.COLUMNS) for kind, plugin in SYNAPSE_PLUGINS.items()},
         }
@@ -467,7 +467,9 @@ class Kernel:
 
     def kinds_of(self, gids: np.ndarray) -> np.ndarray:
         """Kinds of node ids (checked to exist), as int8."""
-        gids = np.asarray(gids, dtype=np.int64)
+        gids = np.asarray(gids)
+        if not np.issubdtype(gids.dtype, np.integer):
+            gids = gids.astype(np.int64)
         if gids.size:
             lo, hi = int(gids.min()), int(gids.max())
             if lo < 1 or hi > self.n_nodes:
@@ -475,7 +477,12 @@ class Kernel:
                     f"node id {lo if lo < 1 else hi} does not exist (the network has "
                     f"{self.n_nodes} nodes)."
                 )
-        return self.node_kind.astype(np.int8)[gids]
+        kind = self.node_kind.astype(np.int8)
+        out = np.empty(gids.shape, np.int8)
+        block = 2**20  # indexing with int32 ids copies them to int64 first: in blocks
+        for start in range(0, gids.size, block):
+            out.flat[start:start + block] = kind[gids.flat[start:start + block]]
+        return out
 
     def model_name_of(self, gid: int) -> str:
         """Name of the model node ``gid`` was created from."""
@@ -706,7 +713,7 @@ class Kernel:
         """Check per-connection updates (arrays of len(rows)); return values ready to store."""
         table = self.tables[implementation]
         models = {m.synapse_id: m for m in self.synapse_models.values()}
-        model = models[int(table.cols["synapse_id"][rows[0]])] if len(rows) else None
+        model = models[int(table.values("synapse_id", rows[:1])[0])] if len(rows) else None
         name = model.name if model else implementation
         out: dict[str, np.ndarray] = {}
         for key, arr in updates.items():
@@ -748,7 +755,7 @@ class Kernel:
         """Write validated per-connection values."""
         table = self.tables[implementation]
         for key, arr in checked.items():
-            table.cols[key][rows] = arr
+            table.assign(key, rows, arr)
         if "delay" in checked:
             if len(rows):  # as NEST, the extrema only widen (a high-water mark)
                 steps = np.asarray(checked["delay"], np.int64)
@@ -853,16 +860,15 @@ class Kernel:
                     a[:n_reg] = b[:n_reg]
         static = self.tables["static"]
         tgt = static.cols["target"]
-        # the target's kind and local index per row (read by the loop), gathered from tables
-        # in the rows' own dtypes (no int64 arrays over all rows; indexing, since np.take
-        # converts int32 indices to a temporary int64 copy first: 3x slower here)
-        self.static_tgt_kind = self.node_kind.astype(np.int16)[tgt]
-        self.static_tgt_local = self.node_local.astype(np.int32)[tgt]
-        rec = np.flatnonzero(self.static_tgt_kind == kinds.SPIKE_RECORDER)
+        # the loop reads a target's kind and local index from these per node (int16/int32:
+        # fewer bytes in the caches than the int64 columns)
+        self.kind_of = self.node_kind.astype(np.int16)
+        self.local_of = self.node_local.astype(np.int32)
+        rec = np.flatnonzero(self.kind_of[tgt] == kinds.SPIKE_RECORDER)
         rec_src = static.sources_of(rec)
         from_neuron = self.node_kind[rec_src] >= kinds.FIRST_NEURON_KIND
         rec, rec_src = rec[from_neuron], rec_src[from_neuron]
-        self.rec_links = self._recorder_links(rec_src, self.static_tgt_local[rec])
+        self.rec_links = self._recorder_links(rec_src, self.local_of[tgt[rec]])
         mm_rows = self._rows_from(static, (kinds.MULTIMETER,))
         if len(mm_rows):  # a multimeter recording nothing takes no samples (as in NEST)
             record_from = self.kinds[kinds.MULTIMETER].lists["record_from"]
@@ -882,7 +888,8 @@ class Kernel:
         """What the network uses, for the assembled loop (``assemble.FEATURES``)."""
         device_rows = self._rows_from(self.tables["static"],
                                       (kinds.POISSON_GENERATOR, kinds.SPIKE_GENERATOR))
-        to_recorders = self.static_tgt_kind[device_rows] == kinds.SPIKE_RECORDER
+        targets = self.tables["static"].cols["target"][device_rows]
+        to_recorders = self.kind_of[targets] == kinds.SPIKE_RECORDER
         archives = any(plugin.ARCHIVES_POST for plugin in self._synapse_plugins_in_use())
         dopamine = len(self.tables["dopa"].conn_id) > 0 or self.kinds[
             kinds.VOLUME_TRANSMITTER].n > 0
@@ -891,7 +898,8 @@ class Kernel:
                 "MULTIMETERS": self.kinds[kinds.MULTIMETER].n > 0,
                 "DEVICES_TO_RECORDERS": bool(to_recorders.any()),
                 "THREADS": self.local_num_threads > 1,
-                "POISSON": self.kinds[kinds.POISSON_GENERATOR].n > 0}
+                "POISSON": self.kinds[kinds.POISSON_GENERATOR].n > 0,
+                "STATIC_CODES": self.tables["static"].codes is not None}
 
     def _rows_from(self, table: ConnectionTable, source_kinds: tuple[int, ...]) -> np.ndarray:
         """The rows (ascending) of ``table`` whose source is a node of one of these kinds."""
@@ -1140,10 +1148,10 @@ class Kernel:
         d = self._derived(kinds.WEIGHT_RECORDER)
         wr = scheduler.WrArrays(wr_of, d["t_min"], d["t_max"], d["sender_ok"], d["target_ok"])
         st = self.tables["static"]
-        conns = scheduler.StaticConns(st.ptr, st.cols["target"], st.cols["weight"],
+        codes = st.codes if st.codes is not None else np.zeros(0, np.uint16)
+        conns = scheduler.StaticConns(st.ptr, st.cols["target"], codes, st.cols["weight"],
                                       st.cols["delay"], st.cols["receptor"],
-                                      st.cols["synapse_id"], self.static_tgt_kind,
-                                      self.static_tgt_local)
+                                      st.cols["synapse_id"], self.kind_of, self.local_of)
         plastic = tuple(plugin.conn_arrays(self.tables[plugin.KIND],
                                            self._plugin_common(plugin))
                         for plugin in self._synapse_plugins_in_use())

@@ -10,9 +10,10 @@ with connections: ``deliver_plastic``, ``plastic_out_degree``, ``history_needed_
 thread-parallel ``update_in_parallel``, ``deliver_in_parallel`` and ``poisson_in_parallel``),
 so the
 loop compiles only the models in use and calls their kernels as if written out here, and the
-network's features as constants (``DOPAMINE``, ``PLASTIC``, ``WEIGHT_RECORDERS``, ``MULTIMETERS``,
-``DEVICES_TO_RECORDERS``, ``THREADS``, ``POISSON``): Numba drops the branches of a feature
-the network lacks before typing them, so their code is not compiled either.
+network's features as constants (``DOPAMINE``, ``PLASTIC``, ``WEIGHT_RECORDERS``,
+``MULTIMETERS``, ``DEVICES_TO_RECORDERS``, ``THREADS``, ``POISSON``, ``STATIC_CODES``): Numba
+drops the branches of a feature the network lacks before typing them, so their code is not
+compiled either.
 ``neurons`` is the tuple of the models' kernel arrays (``NeuronKind.kernel_arrays``), in kind
 order.
 
@@ -76,6 +77,15 @@ from spikesim.synapses import stdp_dopamine_synapse
 # ---- GENERATED DISPATCH (assemble.py puts the dispatch of the neuron models here) ----
 
 
+@nrt_free_inline
+def static_values(conns: Any, j: int) -> int:
+    """Where static row ``j``'s weight, delay, receptor and synapse id are in their columns:
+    at its code (STATIC_CODES: the columns hold one value per combination) or at ``j``."""
+    if STATIC_CODES:
+        return conns.code[j]
+    return j
+
+
 @nrt_free
 def poisson_range(first: int, last: int, ring: int, node_kind: np.ndarray,
                   node_local: np.ndarray, neurons: Any, pg: Any, conns: Any, scratch: Any,
@@ -112,8 +122,9 @@ def _poisson_to_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
             continue  # a spike recorder: stimulate_recorders
         hi_step = min(last, pg.t_max[g] + 1)
         n = draw_poisson(pg, q, g, lo_step, hi_step, ev_steps, ev_mults)
-        device_events_to_neuron(neurons, kind, node_local[t], ring, conns.delay[j],
-                                conns.weight[j], conns.receptor[j], ev_steps, ev_mults, n)
+        v = static_values(conns, j)
+        device_events_to_neuron(neurons, kind, node_local[t], ring, conns.delay[v],
+                                conns.weight[v], conns.receptor[v], ev_steps, ev_mults, n)
 
 
 @nrt_free_inline
@@ -150,10 +161,11 @@ def stimulate_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
                     t = conns.tgt[j]
                     kind = node_kind[t]
                     if kind >= kinds.FIRST_NEURON_KIND:
+                        v = static_values(conns, j)
                         spike_to_neuron(neurons, kind, node_local[t],
-                                        (stamp + conns.delay[j] - 1) % ring,
-                                        conns.weight[j] * (sg.factors[p] * m), m,
-                                        conns.receptor[j])
+                                        (stamp + conns.delay[v] - 1) % ring,
+                                        conns.weight[v] * (sg.factors[p] * m), m,
+                                        conns.receptor[v])
             p += 1
         sg.position[g] = p - base
     # dc_generator: update step k is active when t_min < k+2 <= t_max
@@ -165,9 +177,10 @@ def stimulate_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
             t = conns.tgt[j]
             kind = node_kind[t]
             li = node_local[t]
-            current = conns.weight[j] * dc.amplitude[g]
-            delay = conns.delay[j]
-            receptor = conns.receptor[j]
+            v = static_values(conns, j)
+            current = conns.weight[v] * dc.amplitude[g]
+            delay = conns.delay[v]
+            receptor = conns.receptor[v]
             for step in range(lo, hi):
                 current_to_neuron(neurons, kind, li, (step + delay) % ring, current, receptor)
 
@@ -234,16 +247,17 @@ def _deliver_spike(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
             t = conns.tgt[j]
             if THREADS and (t < lo or t >= hi):
                 continue  # another thread's target
-            w = conns.weight[j]
-            slot = base + conns.delay[j]
+            v = static_values(conns, j)
+            w = conns.weight[v]
+            slot = base + conns.delay[v]
             if slot >= ring:
                 slot -= ring
-            if not spike_to_node(neurons, vt.buf, conns.tgt_kind[j], conns.tgt_local[j], slot,
-                                 w, conns.receptor[j]):
+            if not spike_to_node(neurons, vt.buf, conns.kind_of[t], conns.local_of[t], slot, w,
+                                 conns.receptor[v]):
                 continue  # spike recorders saw the spike when it was emitted
             if WEIGHT_RECORDERS and any_wr:
-                n_wr = _weight_row(cols, n_wr, wr, conns.synapse_id[j], src, t, stamp,
-                                   conns.receptor[j], j, w)
+                n_wr = _weight_row(cols, n_wr, wr, conns.synapse_id[v], src, t, stamp,
+                                   conns.receptor[v], j, w)
         n_wr = deliver_plastic(plastic, neurons, node_kind, node_local, src, stamp, t_spike,
                                base, ring, tics, ms_per_tic, hist, wr, cols, n_wr, any_wr, lo,
                                hi)

@@ -76,9 +76,11 @@ MultimeterArrays = namedtuple(
 )
 StaticConns = namedtuple(
     "StaticConns",
-    # tgt_kind/tgt_local: the target's kind and local index per row, read in row order
-    ["ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "tgt_kind",
-     "tgt_local"],
+    # code: every row's code into weight … synapse_id, which then hold one value per
+    # combination (STATIC_CODES; else no codes and one value per row); kind_of/local_of:
+    # kind and local index of every node id (int16/int32: fewer bytes in the caches)
+    ["ptr", "tgt", "code", "weight", "delay", "receptor", "synapse_id", "kind_of",
+     "local_of"],
 )
 DopaConns = namedtuple(
     "DopaConns",

@@ -4,13 +4,24 @@ from __future__ import annotations
 
 import numpy as np
 
-from spikesim.kernel.connections import ConnectionTable, stable_ranks
+from spikesim.kernel.connections import ConnectionTable, key_counts, stable_ranks
 
 
 def test_stable_ranks_invert_the_stable_argsort() -> None:
     keys = np.random.default_rng(1).integers(0, 50, 10_000).astype(np.int32)
-    ranks = stable_ranks(keys, 50)
+    parts = [keys[:3000], keys[3000:3000], keys[3000:]]
+    counts, in_order = key_counts(parts, 50)
+    assert not in_order
+    np.testing.assert_array_equal(counts, np.bincount(keys, minlength=50))
+    ranks = stable_ranks(parts, counts)
     np.testing.assert_array_equal(ranks[np.argsort(keys, kind="stable")], np.arange(len(keys)))
+
+
+def test_key_counts_see_the_order_across_parts() -> None:
+    sorted_keys = np.array([0, 1, 1, 4, 7], np.int32)
+    assert key_counts([sorted_keys[:2], sorted_keys[2:]], 8)[1]
+    assert not key_counts([sorted_keys[2:], sorted_keys[:2]], 8)[1]
+    assert not key_counts([sorted_keys[::-1]], 8)[1]
 
 
 def _block(rng: np.random.Generator, n: int, n_nodes: int) -> dict[str, np.ndarray]:
@@ -56,3 +67,120 @@ def test_blocks_in_source_order_are_concatenated() -> None:
     table.finalize(5)
     np.testing.assert_array_equal(table.cols["weight"], np.arange(15.0))
     np.testing.assert_array_equal(table.rows(np.arange(ids.start, ids.stop)), np.arange(15))
+
+
+def _scalar_block(rng: np.random.Generator, n: int, n_nodes: int, weight: float, delay: int,
+                  synapse_id: int) -> dict[str, np.ndarray]:
+    """What Connect with scalar values queues: broadcast weight, delay, receptor, model id."""
+    def one(value: float | int, dtype: type) -> np.ndarray:
+        return np.broadcast_to(np.array(value, dtype), (n,))
+
+    return {"source": rng.integers(1, n_nodes + 1, n).astype(np.int32),
+            "target": rng.integers(1, n_nodes + 1, n).astype(np.int32),
+            "weight": one(weight, np.float64), "delay": one(delay, np.int16),
+            "receptor": one(0, np.int16), "synapse_id": one(synapse_id, np.int16)}
+
+
+def _per_row(table: ConnectionTable) -> dict[str, np.ndarray]:
+    return {k: np.array(table.values(k)) for k in ("target", "weight", "delay", "receptor",
+                                                   "synapse_id")}
+
+
+def _expected(blocks: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    merged = {k: np.concatenate([np.asarray(b[k]) for b in blocks]) for k in blocks[0]}
+    order = np.argsort(merged["source"], kind="stable")
+    return {k: v[order] for k, v in merged.items() if k != "source"}
+
+
+def test_scalar_connects_are_stored_as_codes_of_their_combinations() -> None:
+    rng = np.random.default_rng(3)
+    table = ConnectionTable(coded=True)
+    blocks = [_scalar_block(rng, 500, 30, 0.1, 15, 1), _scalar_block(rng, 200, 30, -0.5, 15, 2),
+              _scalar_block(rng, 1, 30, -0.0, 3, 0), _scalar_block(rng, 7, 30, 0.0, 3, 0)]
+    for b in blocks[:2]:
+        table.append(b)
+    table.finalize(30)
+    for b in blocks[2:]:  # merged into a coded table
+        table.append(b)
+    table.finalize(30)
+    assert table.codes is not None and table.codes.dtype == np.uint16
+    assert len(table.cols["weight"]) == 4  # -0.0 and 0.0 are two combinations
+    expected = _expected(blocks)
+    for k, col in _per_row(table).items():
+        np.testing.assert_array_equal(col.view(np.int64) if k == "weight" else col,
+                                      expected[k].view(np.int64) if k == "weight"
+                                      else expected[k], k)
+
+
+def test_one_combination_costs_no_memory_per_row() -> None:
+    table = ConnectionTable(coded=True)
+    table.append(_scalar_block(np.random.default_rng(4), 1000, 50, 2.0, 10, 0))
+    table.finalize(50)
+    assert table.codes is not None and table.codes.strides == (0,)
+    np.testing.assert_array_equal(table.values("weight", np.array([3, 999])), [2.0, 2.0])
+
+
+def test_drawn_values_keep_their_columns_and_set_values_recode() -> None:
+    rng = np.random.default_rng(5)
+    table = ConnectionTable(coded=True)
+    scalar = _scalar_block(rng, 300, 20, 1.0, 5, 0)
+    drawn = {**_scalar_block(rng, 100, 20, 0.0, 5, 0), "weight": rng.normal(size=100)}
+    table.append(scalar)
+    table.finalize(20)
+    rows = np.array([0, 7, 299])
+    table.assign("weight", rows, np.array([4.0, 5.0, 4.0]))
+    table.assign("delay", rows[:1], np.array([9]))
+    assert table.codes is not None
+    expected = _expected([scalar])
+    expected["weight"][rows] = [4.0, 5.0, 4.0]
+    expected["delay"][rows[:1]] = 9
+    for k, col in _per_row(table).items():
+        np.testing.assert_array_equal(col, expected[k], k)
+    old_rows = {"source": table.sources(), **_per_row(table)}
+    table.append(drawn)  # a distribution: the table keeps one value per row from now on
+    table.finalize(20)
+    assert table.codes is None
+    expected = _expected([old_rows, {k: v for k, v in drawn.items() if k in old_rows}])
+    for k, col in _per_row(table).items():
+        np.testing.assert_array_equal(col, expected[k], k)
+
+
+def test_more_distinct_weights_than_codes_give_a_weight_per_row() -> None:
+    rng = np.random.default_rng(6)
+    table = ConnectionTable(coded=True)
+    n = 70_000
+    table.append(_scalar_block(rng, n, 100, 1.0, 5, 0))
+    table.finalize(100)
+    weights = np.arange(n, dtype=np.float64)
+    table.assign("weight", np.arange(n), weights)
+    assert table.codes is None
+    np.testing.assert_array_equal(table.values("weight"), weights)
+    np.testing.assert_array_equal(table.values("delay"), np.full(n, 5))
+
+
+def test_removed_rows_keep_the_codes_of_the_others() -> None:
+    rng = np.random.default_rng(7)
+    table = ConnectionTable(coded=True)
+    blocks = [_scalar_block(rng, 50, 10, 1.0, 5, 0), _scalar_block(rng, 50, 10, 2.0, 6, 1)]
+    ids = [table.append(b) for b in blocks]
+    table.finalize(10)
+    before = _per_row(table)
+    gone = np.array([ids[0].start + 3, ids[1].start + 10])
+    gone_rows = table.rows(gone)
+    table.remove(gone, 10)
+    keep = np.setdiff1d(np.arange(100), gone_rows)
+    for k, col in _per_row(table).items():
+        np.testing.assert_array_equal(col, before[k][keep], k)
+
+
+def test_a_delay_shared_by_every_row_is_one_value_until_one_changes() -> None:
+    table = ConnectionTable({"Kplus": np.float64})
+    block = {**_scalar_block(np.random.default_rng(8), 40, 10, 1.0, 12, 0),
+             "Kplus": np.zeros(40)}
+    block["weight"] = np.array(block["weight"])  # plastic weights: one per row
+    table.append(block)
+    table.finalize(10)
+    assert table.cols["delay"].strides == (0,) and table.cols["weight"].strides == (8,)
+    table.assign("delay", np.array([5]), np.array([3]))
+    assert table.cols["delay"].flags.writeable
+    np.testing.assert_array_equal(np.flatnonzero(table.values("delay") == 3), [5])
