@@ -39,7 +39,7 @@ BASE_COLUMNS: dict[str, Any] = {
 #: the largest delay (steps), receptor type and synapse model id the columns hold
 MAX_INT16 = int(np.iinfo(np.int16).max)
 #: columns kept as one broadcast value while every row has the same (never written by the
-#: compiled loop)
+#: compiled loop; a table may name more, see ``ConnectionTable``)
 SHARED_WHEN_EQUAL = ("delay", "receptor", "synapse_id")
 #: the columns a coded table stores once per distinct combination of their values
 CODED_COLUMNS = ("weight", "delay", "receptor", "synapse_id")
@@ -62,11 +62,16 @@ class ConnectionTable:
     coded
         Store the :data:`CODED_COLUMNS` as codes into a table of their combinations where
         they have few (for tables whose values the compiled loop only reads).
+    read_only
+        Further columns the compiled loop only reads, stored as one value while every row
+        has the same (besides :data:`SHARED_WHEN_EQUAL`).
     """
 
-    def __init__(self, extra: dict[str, Any] | None = None, coded: bool = False) -> None:
+    def __init__(self, extra: dict[str, Any] | None = None, coded: bool = False,
+                 read_only: tuple[str, ...] = ()) -> None:
         self.dtypes = {**BASE_COLUMNS, **(extra or {})}
         self.coded = coded
+        self.shared = (*SHARED_WHEN_EQUAL, *read_only)
         #: the merged rows' columns (all but ``source``); while ``codes`` is set, the
         #: CODED_COLUMNS hold one value per combination, row i's at ``codes[i]``
         self.cols: dict[str, np.ndarray] = {k: np.zeros(0, d) for k, d in self.dtypes.items()
@@ -128,7 +133,7 @@ class ConnectionTable:
             del keys
             bounds = np.cumsum([0, *sizes])
             self.cols = {k: _scatter([part.pop(k) for part in parts], ranks, bounds,
-                                     share=k in SHARED_WHEN_EQUAL) for k in stored}
+                                     share=k in self.shared) for k in stored}
             if combinations is not None:
                 self.cols.update(combinations[0])
                 self.codes = _scatter(combinations[1], ranks, bounds, share=True)
@@ -139,7 +144,7 @@ class ConnectionTable:
             del keys
             bounds = np.cumsum([0, *sizes])
             self.cols = {k: _scatter([part.pop(k) for part in parts], None, bounds,
-                                     share=k in SHARED_WHEN_EQUAL) for k in stored}
+                                     share=k in self.shared) for k in stored}
             if combinations is not None:
                 self.cols.update(combinations[0])
                 self.codes = _scatter(combinations[1], None, bounds, share=True)
@@ -178,7 +183,7 @@ class ConnectionTable:
         assert self.codes is not None
         for k in CODED_COLUMNS:
             column = self.cols[k][self.codes]
-            self.cols[k] = _shared_if_equal(column) if k in SHARED_WHEN_EQUAL else column
+            self.cols[k] = _shared_if_equal(column) if k in self.shared else column
         self.codes = None
 
     def values(self, name: str, rows: np.ndarray | None = None) -> np.ndarray:
@@ -208,7 +213,7 @@ class ConnectionTable:
         if not column.flags.writeable:
             column = column.copy()
         column[rows] = values
-        self.cols[name] = _shared_if_equal(column) if name in SHARED_WHEN_EQUAL else column
+        self.cols[name] = _shared_if_equal(column) if name in self.shared else column
 
     def _set_ptr(self, counts: np.ndarray, n_nodes: int) -> None:
         """``ptr`` from the number of rows of each source 0..n_nodes."""

@@ -140,7 +140,7 @@ class Kernel:
         self.tables: dict[str, ConnectionTable] = {
             "static": ConnectionTable(coded=True),
             "dopa": ConnectionTable(stdp_dopamine_synapse.COLUMNS),
-            **{kind: ConnectionTable(plugin.COLUMNS) for kind, plugin in SYNAPSE_PLUGINS.items()},
+            **{kind: _plugin_table(plugin) for kind, plugin in SYNAPSE_PLUGINS.items()},
         }
         self.history = archiving.empty_history(0, HISTORY_START_CAPACITY)
         self.dopa_lists: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
@@ -225,7 +225,7 @@ class Kernel:
         """Make a synapse plug-in registered after this kernel was made known to it."""
         if plugin.KIND in self.tables:
             return
-        self.tables[plugin.KIND] = ConnectionTable(plugin.COLUMNS)
+        self.tables[plugin.KIND] = _plugin_table(plugin)
         self._add_synapse_plugin(plugin)
 
     def _register_synapse(self, name: str, implementation: str, params: dict[str, Param],
@@ -754,8 +754,12 @@ class Kernel:
     ) -> None:
         """Write validated per-connection values."""
         table = self.tables[implementation]
+        before = (table.codes, *(table.cols[key] for key in checked))
         for key, arr in checked.items():
             table.assign(key, rows, arr)
+        after = (table.codes, *(table.cols[key] for key in checked))
+        if any(old is not new for old, new in zip(before, after, strict=True)):
+            self.args = None  # new arrays (codes, a shared column made per row): rebuild
         if "delay" in checked:
             if len(rows):  # as NEST, the extrema only widen (a high-water mark)
                 steps = np.asarray(checked["delay"], np.int64)
@@ -1539,6 +1543,12 @@ def _select(value: Any, sel: np.ndarray, n: int) -> Any:
     if len(sel) == n or not isinstance(value, (list, tuple, np.ndarray)) or len(value) != n:
         return value
     return [value[i] for i in sel]
+
+
+def _plugin_table(plugin: Any) -> ConnectionTable:
+    """The empty connection table of a synapse plug-in (its ``READ_ONLY`` columns, if it
+    names any, are stored once while every row has the same value)."""
+    return ConnectionTable(plugin.COLUMNS, read_only=tuple(getattr(plugin, "READ_ONLY", ())))
 
 
 def _ranges(ptr: np.ndarray, gids: np.ndarray) -> np.ndarray:

@@ -51,6 +51,8 @@ PARAMS: dict[str, Param] = {
 COLUMNS = {"Kplus": np.float64, "t_lastspike": np.float64, "tau_plus": np.float64,
            "lambda": np.float64, "alpha": np.float64, "mu_plus": np.float64,
            "mu_minus": np.float64, "Wmax": np.float64}
+#: columns the kernels only read: stored once while every connection has the same value
+READ_ONLY = ("tau_plus", "lambda", "alpha", "mu_plus", "mu_minus", "Wmax")
 
 
 @njit(cache=True, inline="always")

@@ -40,6 +40,8 @@ PARAMS: dict[str, Param] = {
 
 COLUMNS = {"U": np.float64, "u": np.float64, "x": np.float64, "tau_rec": np.float64,
            "tau_fac": np.float64, "t_lastspike": np.float64}
+#: columns the kernels only read: stored once while every connection has the same value
+READ_ONLY = ("U", "tau_rec", "tau_fac")
 
 Tsodyks2Conns = namedtuple("Tsodyks2Conns", [
     "ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "U", "u", "x", "tau_rec", "tau_fac",

@@ -44,3 +44,59 @@ def test_scalar_values_are_stored_per_connection_and_can_be_set() -> None:
     conns.set(weight=np.arange(8.0) + 1.0)
     np.testing.assert_array_equal(nest.GetConnections().get("weight"), np.arange(8.0) + 1.0)
     nest.Simulate(5.0)
+
+
+def _network(scalar: bool, model: str, params: dict) -> tuple[np.ndarray, np.ndarray, list]:
+    """A driven recurrent network whose synapses get ``params`` as scalars (stored once or
+    as codes) or as arrays of the same values (stored per connection); returns spike
+    senders and times and the final weights."""
+    nest.ResetKernel()
+    nest.SetKernelStatus({"rng_seed": 11})
+    neurons = nest.Create("iaf_psc_alpha", 30)
+    noise = nest.Create("poisson_generator", params={"rate": 20000.0})
+    recorder = nest.Create("spike_recorder")
+    nest.Connect(noise, neurons, syn_spec={"weight": 4.0, "delay": 1.0})
+    n = 30 * 5
+    spec = {"synapse_model": model, **params}
+    if not scalar:
+        spec = {k: v if k == "synapse_model" else np.full(n, v) for k, v in spec.items()}
+    nest.Connect(neurons, neurons, {"rule": "fixed_indegree", "indegree": 5}, syn_spec=spec)
+    nest.Connect(neurons, recorder)
+    conns = nest.GetConnections(neurons, neurons)
+    nest.Simulate(100.0)
+    conns[3].set(weight=0.5)  # one connection's own value from now on
+    nest.Simulate(100.0)
+    events = recorder.get("events")
+    return events["senders"], events["times"], conns.get("weight")
+
+
+@pytest.mark.parametrize(("model", "params"), [
+    ("static_synapse", {"weight": 3.0, "delay": 1.5}),
+    ("stdp_synapse", {"weight": 3.0, "delay": 1.5, "tau_plus": 15.0, "Wmax": 50.0,
+                      "lambda": 0.05}),
+])
+def test_values_stored_once_give_the_results_of_values_per_connection(
+        model: str, params: dict) -> None:
+    once = _network(True, model, params)
+    per_connection = _network(False, model, params)
+    assert len(once[0]) > 100
+    for a, b in zip(once, per_connection, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_scalar_values_are_stored_once() -> None:
+    from spikesim.api.state import kernel
+
+    nest.ResetKernel()
+    a = nest.Create("iaf_psc_alpha", 20)
+    nest.Connect(a, a, {"rule": "fixed_indegree", "indegree": 4},
+                 syn_spec={"weight": 2.0, "delay": 1.5})
+    nest.Connect(a, a, {"rule": "fixed_indegree", "indegree": 4},
+                 syn_spec={"synapse_model": "stdp_synapse", "weight": 1.0, "tau_plus": 12.0})
+    nest.Simulate(1.0)
+    static, stdp = kernel.tables["static"], kernel.tables["stdp"]
+    assert static.codes is not None and len(static.cols["weight"]) == 1
+    assert stdp.cols["tau_plus"].strides == (0,) and stdp.cols["delay"].strides == (0,)
+    conns = nest.GetConnections(synapse_model="stdp_synapse")
+    conns[0].set(tau_plus=30.0)
+    np.testing.assert_array_equal(conns.get("tau_plus"), [30.0] + [12.0] * 79)
