@@ -45,6 +45,10 @@ SHARED_WHEN_EQUAL = ("delay", "receptor", "synapse_id")
 CODED_COLUMNS = ("weight", "delay", "receptor", "synapse_id")
 #: the most combinations a coded table holds (16-bit codes)
 MAX_CODES = 2**16
+#: the most rows of a queued block whose coded columns, given per row, are sorted out into
+#: combinations (a larger block of values that differ per row, drawn ones say, leaves the
+#: table a value per row)
+MAX_SORTED_BLOCK = 2**20
 
 
 def index_dtype(n: int) -> Any:
@@ -156,15 +160,23 @@ class ConnectionTable:
     def _combinations(self) -> tuple[dict[str, np.ndarray], list[np.ndarray]] | None:
         """The combinations of the coded columns over the merged and the queued rows (one
         value per combination and column) and the codes of each part's rows; None if there
-        are more than :data:`MAX_CODES` or a queued block has a coded column that is not one
-        value (values from a distribution: not worth sorting out while connecting)."""
+        are more than :data:`MAX_CODES` or a queued block of more than
+        :data:`MAX_SORTED_BLOCK` rows has a coded column of several values (values from a
+        distribution: not worth sorting out while connecting)."""
         if self.codes is None and len(self.conn_id):
             return None  # rows that were given their own values keep them
         keys = [_keys(self.cols) if self.codes is not None else np.zeros((0, 4), np.int64)]
+        local = [self.codes]  # each part's rows' positions in its own keys (None: all 0)
         for block in self.pending:
-            if any(len(block[k]) > 1 and not is_constant(block[k]) for k in CODED_COLUMNS):
+            if all(len(block[k]) <= 1 or is_constant(block[k]) for k in CODED_COLUMNS):
+                keys.append(_keys({k: block[k][:1] for k in CODED_COLUMNS}))  # 0 or 1 rows
+                local.append(None)
+            elif len(block["source"]) <= MAX_SORTED_BLOCK:
+                block_keys, positions = np.unique(_keys(block), axis=0, return_inverse=True)
+                keys.append(block_keys)
+                local.append(positions.ravel())
+            else:
                 return None
-            keys.append(_keys({k: block[k][:1] for k in CODED_COLUMNS}))  # 0 or 1 rows
         table, inverse = np.unique(np.concatenate(keys), axis=0, return_inverse=True)
         if len(table) > MAX_CODES:
             return None
@@ -172,9 +184,10 @@ class ConnectionTable:
         codes = [inverse[:len(keys[0])][self.codes] if self.codes is not None
                  else np.zeros(0, np.uint16)]
         first = len(keys[0])
-        for block, key in zip(self.pending, keys[1:], strict=True):
-            codes.append(np.broadcast_to(inverse[first:first + len(key)],
-                                         (len(block["source"]),)))
+        for block, key, positions in zip(self.pending, keys[1:], local[1:], strict=True):
+            mine = inverse[first:first + len(key)]
+            codes.append(np.broadcast_to(mine, (len(block["source"]),)) if positions is None
+                         else mine[positions])
             first += len(key)
         return _columns_of(table), codes
 

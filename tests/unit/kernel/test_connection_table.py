@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
+from spikesim.kernel import connections
 from spikesim.kernel.connections import ConnectionTable, key_counts, stable_ranks
 
 
@@ -120,7 +122,9 @@ def test_one_combination_costs_no_memory_per_row() -> None:
     np.testing.assert_array_equal(table.values("weight", np.array([3, 999])), [2.0, 2.0])
 
 
-def test_drawn_values_keep_their_columns_and_set_values_recode() -> None:
+def test_drawn_values_keep_their_columns_and_set_values_recode(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(connections, "MAX_SORTED_BLOCK", 50)  # the drawn block is larger
     rng = np.random.default_rng(5)
     table = ConnectionTable(coded=True)
     scalar = _scalar_block(rng, 300, 20, 1.0, 5, 0)
@@ -184,3 +188,21 @@ def test_a_delay_shared_by_every_row_is_one_value_until_one_changes() -> None:
     table.assign("delay", np.array([5]), np.array([3]))
     assert table.cols["delay"].flags.writeable
     np.testing.assert_array_equal(np.flatnonzero(table.values("delay") == 3), [5])
+
+
+def test_small_blocks_of_values_per_row_are_coded_too() -> None:
+    """A multimeter's receptors or a spike_generator's array of weights come per row: a small
+    such block does not leave the table a value per row."""
+    rng = np.random.default_rng(9)
+    table = ConnectionTable(coded=True)
+    small = {**_scalar_block(rng, 40, 25, 1.0, 5, 0),
+             "weight": rng.choice([0.5, -0.5, 2.0], 40), "receptor": rng.integers(0, 3, 40)}
+    small["receptor"] = small["receptor"].astype(np.int16)
+    big = _scalar_block(rng, 5000, 25, 0.1, 15, 0)
+    for block in (small, big):
+        table.append(block)
+    table.finalize(25)
+    assert table.codes is not None and len(table.cols["weight"]) <= 10
+    expected = _expected([small, big])
+    for k, col in _per_row(table).items():
+        np.testing.assert_array_equal(col, expected[k], k)
