@@ -170,10 +170,12 @@ def synapse_models() -> tuple[str, ...]:
 
 
 def register_model(cls: Any) -> Any:
-    """Make a neuron model defined outside spikesim usable (``Create(cls.nest_name)``):
-    ``cls`` is a :class:`spikesim.models.base.NeuronKind` subclass whose module defines
-    its Numba kernels (``spikesim/kernel/README.md``, "Neuron models as plug-ins"). Usable
-    as a class decorator; registering the same class again does nothing."""
+    """Make a neuron model or current generator defined outside spikesim usable
+    (``Create(cls.nest_name)``): ``cls`` is a :class:`spikesim.models.base.NeuronKind` or
+    :class:`spikesim.models.base.CurrentGeneratorKind` subclass whose module defines its
+    Numba kernels (``spikesim/kernel/README.md``, "Neuron models as plug-ins", "Current
+    generators as plug-ins"). Usable as a class decorator; registering the same class again
+    does nothing."""
     from spikesim.models.registry import register_model as register
 
     register(cls)

@@ -1,4 +1,4 @@
-"""Assemble the compiled step loop from the neuron models a network contains.
+"""Assemble the compiled step loop from the models a network contains.
 
 The loop's source is the template ``loop.py`` with a generated dispatch put in at its marker
 line: one branch per neuron model in use, calling that model's kernels (see
@@ -118,13 +118,39 @@ def _parallel_source(n_models: int, n_synapses: int) -> list[str]:
     ]
 
 
-def dispatch_source(models: list[Any], synapses: list[Any], features: dict[str, bool]) -> str:
+def _currents_source(currents: list[Any]) -> list[str]:
+    """``currents_to_neurons``: every active step's current of each generator to each of
+    its targets (weight × current, read at step + delay); ``sample_current_generator``."""
+    body = []
+    for i in range(len(currents)):
+        body += [f"a = currents[{i}]", "for g in range(a.gid.shape[0]):",
+                 "    lo = max(first, a.t_min[g] - 1)", "    hi = min(last, a.t_max[g] - 1)",
+                 "    src = a.gid[g]", "    for j in range(conns.ptr[src], conns.ptr[src + 1]):",
+                 "        t = conns.tgt[j]", "        kind = node_kind[t]",
+                 "        li = node_local[t]", "        v = static_values(conns, j)",
+                 "        w = conns.weight[v]", "        delay = conns.delay[v]",
+                 "        receptor = conns.receptor[v]", "        for step in range(lo, hi):",
+                 "            current_to_neuron(neurons, kind, li, (step + delay) % ring, "
+                 f"w * _c{i}.current(a, g, step), receptor)"]
+    return [
+        *_function("currents_to_neurons(currents, first, last, ring, node_kind, node_local, "
+                   "neurons, conns)", [*body, "return None"]),
+        *_function("sample_current_generator(currents, kind, li, stamp, out)", _branches(
+            "kind", [(cls.kind, [f"return _c{i}.sample(currents[{i}], li, stamp, out)"])
+                     for i, cls in enumerate(currents) if cls.recordables], "return False")),
+    ]
+
+
+def dispatch_source(models: list[Any], currents: list[Any], synapses: list[Any],
+                    features: dict[str, bool]) -> str:
     """Python source of the dispatch over ``models`` (NeuronKind classes with their kind
     codes, in kind order; position i in the loop's ``neurons`` tuple is ``models[i]``), over
-    the synapse plug-in modules ``synapses`` (position i in its ``plastic`` tuple) and of the
-    feature constants."""
+    the current generators ``currents`` (CurrentGeneratorKind classes, position i in its
+    ``currents`` tuple), the synapse plug-in modules ``synapses`` (position i in its
+    ``plastic`` tuple) and of the feature constants."""
     lines = ["from numba import prange"]
     lines += [f"import {cls.__module__} as _m{i}" for i, cls in enumerate(models)]
+    lines += [f"import {cls.__module__} as _c{i}" for i, cls in enumerate(currents)]
     lines += [f"import {module.__name__} as _s{i}" for i, module in enumerate(synapses)]
     lines += [f"{name} = {bool(features[name])}" for name in FEATURES]
 
@@ -190,6 +216,7 @@ def dispatch_source(models: list[Any], synapses: list[Any], features: dict[str, 
                            "receives_current"), "return None"))
     lines += _function("sample_neuron(neurons, kind, li, out)", _branches("kind", per_model(
         "return _m{i}.sample(neurons[{i}], li, out)", "recordables"), "return False"))
+    lines += _currents_source(currents)
     return "\n".join(lines) + "\n"
 
 
@@ -202,21 +229,23 @@ def _model_sources(modules: list[str]) -> bytes:
     return out
 
 
-def loop_module(models: list[Any], synapses: list[Any], features: dict[str, bool]
-                ) -> ModuleType:
-    """The assembled loop module for the neuron ``models``, the synapse plug-ins
-    ``synapses`` and ``features`` (written, imported and kept per process: the sources are
-    read and hashed once per combination, not at every rebuild of the loop's arguments)."""
-    combination = (tuple(models), tuple(synapses), tuple(features[name] for name in FEATURES))
+def loop_module(models: list[Any], currents: list[Any], synapses: list[Any],
+                features: dict[str, bool]) -> ModuleType:
+    """The assembled loop module for the neuron ``models``, the current generators
+    ``currents``, the synapse plug-ins ``synapses`` and ``features`` (written, imported and
+    kept per process: the sources are read and hashed once per combination, not at every
+    rebuild of the loop's arguments)."""
+    combination = (tuple(models), tuple(currents), tuple(synapses),
+                   tuple(features[name] for name in FEATURES))
     if combination in _loaded:
         return _loaded[combination]
     template = _TEMPLATE.read_text()
     head, tail = template.split(MARKER, 1)
     tail = tail.split("\n", 1)[1]
-    source = head + dispatch_source(models, synapses, features) + tail
+    source = head + dispatch_source(models, currents, synapses, features) + tail
     digest = hashlib.sha1(source.encode())
     digest.update(_numba_cache.package_digest().encode())
-    digest.update(_model_sources([cls.__module__ for cls in models]
+    digest.update(_model_sources([cls.__module__ for cls in [*models, *currents]]
                                  + [module.__name__ for module in synapses]))
     key = digest.hexdigest()[:16]
     folder = Path(numba.config.CACHE_DIR or tempfile.gettempdir()) / "spikesim-loops"

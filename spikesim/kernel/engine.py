@@ -640,7 +640,7 @@ class Kernel:
                     f"{_NOT_POSSIBLE}multimeter cannot record from {t_name}: it has no "
                     "recordables."
                 )
-            if tk in kinds.STIMULATOR_KINDS and sk != kinds.MULTIMETER:
+            if kinds.is_stimulator(tk) and sk != kinds.MULTIMETER:
                 raise IllegalConnection(f"{_NOT_POSSIBLE}{t_name} cannot receive spikes or "
                                         "currents.")
             if tk == kinds.VOLUME_TRANSMITTER and (not kinds.is_neuron(sk)
@@ -658,11 +658,11 @@ class Kernel:
                     "a weight_recorder is not connected: assign it to a synapse model with "
                     "CopyModel(..., {'weight_recorder': wr}) or SetDefaults."
                 )
-            if sk == kinds.DC_GENERATOR and not getattr(KIND_CLASSES[tk], "receives_current",
-                                                        False):
-                raise IllegalConnection(f"{_NOT_POSSIBLE}dc_generator cannot send current to "
+            if kinds.is_current_generator(sk) and not getattr(KIND_CLASSES[tk],
+                                                              "receives_current", False):
+                raise IllegalConnection(f"{_NOT_POSSIBLE}{s_name} cannot send current to "
                                         f"{t_name}.")
-            if sk in kinds.STIMULATOR_KINDS and syn.implementation != "static":
+            if kinds.is_stimulator(sk) and syn.implementation != "static":
                 raise IllegalConnection(
                     f"{s_name} cannot be the source of a {syn.name} connection: devices cannot "
                     "drive plastic synapses. Put a parrot_neuron in between."
@@ -670,7 +670,8 @@ class Kernel:
         if not np.any(values_to_check(receptors)):
             return  # receptor 0 exists on every target
         receptors = np.broadcast_to(receptors, tgt_kind.shape)
-        current = src_kind == kinds.DC_GENERATOR
+        current = (src_kind >= kinds.FIRST_CURRENT_GENERATOR_KIND) & \
+            (src_kind < kinds.FIRST_NEURON_KIND)
         for tk in np.unique(tgt_kind).tolist():
             cls = KIND_CLASSES[tk]
             if not kinds.is_neuron(tk):
@@ -1060,9 +1061,18 @@ class Kernel:
                 impl.parts = self.local_num_threads
                 parts[impl.kind] = impl.kernel_arrays(self._derived(impl.kind),
                                                       self.buffers[impl.kind])
+        currents = []  # the current generators in use
+        for kind, impl in sorted(self.kinds.items()):
+            if not kinds.is_current_generator(kind):
+                continue
+            if not impl.n:  # not in the loop (as the neuron kinds above)
+                impl.dirty = impl.stale = impl.deferred = False
+                continue
+            currents.append(impl)
+            if kind in dirty:
+                parts[kind] = impl.kernel_arrays(self._derived(kind))
         for kind, build in ((kinds.POISSON_GENERATOR, self._poisson_args),
                             (kinds.SPIKE_GENERATOR, self._spike_generator_args),
-                            (kinds.DC_GENERATOR, self._dc_args),
                             (kinds.SPIKE_RECORDER, self._spike_recorder_args),
                             (kinds.MULTIMETER, self._multimeter_args)):
             if kind in dirty:
@@ -1074,10 +1084,11 @@ class Kernel:
         if self.local_num_threads > 1:
             _check_distinct_array_types([parts[impl.kind] for impl in used], plastic)
         self._loop = assemble.loop_module([type(impl) for impl in used],
+                                          [type(impl) for impl in currents],
                                           self._synapse_plugins_in_use(), self._features())
         self.args = (tuple(parts[impl.kind] for impl in used),
                      parts[kinds.POISSON_GENERATOR], parts[kinds.SPIKE_GENERATOR],
-                     parts[kinds.DC_GENERATOR], parts[kinds.SPIKE_RECORDER],
+                     tuple(parts[impl.kind] for impl in currents), parts[kinds.SPIKE_RECORDER],
                      parts[kinds.MULTIMETER], vt, conns, plastic, dopa, wr, hist, self.plastic_in,
                      self.rec_links, self.register)
 
@@ -1118,11 +1129,6 @@ class Kernel:
         return scheduler.SpikeGenArrays(sgk.gids, d["ptr"], d["stamps"], d["factors"],
                                         d["mults"], sgk.cols["position"], d["t_min"],
                                         d["t_max"])
-
-    def _dc_args(self) -> scheduler.DcArrays:
-        dck = self.kinds[kinds.DC_GENERATOR]
-        d = self._derived(kinds.DC_GENERATOR)
-        return scheduler.DcArrays(dck.gids, dck.cols["amplitude"], d["t_min"], d["t_max"])
 
     def _spike_recorder_args(self) -> scheduler.RecorderArrays:
         d = self._derived(kinds.SPIKE_RECORDER)

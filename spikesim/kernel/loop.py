@@ -1,11 +1,12 @@
 # ruff: noqa: F821
 """The template of the compiled step loop; :mod:`spikesim.kernel.assemble` makes one module
-per set of neuron models from it. Not imported as it is.
+per set of models from it. Not imported as it is.
 
 The assembled module holds the generated dispatch over the neuron models of the network
 (the names this file uses without defining them: ``update_neurons``, ``spike_to_neuron``,
 ``spike_to_node`` (neurons and volume transmitters), ``device_events_to_neuron``,
-``current_to_neuron``, ``sample_neuron``; over the synapse plug-ins
+``current_to_neuron``, ``sample_neuron``; over the current generators in use:
+``currents_to_neurons``, ``sample_current_generator``; over the synapse plug-ins
 with connections: ``deliver_plastic``, ``plastic_out_degree``, ``history_needed_by``; and the
 thread-parallel ``update_in_parallel``, ``deliver_in_parallel`` and ``poisson_in_parallel``),
 so the
@@ -129,7 +130,7 @@ def _poisson_to_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
 
 @nrt_free_inline
 def stimulate_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
-                      node_local: np.ndarray, neurons: Any, pg: Any, sg: Any, dc: Any,
+                      node_local: np.ndarray, neurons: Any, pg: Any, sg: Any, currents: Any,
                       conns: Any, scratch: Any) -> None:
     """Events of all stimulators to neurons for update steps ``first … last-1`` (within one
     slice); events to spike recorders are ``stimulate_recorders``' job.
@@ -168,21 +169,8 @@ def stimulate_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
                                         conns.receptor[v])
             p += 1
         sg.position[g] = p - base
-    # dc_generator: update step k is active when t_min < k+2 <= t_max
-    for g in range(dc.gid.shape[0]):
-        lo = max(first, dc.t_min[g] - 1)
-        hi = min(last, dc.t_max[g] - 1)
-        src = dc.gid[g]
-        for j in range(conns.ptr[src], conns.ptr[src + 1]):
-            t = conns.tgt[j]
-            kind = node_kind[t]
-            li = node_local[t]
-            v = static_values(conns, j)
-            current = conns.weight[v] * dc.amplitude[g]
-            delay = conns.delay[v]
-            receptor = conns.receptor[v]
-            for step in range(lo, hi):
-                current_to_neuron(neurons, kind, li, (step + delay) % ring, current, receptor)
+    # current generators: update step k is active when t_min < k+2 <= t_max
+    currents_to_neurons(currents, first, last, ring, node_kind, node_local, neurons, conns)
 
 
 @nrt_free_inline
@@ -335,7 +323,7 @@ def _spike_rows(n_spiked: int, spiked_gid: np.ndarray, spiked_mult: np.ndarray,
 @nrt_free
 def _advance(
     ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray, node_local: np.ndarray,
-    neurons: Any, pg: Any, sg: Any, dc: Any, sr: Any, mm: Any, vt: Any,
+    neurons: Any, pg: Any, sg: Any, currents: Any, sr: Any, mm: Any, vt: Any,
     conns: Any, plastic: Any, dopa: Any, wr: Any, hist: Any, plastic_in: Any,
     rec_links: Any, reg: Any, cols: Any, scratch: Any, end: int, one_slice: bool,
 ) -> bool:
@@ -372,7 +360,7 @@ def _advance(
         chunk_end = min(end, (step // md + 1) * md)
         if ks[K_STIM_UNTIL] < chunk_end:
             stimulate_neurons(max(step, ks[K_STIM_UNTIL]), chunk_end, ring, node_kind,
-                              node_local, neurons, pg, sg, dc, conns, scratch)
+                              node_local, neurons, pg, sg, currents, conns, scratch)
             ks[K_STIM_UNTIL] = chunk_end
         slot = step % ring
         while step < chunk_end:
@@ -435,9 +423,9 @@ def _advance(
                     kind = node_kind[t]
                     li = node_local[t]
                     values[:] = 0.0  # what the target does not record stays 0
-                    if kind == kinds.DC_GENERATOR:
-                        active = dc.t_min[li] < stamp + 1 <= dc.t_max[li]
-                        values[0] = dc.amplitude[li] if active else 0.0
+                    if kind < kinds.FIRST_NEURON_KIND:
+                        if not sample_current_generator(currents, kind, li, stamp, values):
+                            continue
                     elif not sample_neuron(neurons, kind, li, values):
                         continue
                     cols.mm_rec[n_mm] = g
@@ -465,7 +453,7 @@ def _advance(
 @njit(cache=True)
 def run(
     ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray, node_local: np.ndarray,
-    neurons: Any, pg: Any, sg: Any, dc: Any, sr: Any, mm: Any, vt: Any,
+    neurons: Any, pg: Any, sg: Any, currents: Any, sr: Any, mm: Any, vt: Any,
     conns: Any, plastic: Any, dopa: Any, wr: Any, hist: Any, plastic_in: Any,
     rec_links: Any, reg: Any, cols: EventColumns, n_steps: int,
 ) -> EventColumns:
@@ -513,7 +501,7 @@ def run(
                                                  node_kind, node_local, pg, sg, sr, conns,
                                                  cols, ks[K_N_SR], scratch)
                 ks[K_N_SR] = n_sr
-        full = _advance(ks, ms_per_tic, node_kind, node_local, neurons, pg, sg, dc, sr, mm,
+        full = _advance(ks, ms_per_tic, node_kind, node_local, neurons, pg, sg, currents, sr, mm,
                         vt, conns, plastic, dopa, wr, hist, plastic_in, rec_links, reg, cols,
                         scratch, end, one_slice)
         if full:

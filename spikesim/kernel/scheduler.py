@@ -68,7 +68,6 @@ POISSON_SKIP_MAX_LAMBDA = 0.5
 SpikeGenArrays = namedtuple(
     "SpikeGenArrays", ["gid", "ptr", "stamps", "factors", "mults", "position", "t_min", "t_max"]
 )
-DcArrays = namedtuple("DcArrays", ["gid", "amplitude", "t_min", "t_max"])
 RecorderArrays = namedtuple("RecorderArrays", ["t_min", "t_max", "n_events"])
 MultimeterArrays = namedtuple(
     "MultimeterArrays",

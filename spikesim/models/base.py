@@ -295,6 +295,31 @@ IAF_MEMBRANE_PARAMS: dict[str, Param] = {
 }
 
 
+class CurrentGeneratorKind(NodeKind):
+    """A current generator (NEST's ``dc_generator`` and its kin): the plug-in contract of
+    the devices that send a current to their targets in every active step.
+
+    One file: a subclass with ``nest_name``, ``params`` (with the activity window
+    ``origin``/``start``/``stop``), ``recordables`` and :meth:`kernel_arrays`, and, in the
+    same module, the Numba kernels the loop calls (``spikesim/kernel/README.md``):
+
+    * ``current(a, g, step) -> float``: the current (pA) generator ``g`` sends during update
+      step ``step`` (called for the active steps only, t_min < step+2 ≤ t_max; a function of
+      the parameters and the step, so that any split of a run gives the same currents); each
+      target gets it times its connection's weight, read at step + delay;
+    * ``sample(a, g, stamp, out) -> bool`` if the model has ``recordables``: their values at
+      ``stamp`` into ``out`` (False: nothing logged).
+    """
+
+    element_type = "stimulator"
+
+    def kernel_arrays(self, derived: dict[str, np.ndarray]) -> Any:
+        """The named tuple the kernels read: at least ``gid`` (node ids), ``t_min`` and
+        ``t_max`` (the activity window in steps, ``derived``), of a class name no other
+        model's kernel arrays use."""
+        raise NotImplementedError
+
+
 class NeuronKind(NodeKind):
     """A neuron model: NEST's neuron keys (``NEURON_PARAMS``; ``t_spike`` read from the
     kernel's spike history) and the plug-in contract of the compiled loop.
@@ -319,7 +344,7 @@ class NeuronKind(NodeKind):
     element_type = "neuron"
     #: receptor types a spike may target (NEST's ``receptor_type``)
     receptor_types: ClassVar[tuple[int, ...]] = (0,)
-    #: whether dc_generator currents may target the model, and on which receptors
+    #: whether current generators may target the model, and on which receptors
     receives_current: ClassVar[bool] = False
     current_receptor_types: ClassVar[tuple[int, ...]] = (0,)
     #: rows of the input ring buffer per neuron; the buffer is (ring, channels, n)

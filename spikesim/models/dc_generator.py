@@ -9,12 +9,13 @@ multiplies the current. Recordable: ``I`` (pA).
 
 from __future__ import annotations
 
+from collections import namedtuple
 from typing import Any, ClassVar
 
 import numpy as np
 
-from spikesim.kernel import kinds
-from spikesim.models.base import NodeKind
+from spikesim.kernel.jit import nrt_free_inline
+from spikesim.models.base import CurrentGeneratorKind
 from spikesim.models.device import (
     STIMULATOR_PARAMS,
     WINDOW_PARAMS,
@@ -23,13 +24,13 @@ from spikesim.models.device import (
 )
 from spikesim.params import Param, param
 
+DcGeneratorArrays = namedtuple("DcGeneratorArrays", ["gid", "t_min", "t_max", "amplitude"])
 
-class DcGenerator(NodeKind):
+
+class DcGenerator(CurrentGeneratorKind):
     """Storage of ``dc_generator`` nodes."""
 
     nest_name = "dc_generator"
-    kind = kinds.DC_GENERATOR
-    element_type = "stimulator"
     prepare_derived = ("t_min", "t_max")
     params: ClassVar[dict[str, Param]] = {
         "amplitude": param(0.0, "pA", "Amplitude of the current"),
@@ -46,3 +47,24 @@ class DcGenerator(NodeKind):
         """Activity window in steps."""
         t_min, t_max = window_steps(self, grid)
         return {"t_min": t_min, "t_max": t_max}
+
+    def kernel_arrays(self, derived: dict[str, np.ndarray]) -> DcGeneratorArrays:
+        """Node ids, activity window and amplitudes."""
+        return DcGeneratorArrays(self.gids, derived["t_min"], derived["t_max"],
+                                 self.cols["amplitude"])
+
+
+@nrt_free_inline
+def current(a: Any, g: int, step: int) -> float:
+    """The amplitude, in every active step."""
+    return a.amplitude[g]
+
+
+@nrt_free_inline
+def sample(a: Any, g: int, stamp: int, out: np.ndarray) -> bool:
+    """``I`` at ``stamp``: the amplitude while active, else 0."""
+    out[0] = a.amplitude[g] if a.t_min[g] < stamp + 1 <= a.t_max[g] else 0.0
+    return True
+
+
+MODEL = DcGenerator

@@ -1,9 +1,10 @@
 """The node models a kernel knows: spikesim's devices, its neuron models and user models.
 
 A neuron model is one class (a :class:`~spikesim.models.base.NeuronKind` subclass) with its
-Numba kernels in the same module. :func:`register_model` gives it the next kind code; the
-compiled loop is assembled from the neuron models a network contains
-(:mod:`spikesim.kernel.assemble`), so nothing in ``spikesim/kernel`` names a neuron model.
+Numba kernels in the same module, and so is a current generator
+(:class:`~spikesim.models.base.CurrentGeneratorKind`). :func:`register_model` gives it the
+next kind code of its range; the compiled loop is assembled from the models a network
+contains (:mod:`spikesim.kernel.assemble`), so nothing in ``spikesim/kernel`` names one.
 """
 
 from __future__ import annotations
@@ -14,9 +15,11 @@ from typing import Any
 
 from spikesim.errors import BadProperty
 from spikesim.kernel import kinds
-from spikesim.models.base import NeuronKind, NodeKind
+from spikesim.models.base import CurrentGeneratorKind, NeuronKind, NodeKind
 
-#: the built-in neuron models, registered in this order (it fixes their kind codes)
+#: the built-in current generators and neuron models, registered in this order (it fixes
+#: their kind codes)
+BUILTIN_CURRENT_GENERATOR_MODULES = ("spikesim.models.dc_generator",)
 BUILTIN_NEURON_MODULES = (
     "spikesim.models.iaf_psc_alpha",
     "spikesim.models.parrot_neuron",
@@ -44,10 +47,12 @@ SYNAPSE_ATTRIBUTES = ("NAME", "KIND", "PARAMS", "COLUMNS", "COMMON", "ARCHIVES_P
 #: the kernel functions a neuron module must define, and the flag that asks for optional ones
 REQUIRED_KERNELS = ("update", "receive_spike")
 OPTIONAL_KERNELS = {"receive_current": "receives_current", "sample": "recordables"}
+#: the same for a current generator's module
+REQUIRED_CURRENT_KERNELS = ("current",)
+OPTIONAL_CURRENT_KERNELS = {"sample": "recordables"}
 
 
 def _register_devices() -> None:
-    from spikesim.models.dc_generator import DcGenerator
     from spikesim.models.multimeter import Multimeter
     from spikesim.models.poisson_generator import PoissonGenerator
     from spikesim.models.spike_generator import SpikeGenerator
@@ -55,34 +60,40 @@ def _register_devices() -> None:
     from spikesim.models.volume_transmitter import VolumeTransmitter
     from spikesim.models.weight_recorder import WeightRecorder
 
-    for cls in (PoissonGenerator, SpikeGenerator, DcGenerator, SpikeRecorder, Multimeter,
+    for cls in (PoissonGenerator, SpikeGenerator, SpikeRecorder, Multimeter,
                 VolumeTransmitter, WeightRecorder):
         KIND_CLASSES[cls.kind] = cls
 
 
 def check_neuron_model(cls: Any) -> None:
-    """Raise BadProperty unless ``cls`` fulfils the neuron plug-in contract."""
-    if not (isinstance(cls, type) and issubclass(cls, NeuronKind)):
-        raise BadProperty(f"register_model: {cls!r} is not a NeuronKind subclass.")
+    """Raise BadProperty unless ``cls`` fulfils the neuron or current-generator plug-in
+    contract."""
+    neuron = isinstance(cls, type) and issubclass(cls, NeuronKind)
+    if not (neuron or (isinstance(cls, type) and issubclass(cls, CurrentGeneratorKind))):
+        raise BadProperty(f"register_model: {cls!r} is not a NeuronKind or "
+                          "CurrentGeneratorKind subclass.")
     name = getattr(cls, "nest_name", None)
     if not isinstance(name, str) or not name:
         raise BadProperty(f"register_model: {cls.__name__} has no nest_name (the model name).")
     module = importlib.import_module(cls.__module__)
-    needed = list(REQUIRED_KERNELS)
-    needed += [fn for fn, flag in OPTIONAL_KERNELS.items() if getattr(cls, flag)]
+    required, optional = ((REQUIRED_KERNELS, OPTIONAL_KERNELS) if neuron else
+                          (REQUIRED_CURRENT_KERNELS, OPTIONAL_CURRENT_KERNELS))
+    needed = list(required)
+    needed += [fn for fn, flag in optional.items() if getattr(cls, flag)]
     missing = [fn for fn in needed if not hasattr(getattr(module, fn, None), "py_func")]
     if missing:
         raise BadProperty(
             f"register_model: module {cls.__module__} of {name} must define the Numba "
             f"kernel(s) {', '.join(missing)} (see spikesim/kernel/README.md)."
         )
-    if 0 not in cls.receptor_types:
+    if neuron and 0 not in cls.receptor_types:
         raise BadProperty(f"register_model: {name}.receptor_types must contain 0, got "
                           f"{cls.receptor_types!r}.")
 
 
-def register_model(cls: type[NeuronKind]) -> type[NeuronKind]:
-    """Make the neuron model ``cls`` known to spikesim (usable as a class decorator).
+def register_model(cls: type[NodeKind]) -> type[NodeKind]:
+    """Make the neuron model or current generator ``cls`` known to spikesim (usable as a
+    class decorator).
 
     ``cls.nest_name`` becomes a node model of every kernel made from now on
     (``spikesim.register_model`` also adds it to the current one). Registering the same
@@ -95,7 +106,15 @@ def register_model(cls: type[NeuronKind]) -> type[NeuronKind]:
         if known.nest_name == cls.nest_name:
             raise BadProperty(f"register_model: a node model named '{cls.nest_name}' exists "
                               f"already ({known.__module__}.{known.__name__}, kind {kind}).")
-    cls.kind = max([kinds.FIRST_NEURON_KIND - 1, *KIND_CLASSES]) + 1
+    if issubclass(cls, NeuronKind):
+        cls.kind = max([kinds.FIRST_NEURON_KIND - 1, *KIND_CLASSES]) + 1
+    else:
+        taken = [k for k in KIND_CLASSES if kinds.is_current_generator(k)]
+        cls.kind = max([kinds.FIRST_CURRENT_GENERATOR_KIND - 1, *taken]) + 1
+        if not kinds.is_current_generator(cls.kind):
+            raise BadProperty(f"register_model: no kind code left for the current generator "
+                              f"'{cls.nest_name}' (at most "
+                              f"{kinds.FIRST_NEURON_KIND - kinds.FIRST_CURRENT_GENERATOR_KIND}).")
     KIND_CLASSES[cls.kind] = cls
     return cls
 
@@ -127,7 +146,7 @@ def neuron_classes() -> list[type[NeuronKind]]:
 
 def _register_builtins() -> None:
     _register_devices()
-    for module_name in BUILTIN_NEURON_MODULES:
+    for module_name in (*BUILTIN_CURRENT_GENERATOR_MODULES, *BUILTIN_NEURON_MODULES):
         module = importlib.import_module(module_name)
         register_model(module.MODEL)
     for module_name in BUILTIN_SYNAPSE_MODULES:
