@@ -130,30 +130,24 @@ class ConnectionTable:
         self.pending = []
         self.n_pending = 0
         counts, in_order = key_counts(keys, n_nodes + 1)
-        if not in_order:
-            # the merged rows go straight to their sorted places, part by part; each part's
-            # column is let go once merged, so the next column can reuse its memory
-            ranks = stable_ranks(keys, counts)
-            del keys
-            bounds = np.cumsum([0, *sizes])
-            self.cols = {k: _scatter([part.pop(k) for part in parts], ranks, bounds,
-                                     share=k in self.shared) for k in stored}
-            if combinations is not None:
-                self.cols.update(combinations[0])
-                self.codes = _scatter(combinations[1], ranks, bounds, share=True)
+        # the merged rows go straight to their sorted places (ranks; None: in order already),
+        # part by part; each part's column is let go once merged, so the next column can
+        # reuse its memory
+        ranks = None if in_order else stable_ranks(keys, counts)
+        del keys
+        bounds = np.cumsum([0, *sizes])
+        self.cols = {k: _scatter([part.pop(k) for part in parts], ranks, bounds,
+                                 share=k in self.shared) for k in stored}
+        if combinations is not None:
+            self.cols.update(combinations[0])
+            self.codes = _scatter(combinations[1], ranks, bounds, share=True)
+        if ranks is None:
+            self.conn_id = np.concatenate(
+                [old_ids, np.arange(first_new_id, self.next_id, dtype=id_type)])
+        else:
             self.conn_id = np.empty(bounds[-1], id_type)
             _scatter_into(old_ids, ranks[:bounds[1]], self.conn_id)
             _scatter_range(first_new_id, ranks[bounds[1]:], self.conn_id)
-        else:
-            del keys
-            bounds = np.cumsum([0, *sizes])
-            self.cols = {k: _scatter([part.pop(k) for part in parts], None, bounds,
-                                     share=k in self.shared) for k in stored}
-            if combinations is not None:
-                self.cols.update(combinations[0])
-                self.codes = _scatter(combinations[1], None, bounds, share=True)
-            self.conn_id = np.concatenate(
-                [old_ids, np.arange(first_new_id, self.next_id, dtype=id_type)])
         self._row_of = None
         self._set_ptr(counts, n_nodes)
 
