@@ -14,8 +14,9 @@ code reads like any array). A table made with ``coded=True`` (the static table) 
 weight, delay, receptor and synapse model id of its rows as one 16-bit code per row into a
 table of the distinct combinations (at most 65 536 of them; exact: the float64 weights
 themselves, told apart by their bits), which is what ``Connect`` with scalar values makes;
-rows with values drawn from distributions keep their columns. Read and write the columns
-through :meth:`ConnectionTable.values` and :meth:`ConnectionTable.assign`.
+rows with values drawn from distributions keep their columns, and so does a table whose
+values were set (``SynapseCollection.set``: then in place, cheap in a closed loop). Read and
+write the columns through :meth:`ConnectionTable.values` and :meth:`ConnectionTable.assign`.
 """
 
 from __future__ import annotations
@@ -201,26 +202,16 @@ class ConnectionTable:
         return column if rows is None else column[rows]
 
     def assign(self, name: str, rows: np.ndarray, values: np.ndarray) -> None:
-        """Write ``values`` to column ``name`` in merged ``rows`` (a coded or shared column
-        takes the form its new values need)."""
+        """Write ``values`` to column ``name`` in merged ``rows``. A coded table keeps one
+        value per row from then on, and a shared column becomes one value per row: later
+        writes go in place, into the arrays the compiled loop already holds (a closed loop
+        that sets weights every step rebuilds nothing)."""
         if self.codes is not None and name in CODED_COLUMNS:
-            old = _keys(self.cols)
-            new = old[self.codes[rows]]
-            new[:, CODED_COLUMNS.index(name)] = _keys({name: np.asarray(values)}, (name,))[:, 0]
-            table, inverse = np.unique(np.concatenate([old, new]), axis=0, return_inverse=True)
-            if len(table) <= MAX_CODES:
-                inverse = inverse.ravel().astype(np.uint16)
-                codes = inverse[:len(old)][self.codes]
-                codes[rows] = inverse[len(old):]
-                self.codes = _shared_if_equal(codes)
-                self.cols.update(_columns_of(table))
-                return
             self._expand()
         column = self.cols[name]
         if not column.flags.writeable:
-            column = column.copy()
+            column = self.cols[name] = column.copy()
         column[rows] = values
-        self.cols[name] = _shared_if_equal(column) if name in self.shared else column
 
     def _set_ptr(self, counts: np.ndarray, n_nodes: int) -> None:
         """``ptr`` from the number of rows of each source 0..n_nodes."""

@@ -100,3 +100,24 @@ def test_scalar_values_are_stored_once() -> None:
     conns = nest.GetConnections(synapse_model="stdp_synapse")
     conns[0].set(tau_plus=30.0)
     np.testing.assert_array_equal(conns.get("tau_plus"), [30.0] + [12.0] * 79)
+
+
+@pytest.mark.parametrize("model", ["static_synapse", "stdp_synapse"])
+def test_weights_set_again_are_written_where_the_loop_reads_them(model: str) -> None:
+    """After the first set, a closed loop's sets go in place: the loop's arguments stay."""
+    from spikesim.api.state import kernel
+
+    nest.ResetKernel()
+    a = nest.Create("iaf_psc_alpha", 10)
+    nest.Connect(a, a, {"rule": "fixed_indegree", "indegree": 3},
+                 syn_spec={"synapse_model": model, "weight": 2.0, "delay": 1.5})
+    conns = nest.GetConnections(a, a)
+    nest.Simulate(1.0)
+    conns.set(weight=3.0)
+    nest.Simulate(1.0)
+    args = kernel.args
+    for k in range(3):
+        conns.set(weight=np.full(len(conns), 4.0 + k))
+        nest.Simulate(1.0)
+        assert kernel.args is args
+    np.testing.assert_array_equal(conns.get("weight"), np.full(30, 6.0))

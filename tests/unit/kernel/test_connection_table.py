@@ -122,7 +122,7 @@ def test_one_combination_costs_no_memory_per_row() -> None:
     np.testing.assert_array_equal(table.values("weight", np.array([3, 999])), [2.0, 2.0])
 
 
-def test_drawn_values_keep_their_columns_and_set_values_recode(
+def test_drawn_or_set_values_give_a_value_per_row(
         monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(connections, "MAX_SORTED_BLOCK", 50)  # the drawn block is larger
     rng = np.random.default_rng(5)
@@ -133,15 +133,18 @@ def test_drawn_values_keep_their_columns_and_set_values_recode(
     table.finalize(20)
     rows = np.array([0, 7, 299])
     table.assign("weight", rows, np.array([4.0, 5.0, 4.0]))
+    assert table.codes is None  # set values: one per row from now on, written in place
+    weights = table.cols["weight"]
     table.assign("delay", rows[:1], np.array([9]))
-    assert table.codes is not None
+    table.assign("weight", rows[:1], np.array([4.0]))
+    assert table.cols["weight"] is weights
     expected = _expected([scalar])
     expected["weight"][rows] = [4.0, 5.0, 4.0]
     expected["delay"][rows[:1]] = 9
     for k, col in _per_row(table).items():
         np.testing.assert_array_equal(col, expected[k], k)
     old_rows = {"source": table.sources(), **_per_row(table)}
-    table.append(drawn)  # a distribution: the table keeps one value per row from now on
+    table.append(drawn)
     table.finalize(20)
     assert table.codes is None
     expected = _expected([old_rows, {k: v for k, v in drawn.items() if k in old_rows}])
@@ -153,13 +156,15 @@ def test_more_distinct_weights_than_codes_give_a_weight_per_row() -> None:
     rng = np.random.default_rng(6)
     table = ConnectionTable(coded=True)
     n = 70_000
-    table.append(_scalar_block(rng, n, 100, 1.0, 5, 0))
-    table.finalize(100)
-    weights = np.arange(n, dtype=np.float64)
-    table.assign("weight", np.arange(n), weights)
+    blocks = [_scalar_block(rng, 100, 100, 1.0, 5, 0),
+              {**_scalar_block(rng, n, 100, 1.0, 5, 0), "weight": np.arange(n, 0.0, -1.0)}]
+    for block in blocks:  # 1 combination, then 70 000 more: too many for 16 bits
+        table.append(block)
+        table.finalize(100)
     assert table.codes is None
-    np.testing.assert_array_equal(table.values("weight"), weights)
-    np.testing.assert_array_equal(table.values("delay"), np.full(n, 5))
+    expected = _expected(blocks)
+    for k, col in _per_row(table).items():
+        np.testing.assert_array_equal(col, expected[k], k)
 
 
 def test_removed_rows_keep_the_codes_of_the_others() -> None:
