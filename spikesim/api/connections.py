@@ -109,11 +109,11 @@ def _pairs(rule: str, spec: dict[str, Any], pre: np.ndarray, post: np.ndarray,
     if rule == "fixed_indegree":
         k = _count(spec, "indegree", n_pre, multapses, autapses)
         choice = _draw_partners(rng, pre, post, k, autapses, multapses)
-        return choice.ravel(), np.repeat(post.astype(choice.dtype), k), (n_post, k)
+        return _ids(choice.ravel(), post), np.repeat(_ids(post, choice), k), (n_post, k)
     if rule == "fixed_outdegree":
         k = _count(spec, "outdegree", n_post, multapses, autapses)
         choice = _draw_partners(rng, post, pre, k, autapses, multapses)
-        return np.repeat(pre.astype(choice.dtype), k), choice.ravel(), (n_pre, k)
+        return np.repeat(_ids(pre, choice), k), _ids(choice.ravel(), pre), (n_pre, k)
     if rule == "fixed_total_number":
         n = _count(spec, "N", n_pre * n_post, multapses, True)
         if multapses:
@@ -274,6 +274,12 @@ def _draw_partners(rng: np.random.Generator, pool: np.ndarray, owners: np.ndarra
     for block in _row_blocks(len(owners), k):
         idx[block] = ids[idx[block]]
     return idx
+
+
+def _ids(ids: np.ndarray, other: np.ndarray) -> np.ndarray:
+    """``ids`` in the narrowest integer type that holds them and the ids ``other``."""
+    top = max(int(ids.max(initial=0)), int(other.max(initial=0)))
+    return ids.astype(connections.index_dtype(top + 1), copy=False)
 
 
 def _row_blocks(n_rows: int, k: int) -> Iterator[slice]:
