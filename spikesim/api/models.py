@@ -170,11 +170,12 @@ def synapse_models() -> tuple[str, ...]:
 
 
 def register_model(cls: Any) -> Any:
-    """Make a neuron model or current generator defined outside spikesim usable
-    (``Create(cls.nest_name)``): ``cls`` is a :class:`spikesim.models.base.NeuronKind` or
+    """Make a neuron model, spike generator or current generator defined outside spikesim
+    usable (``Create(cls.nest_name)``): ``cls`` is a :class:`spikesim.models.base.NeuronKind`,
+    :class:`spikesim.models.base.SpikeGeneratorKind` or
     :class:`spikesim.models.base.CurrentGeneratorKind` subclass whose module defines its
-    Numba kernels (``spikesim/kernel/README.md``, "Neuron models as plug-ins", "Current
-    generators as plug-ins"). Usable as a class decorator; registering the same class again
+    Numba kernels (``spikesim/kernel/README.md``, "Neuron models as plug-ins", "Device
+    models as plug-ins"). Usable as a class decorator; registering the same class again
     does nothing."""
     from spikesim.models.registry import register_model as register
 

@@ -47,12 +47,13 @@ import numpy as np
 from spikesim.errors import KernelException, KernelStateError
 
 FORMAT = "spikesim-snapshot"
-VERSION = 8  # 2: the iaf_psc_alpha ring buffer is (ring, 3, n); 3: frozen, spike counter;
+VERSION = 9  # 2: the iaf_psc_alpha ring buffer is (ring, 3, n); 3: frozen, spike counter;
 # 4: neuron models as plug-ins (kind codes with model names, ring buffers by kind);
 # 5: more kernel scalars (threads), 16-bit delay/receptor/synapse-id columns;
 # 6: recorder events in one named tuple of arrays (no typed lists), fewer kernel scalars,
 # int32 connection ids; 7: static rows coded by their (weight, delay, receptor, synapse id),
-# columns of one value stored once; 8: current generators as plug-ins (kind codes renumbered)
+# columns of one value stored once; 8: current generators as plug-ins (kind codes renumbered);
+# 9: spike generators as plug-ins (kind codes renumbered again)
 _SKIPPED = {"args"}  # rebuilt from the rest at the next run
 
 

@@ -118,6 +118,45 @@ def _parallel_source(n_models: int, n_synapses: int) -> list[str]:
     ]
 
 
+def _spike_generators_source(generators: list[Any]) -> list[str]:
+    """``spike_generators_to_neurons``: each spike generator's spikes with stamps
+    ``first+1 … last`` within its window to each neuron target (weight × factor × mult at
+    stamp + delay), keeping the cursor it ends at; ``spike_generators_to_recorders``: the same
+    spikes, walked from the same cursors, to spike recorders (it grows the event columns, so
+    it is compiled with reference counting)."""
+    def walk(i: int, deliver: list[str], commit: bool) -> list[str]:
+        a = f"a{i}"  # one name per generator model: their arrays differ in type
+        return [f"{a} = generators[{i}]", f"for g in range({a}.gid.shape[0]):",
+                f"    src = {a}.gid[g]", f"    cursor = {a}.cursor[g]", "    while True:",
+                f"        cursor, stamp, m, factor = _g{i}.next_spike({a}, g, cursor, first, "
+                "last)", "        if stamp <= 0:", "            break",
+                f"        if not ({a}.t_min[g] < stamp <= {a}.t_max[g]):", "            continue",
+                "        for j in range(conns.ptr[src], conns.ptr[src + 1]):",
+                "            t = conns.tgt[j]", "            kind = node_kind[t]",
+                *[f"            {line}" for line in deliver],
+                *([f"    {a}.cursor[g] = cursor"] if commit else [])]
+    to_neurons = ["if kind < kinds.FIRST_NEURON_KIND:", "    continue",
+                  "v = static_values(conns, j)",
+                  "spike_to_neuron(neurons, kind, node_local[t], (stamp + conns.delay[v] - 1) "
+                  "% ring, conns.weight[v] * (factor * m), m, conns.receptor[v])"]
+    to_recorders = ["if kind != kinds.SPIKE_RECORDER:", "    continue",
+                    "li = node_local[t]", "if sr.t_min[li] < stamp <= sr.t_max[li]:",
+                    "    cols = with_room(cols, n_sr + m, 0, 0, 0)",
+                    "    n_sr = record_spikes(cols, n_sr, li, src, stamp, m)",
+                    "    sr.n_events[li] += m"]
+    neurons_body = [line for i in range(len(generators)) for line in walk(i, to_neurons, True)]
+    recorders_body = [line for i in range(len(generators))
+                      for line in walk(i, to_recorders, False)]
+    return [
+        *_function("spike_generators_to_neurons(generators, first, last, ring, node_kind, "
+                   "node_local, neurons, conns)", [*neurons_body, "return None"]),
+        "", "", "@njit(cache=True)",
+        "def spike_generators_to_recorders(generators, first, last, node_kind, node_local, sr, "
+        "conns, cols, n_sr):",
+        *[f"    {line}" for line in [*recorders_body, "return cols, n_sr"]],
+    ]
+
+
 def _currents_source(currents: list[Any]) -> list[str]:
     """``currents_to_neurons``: every active step's current of each generator to each of
     its targets (weight × current, read at step + delay); ``sample_current_generator``."""
@@ -141,15 +180,17 @@ def _currents_source(currents: list[Any]) -> list[str]:
     ]
 
 
-def dispatch_source(models: list[Any], currents: list[Any], synapses: list[Any],
-                    features: dict[str, bool]) -> str:
+def dispatch_source(models: list[Any], generators: list[Any], currents: list[Any],
+                    synapses: list[Any], features: dict[str, bool]) -> str:
     """Python source of the dispatch over ``models`` (NeuronKind classes with their kind
     codes, in kind order; position i in the loop's ``neurons`` tuple is ``models[i]``), over
-    the current generators ``currents`` (CurrentGeneratorKind classes, position i in its
-    ``currents`` tuple), the synapse plug-in modules ``synapses`` (position i in its
-    ``plastic`` tuple) and of the feature constants."""
+    the spike generators ``generators`` and current generators ``currents``
+    (SpikeGeneratorKind and CurrentGeneratorKind classes, position i in the loop's
+    ``generators`` and ``currents`` tuples), the synapse plug-in modules ``synapses``
+    (position i in its ``plastic`` tuple) and of the feature constants."""
     lines = ["from numba import prange"]
     lines += [f"import {cls.__module__} as _m{i}" for i, cls in enumerate(models)]
+    lines += [f"import {cls.__module__} as _g{i}" for i, cls in enumerate(generators)]
     lines += [f"import {cls.__module__} as _c{i}" for i, cls in enumerate(currents)]
     lines += [f"import {module.__name__} as _s{i}" for i, module in enumerate(synapses)]
     lines += [f"{name} = {bool(features[name])}" for name in FEATURES]
@@ -216,6 +257,7 @@ def dispatch_source(models: list[Any], currents: list[Any], synapses: list[Any],
                            "receives_current"), "return None"))
     lines += _function("sample_neuron(neurons, kind, li, out)", _branches("kind", per_model(
         "return _m{i}.sample(neurons[{i}], li, out)", "recordables"), "return False"))
+    lines += _spike_generators_source(generators)
     lines += _currents_source(currents)
     return "\n".join(lines) + "\n"
 
@@ -229,23 +271,23 @@ def _model_sources(modules: list[str]) -> bytes:
     return out
 
 
-def loop_module(models: list[Any], currents: list[Any], synapses: list[Any],
-                features: dict[str, bool]) -> ModuleType:
-    """The assembled loop module for the neuron ``models``, the current generators
-    ``currents``, the synapse plug-ins ``synapses`` and ``features`` (written, imported and
-    kept per process: the sources are read and hashed once per combination, not at every
-    rebuild of the loop's arguments)."""
-    combination = (tuple(models), tuple(currents), tuple(synapses),
+def loop_module(models: list[Any], generators: list[Any], currents: list[Any],
+                synapses: list[Any], features: dict[str, bool]) -> ModuleType:
+    """The assembled loop module for the neuron ``models``, the spike ``generators``, the
+    current generators ``currents``, the synapse plug-ins ``synapses`` and ``features``
+    (written, imported and kept per process: the sources are read and hashed once per
+    combination, not at every rebuild of the loop's arguments)."""
+    combination = (tuple(models), tuple(generators), tuple(currents), tuple(synapses),
                    tuple(features[name] for name in FEATURES))
     if combination in _loaded:
         return _loaded[combination]
     template = _TEMPLATE.read_text()
     head, tail = template.split(MARKER, 1)
     tail = tail.split("\n", 1)[1]
-    source = head + dispatch_source(models, currents, synapses, features) + tail
+    source = head + dispatch_source(models, generators, currents, synapses, features) + tail
     digest = hashlib.sha1(source.encode())
     digest.update(_numba_cache.package_digest().encode())
-    digest.update(_model_sources([cls.__module__ for cls in [*models, *currents]]
+    digest.update(_model_sources([cls.__module__ for cls in [*models, *generators, *currents]]
                                  + [module.__name__ for module in synapses]))
     key = digest.hexdigest()[:16]
     folder = Path(numba.config.CACHE_DIR or tempfile.gettempdir()) / "spikesim-loops"

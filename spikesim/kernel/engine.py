@@ -417,8 +417,7 @@ class Kernel:
             raise BadParameter(f"Create: n must be a positive integer, got {n!r}.")
         impl = self.kinds[model.kind]
         gids = np.arange(self.n_nodes + 1, self.n_nodes + 1 + int(n), dtype=np.int64)
-        if model.kind == kinds.SPIKE_GENERATOR:
-            impl.now_step = int(self.ks[scheduler.K_STEP])
+        impl.now_step = int(self.ks[scheduler.K_STEP])
         # NEST copies its prototype unchecked: a built-in default that is only valid there
         # (the multimeter's 1 ms interval at any resolution) is not checked either
         values = {k: copy.deepcopy(v) for k, v in model.defaults.items()
@@ -504,7 +503,8 @@ class Kernel:
             model = impl.model_names[int(idx[0])]
             sub = {k: _select(v, sel, n) for k, v in updates.items()}
             plans.append((impl, idx, sub, model))
-        self.kinds[kinds.SPIKE_GENERATOR].now_step = int(self.ks[scheduler.K_STEP])
+        for impl, _, _, _ in plans:
+            impl.now_step = int(self.ks[scheduler.K_STEP])
         checked = [(impl, idx, impl.validate(idx, sub, model)) for impl, idx, sub, model in plans]
         for impl, idx, new in checked:
             impl.commit(idx, new)
@@ -670,8 +670,7 @@ class Kernel:
         if not np.any(values_to_check(receptors)):
             return  # receptor 0 exists on every target
         receptors = np.broadcast_to(receptors, tgt_kind.shape)
-        current = (src_kind >= kinds.FIRST_CURRENT_GENERATOR_KIND) & \
-            (src_kind < kinds.FIRST_NEURON_KIND)
+        current = kinds.is_current_generator(src_kind)
         for tk in np.unique(tgt_kind).tolist():
             cls = KIND_CLASSES[tk]
             if not kinds.is_neuron(tk):
@@ -892,7 +891,7 @@ class Kernel:
     def _features(self) -> dict[str, bool]:
         """What the network uses, for the assembled loop (``assemble.FEATURES``)."""
         device_rows = self._rows_from(self.tables["static"],
-                                      (kinds.POISSON_GENERATOR, kinds.SPIKE_GENERATOR))
+                                      tuple(k for k in self.kinds if kinds.sends_spikes(k)))
         targets = self.tables["static"].cols["target"][device_rows]
         to_recorders = self.kind_of[targets] == kinds.SPIKE_RECORDER
         archives = any(plugin.ARCHIVES_POST for plugin in self._synapse_plugins_in_use())
@@ -1061,18 +1060,22 @@ class Kernel:
                 impl.parts = self.local_num_threads
                 parts[impl.kind] = impl.kernel_arrays(self._derived(impl.kind),
                                                       self.buffers[impl.kind])
+        generators = []  # the spike generators in use
         currents = []  # the current generators in use
         for kind, impl in sorted(self.kinds.items()):
-            if not kinds.is_current_generator(kind):
+            if kinds.is_spike_generator(kind):
+                in_use = generators
+            elif kinds.is_current_generator(kind):
+                in_use = currents
+            else:
                 continue
             if not impl.n:  # not in the loop (as the neuron kinds above)
                 impl.dirty = impl.stale = impl.deferred = False
                 continue
-            currents.append(impl)
+            in_use.append(impl)
             if kind in dirty:
                 parts[kind] = impl.kernel_arrays(self._derived(kind))
         for kind, build in ((kinds.POISSON_GENERATOR, self._poisson_args),
-                            (kinds.SPIKE_GENERATOR, self._spike_generator_args),
                             (kinds.SPIKE_RECORDER, self._spike_recorder_args),
                             (kinds.MULTIMETER, self._multimeter_args)):
             if kind in dirty:
@@ -1084,10 +1087,12 @@ class Kernel:
         if self.local_num_threads > 1:
             _check_distinct_array_types([parts[impl.kind] for impl in used], plastic)
         self._loop = assemble.loop_module([type(impl) for impl in used],
+                                          [type(impl) for impl in generators],
                                           [type(impl) for impl in currents],
                                           self._synapse_plugins_in_use(), self._features())
         self.args = (tuple(parts[impl.kind] for impl in used),
-                     parts[kinds.POISSON_GENERATOR], parts[kinds.SPIKE_GENERATOR],
+                     parts[kinds.POISSON_GENERATOR],
+                     tuple(parts[impl.kind] for impl in generators),
                      tuple(parts[impl.kind] for impl in currents), parts[kinds.SPIKE_RECORDER],
                      parts[kinds.MULTIMETER], vt, conns, plastic, dopa, wr, hist, self.plastic_in,
                      self.rec_links, self.register)
@@ -1122,13 +1127,6 @@ class Kernel:
             streams = self.pg_streams
             streams["next_step"][changed[streams["owner"]]] = -1
         self.pg_lam_used = lam.copy()
-
-    def _spike_generator_args(self) -> scheduler.SpikeGenArrays:
-        sgk = self.kinds[kinds.SPIKE_GENERATOR]
-        d = self._derived(kinds.SPIKE_GENERATOR)
-        return scheduler.SpikeGenArrays(sgk.gids, d["ptr"], d["stamps"], d["factors"],
-                                        d["mults"], sgk.cols["position"], d["t_min"],
-                                        d["t_max"])
 
     def _spike_recorder_args(self) -> scheduler.RecorderArrays:
         d = self._derived(kinds.SPIKE_RECORDER)

@@ -5,8 +5,10 @@ per set of models from it. Not imported as it is.
 The assembled module holds the generated dispatch over the neuron models of the network
 (the names this file uses without defining them: ``update_neurons``, ``spike_to_neuron``,
 ``spike_to_node`` (neurons and volume transmitters), ``device_events_to_neuron``,
-``current_to_neuron``, ``sample_neuron``; over the current generators in use:
-``currents_to_neurons``, ``sample_current_generator``; over the synapse plug-ins
+``current_to_neuron``, ``sample_neuron``; over the spike generators in use:
+``spike_generators_to_neurons``, ``spike_generators_to_recorders``; over the current
+generators in use: ``currents_to_neurons``, ``sample_current_generator``; over the synapse
+plug-ins
 with connections: ``deliver_plastic``, ``plastic_out_degree``, ``history_needed_by``; and the
 thread-parallel ``update_in_parallel``, ``deliver_in_parallel`` and ``poisson_in_parallel``),
 so the
@@ -16,7 +18,7 @@ network's features as constants (``DOPAMINE``, ``PLASTIC``, ``WEIGHT_RECORDERS``
 drops the branches of a feature the network lacks before typing them, so their code is not
 compiled either.
 ``neurons`` is the tuple of the models' kernel arrays (``NeuronKind.kernel_arrays``), in kind
-order.
+order; ``generators`` and ``currents`` those of the spike and current generators.
 
 Invariants (NEST 3.10; docs/engine.md, "Time", "Slices and runs", "Delivery"):
 
@@ -64,12 +66,11 @@ from spikesim.kernel.scheduler import (
     EventColumns,
     Scratch,
     _weight_row,
-    devices_feed_recorders,
     draw_poisson,
+    poisson_to_recorders,
     record_spikes,
     refresh_inversion_tables,
     sample_rows_bound,
-    stimulate_recorders,
     trigger_volume_transmitters,
     with_room,
 )
@@ -130,7 +131,8 @@ def _poisson_to_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
 
 @nrt_free_inline
 def stimulate_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
-                      node_local: np.ndarray, neurons: Any, pg: Any, sg: Any, currents: Any,
+                      node_local: np.ndarray, neurons: Any, pg: Any, generators: Any,
+                      currents: Any,
                       conns: Any, scratch: Any) -> None:
     """Events of all stimulators to neurons for update steps ``first … last-1`` (within one
     slice); events to spike recorders are ``stimulate_recorders``' job.
@@ -146,29 +148,9 @@ def stimulate_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
     elif POISSON:
         _poisson_to_neurons(first, last, ring, node_kind, node_local, neurons, pg, conns,
                             scratch.ev_steps, scratch.ev_mults, 0, node_kind.shape[0])
-    # spike_generator: spikes with stamps first+1 … last, earlier ones are dropped
-    for g in range(sg.gid.shape[0]):
-        base = sg.ptr[g]
-        end = sg.ptr[g + 1]
-        p = base + sg.position[g]
-        while p < end and sg.stamps[p] <= first:
-            p += 1  # at or before the current time: dropped
-        src = sg.gid[g]
-        while p < end and sg.stamps[p] <= last:
-            stamp = sg.stamps[p]
-            m = sg.mults[p]
-            if m > 0 and sg.t_min[g] < stamp <= sg.t_max[g]:
-                for j in range(conns.ptr[src], conns.ptr[src + 1]):
-                    t = conns.tgt[j]
-                    kind = node_kind[t]
-                    if kind >= kinds.FIRST_NEURON_KIND:
-                        v = static_values(conns, j)
-                        spike_to_neuron(neurons, kind, node_local[t],
-                                        (stamp + conns.delay[v] - 1) % ring,
-                                        conns.weight[v] * (sg.factors[p] * m), m,
-                                        conns.receptor[v])
-            p += 1
-        sg.position[g] = p - base
+    # spike generators: their spikes with stamps first+1 … last
+    spike_generators_to_neurons(generators, first, last, ring, node_kind, node_local, neurons,
+                                conns)
     # current generators: update step k is active when t_min < k+2 <= t_max
     currents_to_neurons(currents, first, last, ring, node_kind, node_local, neurons, conns)
 
@@ -323,7 +305,7 @@ def _spike_rows(n_spiked: int, spiked_gid: np.ndarray, spiked_mult: np.ndarray,
 @nrt_free
 def _advance(
     ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray, node_local: np.ndarray,
-    neurons: Any, pg: Any, sg: Any, currents: Any, sr: Any, mm: Any, vt: Any,
+    neurons: Any, pg: Any, generators: Any, currents: Any, sr: Any, mm: Any, vt: Any,
     conns: Any, plastic: Any, dopa: Any, wr: Any, hist: Any, plastic_in: Any,
     rec_links: Any, reg: Any, cols: Any, scratch: Any, end: int, one_slice: bool,
 ) -> bool:
@@ -360,7 +342,7 @@ def _advance(
         chunk_end = min(end, (step // md + 1) * md)
         if ks[K_STIM_UNTIL] < chunk_end:
             stimulate_neurons(max(step, ks[K_STIM_UNTIL]), chunk_end, ring, node_kind,
-                              node_local, neurons, pg, sg, currents, conns, scratch)
+                              node_local, neurons, pg, generators, currents, conns, scratch)
             ks[K_STIM_UNTIL] = chunk_end
         slot = step % ring
         while step < chunk_end:
@@ -453,7 +435,7 @@ def _advance(
 @njit(cache=True)
 def run(
     ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray, node_local: np.ndarray,
-    neurons: Any, pg: Any, sg: Any, currents: Any, sr: Any, mm: Any, vt: Any,
+    neurons: Any, pg: Any, generators: Any, currents: Any, sr: Any, mm: Any, vt: Any,
     conns: Any, plastic: Any, dopa: Any, wr: Any, hist: Any, plastic_in: Any,
     rec_links: Any, reg: Any, cols: EventColumns, n_steps: int,
 ) -> EventColumns:
@@ -487,8 +469,7 @@ def run(
     if POISSON:
         refresh_inversion_tables(pg)
     any_wr = WEIGHT_RECORDERS and wr.t_min.shape[0] > 0
-    to_recorders = DEVICES_TO_RECORDERS and devices_feed_recorders(node_kind, pg, sg, conns)
-    one_slice = any_wr or to_recorders
+    one_slice = any_wr or DEVICES_TO_RECORDERS
     while ks[K_STEP] < end and not ks[K_HIST_FULL]:
         step = ks[K_STEP]
         if one_slice:
@@ -496,14 +477,18 @@ def run(
             if WEIGHT_RECORDERS and any_wr and step % md == 0 and ks[K_PENDING]:
                 cols = with_room(cols, 0, 0, width, ks[K_N_WR] + weight_rows_bound(
                     ks, reg, conns, plastic, dopa))
-            if DEVICES_TO_RECORDERS and to_recorders and ks[K_STIM_UNTIL] < chunk_end:
-                cols, n_sr = stimulate_recorders(max(step, ks[K_STIM_UNTIL]), chunk_end,
-                                                 node_kind, node_local, pg, sg, sr, conns,
-                                                 cols, ks[K_N_SR], scratch)
+            if DEVICES_TO_RECORDERS and ks[K_STIM_UNTIL] < chunk_end:
+                # before stimulate_neurons of the same steps moves the generators on
+                first = max(step, ks[K_STIM_UNTIL])
+                cols, n_sr = poisson_to_recorders(first, chunk_end, node_kind, node_local, pg,
+                                                  sr, conns, cols, ks[K_N_SR], scratch)
+                cols, n_sr = spike_generators_to_recorders(generators, first, chunk_end,
+                                                           node_kind, node_local, sr, conns,
+                                                           cols, n_sr)
                 ks[K_N_SR] = n_sr
-        full = _advance(ks, ms_per_tic, node_kind, node_local, neurons, pg, sg, currents, sr, mm,
-                        vt, conns, plastic, dopa, wr, hist, plastic_in, rec_links, reg, cols,
-                        scratch, end, one_slice)
+        full = _advance(ks, ms_per_tic, node_kind, node_local, neurons, pg, generators,
+                        currents, sr, mm, vt, conns, plastic, dopa, wr, hist, plastic_in,
+                        rec_links, reg, cols, scratch, end, one_slice)
         if full:
             cols = with_room(cols, max(2 * cols.sr_rec.shape[0], ks[K_SR_NEED]), 0, width, 0)
     return cols

@@ -65,9 +65,6 @@ PoissonArrays = namedtuple(
 #: up to this mean per step a generator draws the gap to each target's next non-empty step
 #: (one draw per event instead of one per step); above it, one Poisson draw per step
 POISSON_SKIP_MAX_LAMBDA = 0.5
-SpikeGenArrays = namedtuple(
-    "SpikeGenArrays", ["gid", "ptr", "stamps", "factors", "mults", "position", "t_min", "t_max"]
-)
 RecorderArrays = namedtuple("RecorderArrays", ["t_min", "t_max", "n_events"])
 MultimeterArrays = namedtuple(
     "MultimeterArrays",
@@ -225,13 +222,12 @@ def refresh_inversion_tables(pg: Any) -> None:
 
 
 @njit(cache=True)
-def stimulate_recorders(first: int, last: int, node_kind: np.ndarray, node_local: np.ndarray,
-                        pg: Any, sg: Any, sr: Any, conns: Any, cols: EventColumns,
-                        n_sr: int, scratch: Any) -> tuple[EventColumns, int]:
-    """Events of stimulators connected straight to spike recorders, for update steps
-    ``first … last-1``; runs before :func:`stimulate_neurons` of the same steps (which
-    moves the spike generators on). Returns the event columns (grown if needed) and the
-    new spike-recorder row count."""
+def poisson_to_recorders(first: int, last: int, node_kind: np.ndarray, node_local: np.ndarray,
+                         pg: Any, sr: Any, conns: Any, cols: EventColumns, n_sr: int,
+                         scratch: Any) -> tuple[EventColumns, int]:
+    """Events of poisson generators connected straight to spike recorders, for update steps
+    ``first … last-1``. Returns the event columns (grown if needed) and the new
+    spike-recorder row count."""
     for q in range(pg.conn_rows.shape[0]):
         g = pg.conn_owner[q]
         j = pg.conn_rows[q]
@@ -249,38 +245,7 @@ def stimulate_recorders(first: int, last: int, node_kind: np.ndarray, node_local
                 cols = with_room(cols, n_sr + m, 0, 0, 0)
                 n_sr = record_spikes(cols, n_sr, li, pg.gid[g], stamp, m)
                 sr.n_events[li] += m
-    for g in range(sg.gid.shape[0]):
-        p = sg.ptr[g] + sg.position[g]
-        src = sg.gid[g]
-        while p < sg.ptr[g + 1] and sg.stamps[p] <= last:
-            stamp = sg.stamps[p]
-            m = sg.mults[p]
-            if stamp > first and m > 0 and sg.t_min[g] < stamp <= sg.t_max[g]:
-                for j in range(conns.ptr[src], conns.ptr[src + 1]):
-                    t = conns.tgt[j]
-                    li = node_local[t]
-                    if node_kind[t] != kinds.SPIKE_RECORDER:
-                        continue
-                    if sr.t_min[li] < stamp <= sr.t_max[li]:
-                        cols = with_room(cols, n_sr + m, 0, 0, 0)
-                        n_sr = record_spikes(cols, n_sr, li, src, stamp, m)
-                        sr.n_events[li] += m
-            p += 1
     return cols, n_sr
-
-
-@njit(cache=True)
-def devices_feed_recorders(node_kind: np.ndarray, pg: Any, sg: Any, conns: Any) -> bool:
-    """Whether any poisson or spike generator is connected to a spike recorder."""
-    for q in range(pg.conn_rows.shape[0]):
-        if node_kind[conns.tgt[pg.conn_rows[q]]] == kinds.SPIKE_RECORDER:
-            return True
-    for g in range(sg.gid.shape[0]):
-        src = sg.gid[g]
-        for j in range(conns.ptr[src], conns.ptr[src + 1]):
-            if node_kind[conns.tgt[j]] == kinds.SPIKE_RECORDER:
-                return True
-    return False
 
 
 @nrt_free

@@ -69,6 +69,8 @@ class NodeKind:
         #: ranges of nodes the loop updates at once (its thread count; set before
         #: kernel_arrays, which makes per-thread scratch space for that many)
         self.parts = 1
+        #: the kernel's time (steps) while nodes are created or set (the engine sets it)
+        self.now_step = 0
         self.gids = np.zeros(0, dtype=np.int64)
         self.model_names: list[str] = []
         self.cols: dict[str, np.ndarray] = {}
@@ -293,6 +295,36 @@ IAF_MEMBRANE_PARAMS: dict[str, Param] = {
     "V_reset": param(-70.0, "mV", "Reset potential"),
     "I_e": param(0.0, "pA", "Constant input current"),
 }
+
+
+class SpikeGeneratorKind(NodeKind):
+    """A spike generator (NEST's ``spike_generator`` and its kin): the plug-in contract of
+    the devices that send one spike train to all their targets.
+
+    One file: a subclass with ``nest_name``, ``params`` (with the activity window
+    ``origin``/``start``/``stop``) and :meth:`kernel_arrays`, and, in the same module, the
+    Numba kernel the loop calls (``spikesim/kernel/README.md``):
+
+    * ``next_spike(a, g, cursor, first, last) -> (cursor, stamp, mult, factor)``: the next
+      spike of generator ``g`` after ``cursor`` with a stamp in ``first+1 … last`` (spikes
+      due at or before ``first`` are dropped): its stamp, multiplicity (≥ 1) and weight
+      factor, with the cursor to continue from; stamp 0 when there is none up to ``last``
+      (the cursor then says where to go on from). The cursor is the model's own int64
+      (``a.cursor[g]``, which the model resets when its spikes change); the loop walks each
+      stretch of steps once to the neurons and once more, from the same cursor, to spike
+      recorders, and keeps the cursor of the walk to the neurons. The train must not depend
+      on how a run is split into stretches. The loop sends only spikes within the window
+      ``t_min < stamp ≤ t_max``; each target gets weight × factor × mult at stamp + delay.
+    """
+
+    element_type = "stimulator"
+
+    def kernel_arrays(self, derived: dict[str, np.ndarray]) -> Any:
+        """The named tuple the kernel reads: at least ``gid`` (node ids), ``t_min`` and
+        ``t_max`` (the activity window in steps, ``derived``) and ``cursor`` (int64, one per
+        generator, written by the loop), of a class name no other model's kernel arrays
+        use."""
+        raise NotImplementedError
 
 
 class CurrentGeneratorKind(NodeKind):

@@ -1,7 +1,8 @@
 """The node models a kernel knows: spikesim's devices, its neuron models and user models.
 
 A neuron model is one class (a :class:`~spikesim.models.base.NeuronKind` subclass) with its
-Numba kernels in the same module, and so is a current generator
+Numba kernels in the same module, and so is a spike generator
+(:class:`~spikesim.models.base.SpikeGeneratorKind`) and a current generator
 (:class:`~spikesim.models.base.CurrentGeneratorKind`). :func:`register_model` gives it the
 next kind code of its range; the compiled loop is assembled from the models a network
 contains (:mod:`spikesim.kernel.assemble`), so nothing in ``spikesim/kernel`` names one.
@@ -15,10 +16,11 @@ from typing import Any
 
 from spikesim.errors import BadProperty
 from spikesim.kernel import kinds
-from spikesim.models.base import CurrentGeneratorKind, NeuronKind, NodeKind
+from spikesim.models.base import CurrentGeneratorKind, NeuronKind, NodeKind, SpikeGeneratorKind
 
-#: the built-in current generators and neuron models, registered in this order (it fixes
-#: their kind codes)
+#: the built-in spike generators, current generators and neuron models, registered in this
+#: order (it fixes their kind codes)
+BUILTIN_SPIKE_GENERATOR_MODULES = ("spikesim.models.spike_generator",)
 BUILTIN_CURRENT_GENERATOR_MODULES = ("spikesim.models.dc_generator",)
 BUILTIN_NEURON_MODULES = (
     "spikesim.models.iaf_psc_alpha",
@@ -47,37 +49,49 @@ SYNAPSE_ATTRIBUTES = ("NAME", "KIND", "PARAMS", "COLUMNS", "COMMON", "ARCHIVES_P
 #: the kernel functions a neuron module must define, and the flag that asks for optional ones
 REQUIRED_KERNELS = ("update", "receive_spike")
 OPTIONAL_KERNELS = {"receive_current": "receives_current", "sample": "recordables"}
-#: the same for a current generator's module
+#: the same for a spike generator's and a current generator's module
+REQUIRED_SPIKE_GENERATOR_KERNELS = ("next_spike",)
 REQUIRED_CURRENT_KERNELS = ("current",)
 OPTIONAL_CURRENT_KERNELS = {"sample": "recordables"}
+#: kernel code range of each kind of device plug-in: (first code, end, what it is called)
+_DEVICE_RANGES = {
+    SpikeGeneratorKind: (kinds.FIRST_SPIKE_GENERATOR_KIND, kinds.FIRST_CURRENT_GENERATOR_KIND,
+                         "spike generator"),
+    CurrentGeneratorKind: (kinds.FIRST_CURRENT_GENERATOR_KIND, kinds.FIRST_NEURON_KIND,
+                           "current generator"),
+}
 
 
 def _register_devices() -> None:
     from spikesim.models.multimeter import Multimeter
     from spikesim.models.poisson_generator import PoissonGenerator
-    from spikesim.models.spike_generator import SpikeGenerator
     from spikesim.models.spike_recorder import SpikeRecorder
     from spikesim.models.volume_transmitter import VolumeTransmitter
     from spikesim.models.weight_recorder import WeightRecorder
 
-    for cls in (PoissonGenerator, SpikeGenerator, SpikeRecorder, Multimeter,
-                VolumeTransmitter, WeightRecorder):
+    for cls in (PoissonGenerator, SpikeRecorder, Multimeter, VolumeTransmitter,
+                WeightRecorder):
         KIND_CLASSES[cls.kind] = cls
 
 
 def check_neuron_model(cls: Any) -> None:
-    """Raise BadProperty unless ``cls`` fulfils the neuron or current-generator plug-in
-    contract."""
-    neuron = isinstance(cls, type) and issubclass(cls, NeuronKind)
-    if not (neuron or (isinstance(cls, type) and issubclass(cls, CurrentGeneratorKind))):
-        raise BadProperty(f"register_model: {cls!r} is not a NeuronKind or "
-                          "CurrentGeneratorKind subclass.")
+    """Raise BadProperty unless ``cls`` fulfils the neuron, spike-generator or
+    current-generator plug-in contract."""
+    contracts = (NeuronKind, SpikeGeneratorKind, CurrentGeneratorKind)
+    if not (isinstance(cls, type) and issubclass(cls, contracts)):
+        raise BadProperty(f"register_model: {cls!r} is not a NeuronKind, SpikeGeneratorKind "
+                          "or CurrentGeneratorKind subclass.")
+    neuron = issubclass(cls, NeuronKind)
     name = getattr(cls, "nest_name", None)
     if not isinstance(name, str) or not name:
         raise BadProperty(f"register_model: {cls.__name__} has no nest_name (the model name).")
     module = importlib.import_module(cls.__module__)
-    required, optional = ((REQUIRED_KERNELS, OPTIONAL_KERNELS) if neuron else
-                          (REQUIRED_CURRENT_KERNELS, OPTIONAL_CURRENT_KERNELS))
+    if neuron:
+        required, optional = REQUIRED_KERNELS, OPTIONAL_KERNELS
+    elif issubclass(cls, SpikeGeneratorKind):
+        required, optional = REQUIRED_SPIKE_GENERATOR_KERNELS, {}
+    else:
+        required, optional = REQUIRED_CURRENT_KERNELS, OPTIONAL_CURRENT_KERNELS
     needed = list(required)
     needed += [fn for fn, flag in optional.items() if getattr(cls, flag)]
     missing = [fn for fn in needed if not hasattr(getattr(module, fn, None), "py_func")]
@@ -92,8 +106,8 @@ def check_neuron_model(cls: Any) -> None:
 
 
 def register_model(cls: type[NodeKind]) -> type[NodeKind]:
-    """Make the neuron model or current generator ``cls`` known to spikesim (usable as a
-    class decorator).
+    """Make the neuron model, spike generator or current generator ``cls`` known to spikesim
+    (usable as a class decorator).
 
     ``cls.nest_name`` becomes a node model of every kernel made from now on
     (``spikesim.register_model`` also adds it to the current one). Registering the same
@@ -109,12 +123,12 @@ def register_model(cls: type[NodeKind]) -> type[NodeKind]:
     if issubclass(cls, NeuronKind):
         cls.kind = max([kinds.FIRST_NEURON_KIND - 1, *KIND_CLASSES]) + 1
     else:
-        taken = [k for k in KIND_CLASSES if kinds.is_current_generator(k)]
-        cls.kind = max([kinds.FIRST_CURRENT_GENERATOR_KIND - 1, *taken]) + 1
-        if not kinds.is_current_generator(cls.kind):
-            raise BadProperty(f"register_model: no kind code left for the current generator "
-                              f"'{cls.nest_name}' (at most "
-                              f"{kinds.FIRST_NEURON_KIND - kinds.FIRST_CURRENT_GENERATOR_KIND}).")
+        first, end, what = next(r for base, r in _DEVICE_RANGES.items() if issubclass(cls, base))
+        code = max([first - 1, *(k for k in KIND_CLASSES if first <= k < end)]) + 1
+        if code >= end:
+            raise BadProperty(f"register_model: no kind code left for the {what} "
+                              f"'{cls.nest_name}' (at most {end - first}).")
+        cls.kind = code
     KIND_CLASSES[cls.kind] = cls
     return cls
 
@@ -146,7 +160,8 @@ def neuron_classes() -> list[type[NeuronKind]]:
 
 def _register_builtins() -> None:
     _register_devices()
-    for module_name in (*BUILTIN_CURRENT_GENERATOR_MODULES, *BUILTIN_NEURON_MODULES):
+    for module_name in (*BUILTIN_SPIKE_GENERATOR_MODULES, *BUILTIN_CURRENT_GENERATOR_MODULES,
+                        *BUILTIN_NEURON_MODULES):
         module = importlib.import_module(module_name)
         register_model(module.MODEL)
     for module_name in BUILTIN_SYNAPSE_MODULES:

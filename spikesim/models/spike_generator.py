@@ -13,13 +13,14 @@ Setting the spike lists or ``origin`` rewinds the generator to its first spike.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 from typing import Any, ClassVar
 
 import numpy as np
 
 from spikesim.errors import BadProperty
-from spikesim.kernel import kinds
-from spikesim.models.base import NodeKind
+from spikesim.kernel.jit import nrt_free_inline
+from spikesim.models.base import SpikeGeneratorKind
 from spikesim.models.device import (
     STIMULATOR_PARAMS,
     WINDOW_PARAMS,
@@ -30,13 +31,15 @@ from spikesim.params import Param, param
 
 _REWIND = ("spike_times", "spike_weights", "spike_multiplicities", "origin")
 
+SpikeGeneratorArrays = namedtuple(
+    "SpikeGeneratorArrays", ["gid", "t_min", "t_max", "cursor", "ptr", "stamps", "factors",
+                             "mults"])
 
-class SpikeGenerator(NodeKind):
+
+class SpikeGenerator(SpikeGeneratorKind):
     """Storage of ``spike_generator`` nodes (spike times kept as integer stamps)."""
 
     nest_name = "spike_generator"
-    kind = kinds.SPIKE_GENERATOR
-    element_type = "stimulator"
     prepare_derived = ("t_min", "t_max")
     params: ClassVar[dict[str, Param]] = {
         "spike_times": param([], "ms", "Spike times relative to origin", kind="floats"),
@@ -49,12 +52,12 @@ class SpikeGenerator(NodeKind):
         **WINDOW_PARAMS,
         **STIMULATOR_PARAMS,
     }
+    #: how far the loop has sent each generator's spikes (an index into its spike list)
     internal: ClassVar[dict[str, tuple[Any, Any]]] = {"position": (np.int64, 0)}
 
     def __init__(self) -> None:
         super().__init__()
         self.lists["spike_stamps"] = []
-        self.now_step = 0
 
     def create(self, gids: np.ndarray, model: str, values: dict[str, Any]) -> np.ndarray:
         """Create nodes; the per-node stamp arrays start empty."""
@@ -175,3 +178,31 @@ class SpikeGenerator(NodeKind):
             "stamps": flat.astype(np.int64), "factors": weights.astype(np.float64),
             "mults": mults.astype(np.int64),
         }
+
+    def kernel_arrays(self, derived: dict[str, np.ndarray]) -> SpikeGeneratorArrays:
+        """Node ids, window, the position of each generator (the cursor) and the flattened
+        spike lists (generator g's spikes are ``ptr[g] … ptr[g+1]-1``)."""
+        return SpikeGeneratorArrays(self.gids, derived["t_min"], derived["t_max"],
+                                    self.cols["position"], derived["ptr"], derived["stamps"],
+                                    derived["factors"], derived["mults"])
+
+
+@nrt_free_inline
+def next_spike(a: Any, g: int, cursor: int, first: int,
+               last: int) -> tuple[int, int, int, float]:
+    """The next spike of generator ``g`` from its list position ``cursor`` with a stamp in
+    ``first+1 … last``; spikes at or before ``first`` and spikes of multiplicity 0 are
+    passed over."""
+    base = a.ptr[g]
+    end = a.ptr[g + 1]
+    p = base + cursor
+    while p < end and a.stamps[p] <= first:
+        p += 1  # at or before the current time: dropped
+    while p < end and a.stamps[p] <= last:
+        if a.mults[p] > 0:
+            return p + 1 - base, a.stamps[p], a.mults[p], a.factors[p]
+        p += 1
+    return p - base, 0, 0, 0.0
+
+
+MODEL = SpikeGenerator
