@@ -721,7 +721,7 @@ def GetConnections(
         if target is not None:
             mask &= np.isin(c["target"], np.asarray(target))
         if syn_id is not None:
-            mask &= table.values("synapse_id") == syn_id
+            mask &= table.equal("synapse_id", syn_id)
         rows = np.flatnonzero(mask)
         out[impl] = table.conn_id[rows]
     return SynapseCollection(out)
@@ -798,7 +798,7 @@ def Disconnect(*args: Any, conn_spec: str | dict[str, Any] | None = None,
     table = kernel.tables[model.implementation]
     table.finalize(kernel.n_nodes)
     c = table.cols
-    mine = np.flatnonzero(table.values("synapse_id") == model.synapse_id)
+    mine = np.flatnonzero(table.equal("synapse_id", model.synapse_id))
     keys = table.sources_of(mine) * (kernel.n_nodes + 1) + c["target"][mine]
     # rows are sorted by source, in creation order: the first row of a key is NEST's pick
     unique, first = np.unique(keys, return_index=True)

@@ -54,7 +54,7 @@ def _count_connections(model: SynapseModel) -> int:
     """Number of connections of one synapse model."""
     table = kernel.tables[model.implementation]
     table.finalize(kernel.n_nodes)
-    return int(np.count_nonzero(table.values("synapse_id") == model.synapse_id))
+    return int(np.count_nonzero(table.equal("synapse_id", model.synapse_id)))
 
 
 def GetDefaults(model: str, keys: str | list[str] | None = None, output: str = "") -> Any:

@@ -201,6 +201,14 @@ class ConnectionTable:
             return column[self.codes if rows is None else self.codes[rows]]
         return column if rows is None else column[rows]
 
+    def equal(self, name: str, value: Any) -> np.ndarray:
+        """Whether column ``name`` equals ``value`` in each merged row (a coded column
+        compares its combinations, not a copy of every row's value)."""
+        column = self.cols[name]
+        if self.codes is not None and name in CODED_COLUMNS:
+            return (column == value)[self.codes]
+        return np.asarray(column == value)
+
     def assign(self, name: str, rows: np.ndarray, values: np.ndarray) -> None:
         """Write ``values`` to column ``name`` in merged ``rows``. A coded table keeps one
         value per row from then on, and a shared column becomes one value per row: later

@@ -211,3 +211,17 @@ def test_small_blocks_of_values_per_row_are_coded_too() -> None:
     expected = _expected([small, big])
     for k, col in _per_row(table).items():
         np.testing.assert_array_equal(col, expected[k], k)
+
+
+@pytest.mark.parametrize("coded", [True, False])
+def test_equal_compares_like_the_values_of_every_row(coded: bool) -> None:
+    rng = np.random.default_rng(5)
+    table = ConnectionTable({}, coded=coded)
+    block = _block(rng, 500, 30)
+    del block["Kplus"]
+    table.append(block)
+    table.finalize(30)
+    assert (table.codes is not None) == coded
+    for name, value in (("synapse_id", 1), ("delay", 7), ("receptor", 0), ("synapse_id", 9)):
+        np.testing.assert_array_equal(table.equal(name, value), table.values(name) == value)
+    assert table.equal("synapse_id", 1).any() and not table.equal("synapse_id", 9).any()
