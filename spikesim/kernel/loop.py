@@ -8,17 +8,15 @@ The assembled module holds the generated dispatch over the neuron models of the 
 ``current_to_neuron``, ``sample_neuron``; over the spike generators in use:
 ``spike_generators_to_neurons``, ``spike_generators_to_recorders``; over the current
 generators in use: ``currents_to_neurons``, ``sample_current_generator``; over the synapse
-plug-ins
-with connections: ``deliver_plastic``, ``plastic_out_degree``, ``history_needed_by``; and the
-thread-parallel ``update_in_parallel``, ``deliver_in_parallel`` and ``poisson_in_parallel``),
-so the
-loop compiles only the models in use and calls their kernels as if written out here, and the
-network's features as constants (``DOPAMINE``, ``PLASTIC``, ``WEIGHT_RECORDERS``,
-``MULTIMETERS``, ``DEVICES_TO_RECORDERS``, ``THREADS``, ``POISSON``, ``STATIC_CODES``): Numba
-drops the branches of a feature the network lacks before typing them, so their code is not
-compiled either.
-``neurons`` is the tuple of the models' kernel arrays (``NeuronKind.kernel_arrays``), in kind
-order; ``generators`` and ``currents`` those of the spike and current generators.
+plug-ins with connections: ``deliver_plastic``, ``plastic_out_degree``,
+``history_needed_by``; and the thread-parallel ``update_in_parallel``,
+``deliver_in_parallel`` and ``poisson_in_parallel``), so the loop compiles only the models
+in use and calls their kernels as if written out here, and the network's features as
+constants (``DOPAMINE``, ``PLASTIC``, ``WEIGHT_RECORDERS``, ``MULTIMETERS``,
+``DEVICES_TO_RECORDERS``, ``THREADS``, ``POISSON``, ``STATIC_CODES``): Numba drops the
+branches of a feature the network lacks before typing them, so their code is not compiled
+either. ``neurons`` is the tuple of the models' kernel arrays (``NeuronKind.kernel_arrays``),
+in kind order; ``generators`` and ``currents`` those of the spike and current generators.
 
 Invariants (NEST 3.10; docs/engine.md, "Time", "Slices and runs", "Delivery"):
 
@@ -121,7 +119,7 @@ def _poisson_to_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
             continue  # the next event lies beyond this slice (what draw_poisson would find)
         kind = node_kind[t]
         if kind < kinds.FIRST_NEURON_KIND:
-            continue  # a spike recorder: stimulate_recorders
+            continue  # a spike recorder: poisson_to_recorders
         hi_step = min(last, pg.t_max[g] + 1)
         n = draw_poisson(pg, q, g, lo_step, hi_step, ev_steps, ev_mults)
         v = static_values(conns, j)
@@ -132,10 +130,10 @@ def _poisson_to_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
 @nrt_free_inline
 def stimulate_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
                       node_local: np.ndarray, neurons: Any, pg: Any, generators: Any,
-                      currents: Any,
-                      conns: Any, scratch: Any) -> None:
+                      currents: Any, conns: Any, scratch: Any) -> None:
     """Events of all stimulators to neurons for update steps ``first … last-1`` (within one
-    slice); events to spike recorders are ``stimulate_recorders``' job.
+    slice); events to spike recorders are the job of ``poisson_to_recorders`` and
+    ``spike_generators_to_recorders``, called before this for the same steps.
 
     Devices hand their events to the targets at once; since every delay is at least one
     slice long, writing a whole slice's device events at its start fills only ring slots
