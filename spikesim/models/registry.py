@@ -21,7 +21,8 @@ from spikesim.models.base import CurrentGeneratorKind, NeuronKind, NodeKind, Spi
 #: the built-in spike generators, current generators and neuron models, registered in this
 #: order (it fixes their kind codes)
 BUILTIN_SPIKE_GENERATOR_MODULES = ("spikesim.models.spike_generator",)
-BUILTIN_CURRENT_GENERATOR_MODULES = ("spikesim.models.dc_generator",)
+BUILTIN_CURRENT_GENERATOR_MODULES = ("spikesim.models.dc_generator",
+                                     "spikesim.models.step_current_generator")
 BUILTIN_NEURON_MODULES = (
     "spikesim.models.iaf_psc_alpha",
     "spikesim.models.parrot_neuron",

@@ -64,7 +64,8 @@ def _same(got: Any, expected: Any) -> bool:
 
 @pytest.mark.parametrize("model", ["iaf_psc_alpha", "parrot_neuron", "poisson_generator",
                                    "spike_generator", "dc_generator", "spike_recorder",
-                                   "multimeter", "weight_recorder", "volume_transmitter"])
+                                   "multimeter", "weight_recorder", "volume_transmitter",
+                                   "step_current_generator"])
 def test_get_equals_stored_values_made_plain(model: str) -> None:
     """One kind (read as a whole) and mixed kinds (element by element) give, for every key,
     the stored values with numpy scalars made Python numbers."""
