@@ -41,6 +41,9 @@ class NodeKind:
     internal: ClassVar[dict[str, tuple[Any, Any]]] = {}
     #: user keys stored in translated form by the subclass (no column of their own)
     translated: ClassVar[frozenset[str]] = frozenset()
+    #: per-node int64 arrays the subclass derives from its parameters (e.g. spike times as
+    #: stamps), kept in ``self.lists`` beside them; a new node's starts empty
+    stamp_lists: ClassVar[tuple[str, ...]] = ()
     #: float64 columns kept side by side in one (n, k) matrix ``self.packed`` (row = node),
     #: so the kernel touches one array; ``cols[name]`` are strided views into it
     packed_columns: ClassVar[tuple[str, ...]] = ()
@@ -82,6 +85,8 @@ class NodeKind:
                 self.cols[name] = np.zeros(0, dtype=_DTYPES[p.kind])
             else:
                 self.lists[name] = []
+        for name in self.stamp_lists:
+            self.lists[name] = []
         for name, (dtype, _) in self.internal.items():
             self.cols[name] = np.zeros(0, dtype=dtype)
         self.packed = np.zeros((0, len(self.packed_columns)))
@@ -192,10 +197,11 @@ class NodeKind:
             fill = self.internal[name][1] if name in self.internal else self.params[name].default
             self.cols[name] = np.concatenate([col, np.full(n, fill, dtype=col.dtype)])
         for name, lst in self.lists.items():
-            if name not in self.params:
-                continue
-            lst.extend(self.params[name].convert(model, name, self.params[name].default)
-                       for _ in range(n))
+            if name in self.stamp_lists:
+                lst.extend(np.zeros(0, np.int64) for _ in range(n))
+            elif name in self.params:
+                lst.extend(self.params[name].convert(model, name, self.params[name].default)
+                           for _ in range(n))
         self._repack()
         self.gids = np.concatenate([self.gids, np.asarray(gids, dtype=np.int64)])
         self.model_names.extend([model] * n)

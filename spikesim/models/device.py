@@ -29,6 +29,18 @@ STIMULATOR_PARAMS: dict[str, Param] = {
 }
 
 
+def grid_steps(grid: Any, t: float, round_up: bool, model: str) -> int:
+    """The step of time ``t`` (ms) on ``grid``; an off-grid time is moved to the end of its
+    step if ``round_up`` (NEST's ``allow_offgrid_times``), else refused."""
+    tics = grid.ms_to_tics(t)
+    if tics % grid.tics_per_step == 0:
+        return tics // grid.tics_per_step
+    if not round_up:
+        raise BadProperty(f"{model}: Time point {t} is not representable in current resolution "
+                          f"({grid.resolution} ms); use allow_offgrid_times=True to round it up.")
+    return tics // grid.tics_per_step + 1
+
+
 def check_stimulator(kind: Any, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
     """Window rule, and ``stimulus_source`` only '' (spikesim has no input backends)."""
     check_window(kind, idx, new, model)

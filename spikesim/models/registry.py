@@ -47,18 +47,16 @@ SYNAPSE_PLUGINS: dict[str, ModuleType] = {}
 SYNAPSE_ATTRIBUTES = ("NAME", "KIND", "PARAMS", "COLUMNS", "COMMON", "ARCHIVES_POST",
                       "conn_arrays", "new_columns", "send")
 
-#: the kernel functions a neuron module must define, and the flag that asks for optional ones
-REQUIRED_KERNELS = ("update", "receive_spike")
-OPTIONAL_KERNELS = {"receive_current": "receives_current", "sample": "recordables"}
-#: the same for a spike generator's and a current generator's module
-REQUIRED_SPIKE_GENERATOR_KERNELS = ("next_spike",)
-REQUIRED_CURRENT_KERNELS = ("current",)
-OPTIONAL_CURRENT_KERNELS = {"sample": "recordables"}
-#: kernel code range of each kind of device plug-in: (first code, end, what it is called)
-_DEVICE_RANGES = {
-    SpikeGeneratorKind: (kinds.FIRST_SPIKE_GENERATOR_KIND, kinds.FIRST_CURRENT_GENERATOR_KIND,
-                         "spike generator"),
-    CurrentGeneratorKind: (kinds.FIRST_CURRENT_GENERATOR_KIND, kinds.FIRST_NEURON_KIND,
+#: each plug-in contract: the kernels its module must define, the optional ones with the
+#: class flag that asks for them, its range of kind codes (end None: unbounded) and its name
+CONTRACTS = {
+    NeuronKind: (("update", "receive_spike"),
+                 {"receive_current": "receives_current", "sample": "recordables"},
+                 kinds.FIRST_NEURON_KIND, None, "neuron model"),
+    SpikeGeneratorKind: (("next_spike",), {}, kinds.FIRST_SPIKE_GENERATOR_KIND,
+                         kinds.FIRST_CURRENT_GENERATOR_KIND, "spike generator"),
+    CurrentGeneratorKind: (("current",), {"sample": "recordables"},
+                           kinds.FIRST_CURRENT_GENERATOR_KIND, kinds.FIRST_NEURON_KIND,
                            "current generator"),
 }
 
@@ -78,21 +76,14 @@ def _register_devices() -> None:
 def check_neuron_model(cls: Any) -> None:
     """Raise BadProperty unless ``cls`` fulfils the neuron, spike-generator or
     current-generator plug-in contract."""
-    contracts = (NeuronKind, SpikeGeneratorKind, CurrentGeneratorKind)
-    if not (isinstance(cls, type) and issubclass(cls, contracts)):
+    if not (isinstance(cls, type) and issubclass(cls, tuple(CONTRACTS))):
         raise BadProperty(f"register_model: {cls!r} is not a NeuronKind, SpikeGeneratorKind "
                           "or CurrentGeneratorKind subclass.")
-    neuron = issubclass(cls, NeuronKind)
+    required, optional = _contract(cls)[:2]
     name = getattr(cls, "nest_name", None)
     if not isinstance(name, str) or not name:
         raise BadProperty(f"register_model: {cls.__name__} has no nest_name (the model name).")
     module = importlib.import_module(cls.__module__)
-    if neuron:
-        required, optional = REQUIRED_KERNELS, OPTIONAL_KERNELS
-    elif issubclass(cls, SpikeGeneratorKind):
-        required, optional = REQUIRED_SPIKE_GENERATOR_KERNELS, {}
-    else:
-        required, optional = REQUIRED_CURRENT_KERNELS, OPTIONAL_CURRENT_KERNELS
     needed = list(required)
     needed += [fn for fn, flag in optional.items() if getattr(cls, flag)]
     missing = [fn for fn in needed if not hasattr(getattr(module, fn, None), "py_func")]
@@ -101,9 +92,14 @@ def check_neuron_model(cls: Any) -> None:
             f"register_model: module {cls.__module__} of {name} must define the Numba "
             f"kernel(s) {', '.join(missing)} (see spikesim/kernel/README.md)."
         )
-    if neuron and 0 not in cls.receptor_types:
+    if issubclass(cls, NeuronKind) and 0 not in cls.receptor_types:
         raise BadProperty(f"register_model: {name}.receptor_types must contain 0, got "
                           f"{cls.receptor_types!r}.")
+
+
+def _contract(cls: type[NodeKind]) -> tuple[Any, ...]:
+    """The entry of :data:`CONTRACTS` of the plug-in class ``cls``."""
+    return next(entry for base, entry in CONTRACTS.items() if issubclass(cls, base))
 
 
 def register_model(cls: type[NodeKind]) -> type[NodeKind]:
@@ -121,15 +117,13 @@ def register_model(cls: type[NodeKind]) -> type[NodeKind]:
         if known.nest_name == cls.nest_name:
             raise BadProperty(f"register_model: a node model named '{cls.nest_name}' exists "
                               f"already ({known.__module__}.{known.__name__}, kind {kind}).")
-    if issubclass(cls, NeuronKind):
-        cls.kind = max([kinds.FIRST_NEURON_KIND - 1, *KIND_CLASSES]) + 1
-    else:
-        first, end, what = next(r for base, r in _DEVICE_RANGES.items() if issubclass(cls, base))
-        code = max([first - 1, *(k for k in KIND_CLASSES if first <= k < end)]) + 1
-        if code >= end:
-            raise BadProperty(f"register_model: no kind code left for the {what} "
-                              f"'{cls.nest_name}' (at most {end - first}).")
-        cls.kind = code
+    first, end, what = _contract(cls)[2:]
+    taken = [k for k in KIND_CLASSES if k >= first and (end is None or k < end)]
+    code = max([first - 1, *taken]) + 1
+    if end is not None and code >= end:
+        raise BadProperty(f"register_model: no kind code left for the {what} "
+                          f"'{cls.nest_name}' (at most {end - first}).")
+    cls.kind = code
     KIND_CLASSES[cls.kind] = cls
     return cls
 

@@ -25,6 +25,7 @@ from spikesim.models.device import (
     STIMULATOR_PARAMS,
     WINDOW_PARAMS,
     check_stimulator,
+    grid_steps,
     window_steps,
 )
 from spikesim.params import Param, param
@@ -54,19 +55,7 @@ class SpikeGenerator(SpikeGeneratorKind):
     }
     #: how far the loop has sent each generator's spikes (an index into its spike list)
     internal: ClassVar[dict[str, tuple[Any, Any]]] = {"position": (np.int64, 0)}
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.lists["spike_stamps"] = []
-
-    def create(self, gids: np.ndarray, model: str, values: dict[str, Any]) -> np.ndarray:
-        """Create nodes; the per-node stamp arrays start empty."""
-        self.lists["spike_stamps"].extend(np.zeros(0, np.int64) for _ in range(len(gids)))
-        try:
-            return super().create(gids, model, values)
-        except Exception:
-            del self.lists["spike_stamps"][self.n:]
-            raise
+    stamp_lists = ("spike_stamps",)
 
     def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
         """Validate the spike lists and convert ``spike_times`` to integer stamps."""
@@ -123,16 +112,7 @@ class SpikeGenerator(SpikeGeneratorKind):
         for i, t in enumerate(times):
             if not math.isfinite(t):
                 raise BadProperty(f"{model}: spike time {t} is not finite.")
-            tics = grid.ms_to_tics(t)
-            if tics % grid.tics_per_step:
-                if not offgrid:
-                    raise BadProperty(
-                        f"{model}: Time point {t} is not representable in current resolution "
-                        f"({grid.resolution} ms); use allow_offgrid_times=True to round it up."
-                    )
-                steps = tics // grid.tics_per_step + 1
-            else:
-                steps = tics // grid.tics_per_step
+            steps = grid_steps(grid, t, offgrid, model)
             if origin + steps == self.now_step and shift:
                 steps += 1
             if t == 0.0 and not shift:  # NEST refuses 0; a time that rounds to 0 is never sent

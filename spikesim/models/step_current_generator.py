@@ -30,6 +30,7 @@ from spikesim.models.device import (
     STIMULATOR_PARAMS,
     WINDOW_PARAMS,
     check_stimulator,
+    grid_steps,
     window_steps,
 )
 from spikesim.params import Param, param
@@ -56,19 +57,7 @@ class StepCurrentGenerator(CurrentGeneratorKind):
     internal: ClassVar[dict[str, tuple[Any, Any]]] = {"skip": (np.int64, 0),
                                                       "carried": (np.float64, 0.0)}
     recordables = ("I",)
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.lists["amplitude_stamps"] = []
-
-    def create(self, gids: np.ndarray, model: str, values: dict[str, Any]) -> np.ndarray:
-        """Create nodes; their stamp arrays start empty."""
-        self.lists["amplitude_stamps"].extend(np.zeros(0, np.int64) for _ in range(len(gids)))
-        try:
-            return super().create(gids, model, values)
-        except Exception:
-            del self.lists["amplitude_stamps"][self.n:]
-            raise
+    stamp_lists = ("amplitude_stamps",)
 
     def check(self, idx: np.ndarray, new: dict[str, Any], model: str) -> None:
         """NEST's rules for the lists; convert the times to stamps and note what a change of
@@ -106,14 +95,7 @@ class StepCurrentGenerator(CurrentGeneratorKind):
             if not math.isfinite(t) or t <= 0.0:
                 raise BadProperty(f"{model}: Amplitude can only be changed at strictly "
                                   f"positive times (t > 0), got {t}.")
-            tics = grid.ms_to_tics(t)
-            if tics % grid.tics_per_step:
-                if not offgrid:
-                    raise BadProperty(f"{model}: Time point {t} is not representable in "
-                                      f"current resolution ({grid.resolution} ms).")
-                out[k] = tics // grid.tics_per_step + 1
-            else:
-                out[k] = tics // grid.tics_per_step
+            out[k] = grid_steps(grid, t, offgrid, model)
             if k and out[k] <= out[k - 1]:
                 raise BadProperty(f"{model}: amplitude times must be at strictly increasing "
                                   f"time steps, got {times[k - 1]} then {t}.")
@@ -121,12 +103,12 @@ class StepCurrentGenerator(CurrentGeneratorKind):
 
     def _current_at(self, i: int, step: int) -> float:
         """The current of generator ``i`` during update step ``step`` under its present lists
-        (whether or not it is active)."""
+        (whether or not it is active): the loop's own rule, run in Python on its arrays."""
         stamps = self.lists["amplitude_stamps"][i]
-        k = int(np.searchsorted(stamps, step + 1, side="right")) - 1
-        if k < 0 or stamps[k] <= self.cols["skip"][i]:
-            return float(self.cols["carried"][i])
-        return float(self.lists["amplitude_values"][i][k])
+        one = StepCurrentArrays(None, None, None, np.array([0, len(stamps)]), stamps,
+                                np.asarray(self.lists["amplitude_values"][i], np.float64),
+                                self.cols["skip"][i:i + 1], self.cols["carried"][i:i + 1])
+        return float(_amplitude.py_func(one, 0, step + 1))
 
     def read(self, idx: np.ndarray, key: str) -> Any:
         """``amplitude_times`` are reported from the stored stamps (NEST's ms values)."""
