@@ -18,8 +18,8 @@ What is saved and restored exactly:
   weight recorder);
 * spikes in transit: the ring buffers of all neurons and volume transmitters, the slice
   register of spikes still to be delivered to synapses, and the stimulator generation mark;
-* every random stream: the per-connection Poisson stream keys, draw counters and next
-  non-empty steps;
+* every random stream: the per-connection stream keys, draw counters and states of the
+  train generators (poisson_generator: the next non-empty step);
 * the spike histories of archiving neurons (K−, last spike) and the volume transmitters'
   dopamine lists;
 * recorder contents (spike recorder, multimeter including the samples not yet visible,
@@ -47,13 +47,14 @@ import numpy as np
 from spikesim.errors import KernelException, KernelStateError
 
 FORMAT = "spikesim-snapshot"
-VERSION = 9  # 2: the iaf_psc_alpha ring buffer is (ring, 3, n); 3: frozen, spike counter;
+VERSION = 10  # 2: the iaf_psc_alpha ring buffer is (ring, 3, n); 3: frozen, spike counter;
 # 4: neuron models as plug-ins (kind codes with model names, ring buffers by kind);
 # 5: more kernel scalars (threads), 16-bit delay/receptor/synapse-id columns;
 # 6: recorder events in one named tuple of arrays (no typed lists), fewer kernel scalars,
 # int32 connection ids; 7: static rows coded by their (weight, delay, receptor, synapse id),
 # columns of one value stored once; 8: current generators as plug-ins (kind codes renumbered);
-# 9: spike generators as plug-ins (kind codes renumbered again)
+# 9: spike generators as plug-ins (kind codes renumbered again); 10: poisson_generator a train
+# generator plug-in (its kind code, streams per train generator kind)
 _SKIPPED = {"args"}  # rebuilt from the rest at the next run
 
 

@@ -35,7 +35,7 @@ _loaded: dict[tuple[Any, ...], ModuleType] = {}
 
 #: the network features the loop is specialised for (see loop.py)
 FEATURES = ("DOPAMINE", "PLASTIC", "WEIGHT_RECORDERS", "MULTIMETERS",
-            "DEVICES_TO_RECORDERS", "THREADS", "POISSON", "STATIC_CODES")
+            "DEVICES_TO_RECORDERS", "THREADS", "STATIC_CODES")
 
 
 def _function(header: str, body: list[str]) -> list[str]:
@@ -52,22 +52,26 @@ def _branches(var: str, cases: list[tuple[int, list[str]]], fallback: str) -> li
     return [*lines, fallback]
 
 
-def _parallel_source(n_models: int, n_synapses: int) -> list[str]:
+def _parallel_source(n_models: int, n_synapses: int, n_trains: int) -> list[str]:
     """The thread-parallel parts: one ``prange`` iteration per range of neurons calls each
     model's ``update`` for its range (``update_in_parallel``, which then puts the spikes in
     the order of one thread), and one per range of targets the template's
-    ``deliver_range`` / ``poisson_range``.
+    ``deliver_range`` / ``trains_range``.
 
     Numba's parallel loops take named tuples of arrays as arguments but not tuples of them,
-    so ``neurons`` and ``plastic`` are passed element by element and rebuilt in the loop
-    body; the body calls an ordinary (not inlined) function, since an inlined callee that
-    gets such a rebuilt tuple was seen to write nothing (Numba 0.6x)."""
+    so ``neurons``, ``plastic``, ``trains`` and ``streams`` are passed element by element and
+    rebuilt in the loop body; the body calls an ordinary (not inlined) function, since an
+    inlined callee that gets such a rebuilt tuple was seen to write nothing (Numba 0.6x)."""
     neuron_args = "".join(f", n{i}" for i in range(n_models))
     plastic_args = "".join(f", p{i}" for i in range(n_synapses))
+    train_args = "".join(f", tr{i}, st{i}" for i in range(n_trains))
     neurons = "(" + "".join(f"n{i}, " for i in range(n_models)) + ")"
     plastic = "(" + "".join(f"p{i}, " for i in range(n_synapses)) + ")"
+    trains = "(" + "".join(f"tr{i}, " for i in range(n_trains)) + ")"
+    streams = "(" + "".join(f"st{i}, " for i in range(n_trains)) + ")"
     unpack_n = "".join(f", neurons[{i}]" for i in range(n_models))
     unpack_p = "".join(f", plastic[{i}]" for i in range(n_synapses))
+    unpack_t = "".join(f", trains[{i}], streams[{i}]" for i in range(n_trains))
     # thread c updates neurons c·n/parts … (c+1)·n/parts - 1 of every model and writes its
     # spikes from that offset on (at most one entry per neuron); counts[i, c] says how many
     update_part = ["parts = counts.shape[1]", "base = 0"]
@@ -105,16 +109,16 @@ def _parallel_source(n_models: int, n_synapses: int) -> list[str]:
             [f"_deliver_threads(ks, ms_per_tic, node_kind, node_local, reg, conns, dopa, vt, "
              f"hist, wr, cols, bounds{unpack_n}{unpack_p})"]),
         "", "", "@njit(cache=True, _nrt=False, parallel=True)",
-        f"def _poisson_threads(first, last, ring, node_kind, node_local, pg, conns, "
-        f"scratch{neuron_args}):",
+        f"def _trains_threads(first, last, ring, node_kind, node_local, conns, "
+        f"scratch{neuron_args}{train_args}):",
         "    for c in prange(scratch.bounds.shape[0] - 1):",
-        f"        poisson_range(first, last, ring, node_kind, node_local, {neurons}, pg, conns, "
-        "scratch, c)",
+        f"        trains_range(first, last, ring, node_kind, node_local, {neurons}, {trains}, "
+        f"{streams}, conns, scratch, c)",
         *_function(
-            "poisson_in_parallel(first, last, ring, node_kind, node_local, neurons, pg, conns, "
-            "scratch)",
-            [f"_poisson_threads(first, last, ring, node_kind, node_local, pg, conns, "
-             f"scratch{unpack_n})"]),
+            "trains_in_parallel(first, last, ring, node_kind, node_local, neurons, trains, "
+            "streams, conns, scratch)",
+            [f"_trains_threads(first, last, ring, node_kind, node_local, conns, "
+             f"scratch{unpack_n}{unpack_t})" if n_trains else "return None"]),
     ]
 
 
@@ -157,6 +161,48 @@ def _spike_generators_source(generators: list[Any]) -> list[str]:
     ]
 
 
+def _trains_source(trains: list[Any]) -> list[str]:
+    """``trains_to_neurons``: the events each train generator connection to a neuron (with
+    its target in ``lo … hi-1``) draws for update steps ``first … last-1`` within its
+    generator's window, to the target (weight × mult at step + 1 + delay);
+    ``trains_to_recorders``: those of the connections to spike recorders (it grows the event
+    columns, so it is compiled with reference counting); ``prepare_trains``: each model's
+    ``prepare`` at the start of a run."""
+    def walk(i: int, deliver: list[str], threads: bool) -> list[str]:
+        skip = ["    if THREADS and (t < lo or t >= hi):",
+                "        continue  # another thread's target"] if threads else []
+        return [f"a = trains[{i}]", f"s = streams[{i}]", "for q in range(s.rows.shape[0]):",
+                "    j = s.rows[q]", "    t = conns.tgt[j]", *skip, "    g = s.owner[q]",
+                f"    n = _t{i}.draw(a, g, s, q, max(first, a.t_min[g] + 1), "
+                "min(last, a.t_max[g] + 1), ev_steps, ev_mults)",
+                *[f"    {line}" for line in deliver]]
+    to_neurons = ["if n == 0:", "    continue", "v = static_values(conns, j)",
+                  "device_events_to_neuron(neurons, node_kind[t], node_local[t], ring, "
+                  "conns.delay[v], conns.weight[v], conns.receptor[v], ev_steps, ev_mults, n)"]
+    to_recorders = ["li = node_local[t]", "for e in range(n):",
+                    "    stamp = ev_steps[e] + 1", "    m = ev_mults[e]",
+                    "    if sr.t_min[li] < stamp <= sr.t_max[li]:",
+                    "        cols = with_room(cols, n_sr + m, 0, 0, 0)",
+                    "        n_sr = record_spikes(cols, n_sr, li, a.gid[g], stamp, m)",
+                    "        sr.n_events[li] += m"]
+    n = len(trains)
+    return [
+        *_function("trains_to_neurons(trains, streams, first, last, ring, node_kind, "
+                   "node_local, neurons, conns, ev_steps, ev_mults, lo, hi)",
+                   [*[line for i in range(n) for line in walk(i, to_neurons, True)],
+                    "return None"]),
+        "", "", "@njit(cache=True)",
+        "def trains_to_recorders(trains, streams, first, last, node_local, sr, conns, cols, "
+        "n_sr, ev_steps, ev_mults):",
+        *[f"    {line}" for line in [*[line for i in range(n)
+                                      for line in walk(i, to_recorders, False)],
+                                    "return cols, n_sr"]],
+        "", "", "@njit(cache=True)", "def prepare_trains(trains):",
+        *[f"    _t{i}.prepare(trains[{i}])" for i, cls in enumerate(trains) if cls.prepares],
+        "    return None",
+    ]
+
+
 def _currents_source(currents: list[Any]) -> list[str]:
     """``currents_to_neurons``: every active step's current of each generator to each of
     its targets (weight × current, read at step + delay); ``sample_current_generator``."""
@@ -180,17 +226,19 @@ def _currents_source(currents: list[Any]) -> list[str]:
     ]
 
 
-def dispatch_source(models: list[Any], generators: list[Any], currents: list[Any],
-                    synapses: list[Any], features: dict[str, bool]) -> str:
+def dispatch_source(models: list[Any], generators: list[Any], trains: list[Any],
+                    currents: list[Any], synapses: list[Any], features: dict[str, bool]) -> str:
     """Python source of the dispatch over ``models`` (NeuronKind classes with their kind
     codes, in kind order; position i in the loop's ``neurons`` tuple is ``models[i]``), over
-    the spike generators ``generators`` and current generators ``currents``
-    (SpikeGeneratorKind and CurrentGeneratorKind classes, position i in the loop's
-    ``generators`` and ``currents`` tuples), the synapse plug-in modules ``synapses``
-    (position i in its ``plastic`` tuple) and of the feature constants."""
+    the spike generators ``generators``, train generators ``trains`` and current generators
+    ``currents`` (SpikeGeneratorKind, TrainGeneratorKind and CurrentGeneratorKind classes,
+    position i in the loop's ``generators``, ``trains`` (and ``streams``) and ``currents``
+    tuples), the synapse plug-in modules ``synapses`` (position i in its ``plastic`` tuple)
+    and of the feature constants."""
     lines = ["from numba import prange"]
     lines += [f"import {cls.__module__} as _m{i}" for i, cls in enumerate(models)]
     lines += [f"import {cls.__module__} as _g{i}" for i, cls in enumerate(generators)]
+    lines += [f"import {cls.__module__} as _t{i}" for i, cls in enumerate(trains)]
     lines += [f"import {cls.__module__} as _c{i}" for i, cls in enumerate(currents)]
     lines += [f"import {module.__name__} as _s{i}" for i, module in enumerate(synapses)]
     lines += [f"{name} = {bool(features[name])}" for name in FEATURES]
@@ -242,7 +290,7 @@ def dispatch_source(models: list[Any], generators: list[Any], currents: list[Any
             "        n_wr = _weight_row(cols, n_wr, wr, c.synapse_id[j], src, t, stamp, "
             "c.receptor[j], j, w)")],
          "return n_wr"])
-    lines += _parallel_source(len(models), len(synapses))
+    lines += _parallel_source(len(models), len(synapses), len(trains))
     lines += _function("plastic_out_degree(plastic, src)", [
         "n = 0", *[f"n += plastic[{i}].ptr[src + 1] - plastic[{i}].ptr[src]"
                    for i in range(len(synapses))], "return n"])
@@ -258,6 +306,7 @@ def dispatch_source(models: list[Any], generators: list[Any], currents: list[Any
     lines += _function("sample_neuron(neurons, kind, li, out)", _branches("kind", per_model(
         "return _m{i}.sample(neurons[{i}], li, out)", "recordables"), "return False"))
     lines += _spike_generators_source(generators)
+    lines += _trains_source(trains)
     lines += _currents_source(currents)
     return "\n".join(lines) + "\n"
 
@@ -271,23 +320,26 @@ def _model_sources(modules: list[str]) -> bytes:
     return out
 
 
-def loop_module(models: list[Any], generators: list[Any], currents: list[Any],
-                synapses: list[Any], features: dict[str, bool]) -> ModuleType:
+def loop_module(models: list[Any], generators: list[Any], trains: list[Any],
+                currents: list[Any], synapses: list[Any], features: dict[str, bool]
+                ) -> ModuleType:
     """The assembled loop module for the neuron ``models``, the spike ``generators``, the
-    current generators ``currents``, the synapse plug-ins ``synapses`` and ``features``
-    (written, imported and kept per process: the sources are read and hashed once per
-    combination, not at every rebuild of the loop's arguments)."""
-    combination = (tuple(models), tuple(generators), tuple(currents), tuple(synapses),
-                   tuple(features[name] for name in FEATURES))
+    train generators ``trains``, the current generators ``currents``, the synapse plug-ins
+    ``synapses`` and ``features`` (written, imported and kept per process: the sources are
+    read and hashed once per combination, not at every rebuild of the loop's arguments)."""
+    combination = (tuple(models), tuple(generators), tuple(trains), tuple(currents),
+                   tuple(synapses), tuple(features[name] for name in FEATURES))
     if combination in _loaded:
         return _loaded[combination]
     template = _TEMPLATE.read_text()
     head, tail = template.split(MARKER, 1)
     tail = tail.split("\n", 1)[1]
-    source = head + dispatch_source(models, generators, currents, synapses, features) + tail
+    source = head + dispatch_source(models, generators, trains, currents, synapses,
+                                    features) + tail
     digest = hashlib.sha1(source.encode())
     digest.update(_numba_cache.package_digest().encode())
-    digest.update(_model_sources([cls.__module__ for cls in [*models, *generators, *currents]]
+    digest.update(_model_sources([cls.__module__
+                                  for cls in [*models, *generators, *trains, *currents]]
                                  + [module.__name__ for module in synapses]))
     key = digest.hexdigest()[:16]
     folder = Path(numba.config.CACHE_DIR or tempfile.gettempdir()) / "spikesim-loops"

@@ -36,8 +36,7 @@ from spikesim.kernel.jit import choose_threading_layer
 from spikesim.kernel.rng import (
     BIT_GENERATORS,
     DEFAULT_RNG_TYPE,
-    INVERSION_GUIDE_LEN,
-    INVERSION_TABLE_LEN,
+    TrainStreams,
     connection_keys,
     construction_rng,
 )
@@ -164,9 +163,9 @@ class Kernel:
         self.events = scheduler.new_event_columns(int(self.ks[scheduler.K_MM_WIDTH]))
         self._run_entry: tuple[Any, Any] | None = None
         self.register: Any = None
-        self.pg_streams: dict[str, np.ndarray] | None = None
-        self.pg_lam_used = np.zeros(0)
-        self._pg_cdf: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        #: per train-generator kind: the streams of its connections to neurons and to spike
+        #: recorders
+        self.train_streams: dict[int, tuple[TrainStreams, TrainStreams]] = {}
         self.args: tuple[Any, ...] | None = None
         self.structure_dirty = True
         self.print_time = False
@@ -881,7 +880,7 @@ class Kernel:
         self.mm_targets = _csr_local(self.node_local[static.sources_of(mm_rows)],
                                      tgt[mm_rows].astype(np.int64),
                                      self.kinds[kinds.MULTIMETER].n)
-        self._build_poisson_streams(static, self._rows_from(static, (kinds.POISSON_GENERATOR,)))
+        self._build_train_streams(static)
         self._build_plastic_structure(ring, md)
         self.ks[scheduler.K_TICS_PER_STEP] = self.grid.tics_per_step
         self.structure_dirty = False
@@ -902,7 +901,6 @@ class Kernel:
                 "MULTIMETERS": self.kinds[kinds.MULTIMETER].n > 0,
                 "DEVICES_TO_RECORDERS": bool(to_recorders.any()),
                 "THREADS": self.local_num_threads > 1,
-                "POISSON": self.kinds[kinds.POISSON_GENERATOR].n > 0,
                 "STATIC_CODES": self.tables["static"].codes is not None}
 
     def _rows_from(self, table: ConnectionTable, source_kinds: tuple[int, ...]) -> np.ndarray:
@@ -994,28 +992,38 @@ class Kernel:
                     vt_of[m.synapse_id] = self.node_local[int(np.atleast_1d(np.asarray(vt))[0])]
         return common, vt_of, wr_of
 
-    def _build_poisson_streams(self, static: ConnectionTable, rows: np.ndarray) -> None:
-        """List the generator→target connections (``rows``) with their streams; keep the
-        stream state (draw counter, next non-empty step) of connections that existed before."""
-        owner = self.node_local[static.sources_of(rows)]
-        order = np.argsort(owner, kind="stable")
-        rows, owner = rows[order], owner[order]
-        ids = static.conn_id[rows]
-        counters = np.zeros(len(rows), np.uint64)
-        next_step = np.full(len(rows), -1, np.int64)
-        old = self.pg_streams
-        if old is not None and len(old["ids"]):
-            pos = np.clip(np.searchsorted(old["ids"], ids, sorter=old["sorter"]), 0,
-                          len(old["ids"]) - 1)
-            src_pos = old["sorter"][pos]
-            known = old["ids"][src_pos] == ids
-            counters[known] = old["counters"][src_pos[known]]
-            next_step[known] = old["next_step"][src_pos[known]]
-        self.pg_streams = {
-            "ids": ids, "sorter": np.argsort(ids), "owner": owner, "rows": rows,
-            "keys": connection_keys(self.rng_seed, ids), "counters": counters,
-            "next_step": next_step,
-        }
+    def _build_train_streams(self, static: ConnectionTable) -> None:
+        """List each train generator kind's connections to neurons and to spike recorders
+        (by generator, in table order) with their streams; keep the stream state (draw
+        counter, the model's state) of connections that existed before."""
+        old = [streams for pair in self.train_streams.values() for streams in pair]
+        old_ids = np.concatenate([o.ids for o in old] or [np.zeros(0, np.int64)])
+        old_counters = np.concatenate([o.counters for o in old] or [np.zeros(0, np.uint64)])
+        old_state = np.concatenate([o.state for o in old] or [np.zeros(0, np.int64)])
+        sorter = np.argsort(old_ids)
+        self.train_streams = {}
+        for kind in self.kinds:
+            if not kinds.is_train_generator(kind):
+                continue
+            rows = self._rows_from(static, (kind,))
+            owner = self.node_local[static.sources_of(rows)]
+            order = np.argsort(owner, kind="stable")
+            rows, owner = rows[order], owner[order]
+            target_kind = self.node_kind[static.cols["target"][rows]]
+            pair = []
+            for take in (kinds.is_neuron(target_kind), target_kind == kinds.SPIKE_RECORDER):
+                ids = static.conn_id[rows[take]].astype(np.int64)
+                counters = np.zeros(len(ids), np.uint64)
+                state = np.full(len(ids), -1, np.int64)
+                if len(old_ids):
+                    pos = sorter[np.clip(np.searchsorted(old_ids, ids, sorter=sorter), 0,
+                                         len(old_ids) - 1)]
+                    known = old_ids[pos] == ids
+                    counters[known] = old_counters[pos[known]]
+                    state[known] = old_state[pos[known]]
+                pair.append(TrainStreams(rows[take], owner[take], ids,
+                                         connection_keys(self.rng_seed, ids), counters, state))
+            self.train_streams[kind] = (pair[0], pair[1])
 
     def _derived(self, kind: int) -> dict[str, np.ndarray]:
         """Derived constants of a kind: made anew if dirty, refreshed in place if stale."""
@@ -1061,10 +1069,13 @@ class Kernel:
                 parts[impl.kind] = impl.kernel_arrays(self._derived(impl.kind),
                                                       self.buffers[impl.kind])
         generators = []  # the spike generators in use
+        trains = []  # the train generators in use
         currents = []  # the current generators in use
         for kind, impl in sorted(self.kinds.items()):
             if kinds.is_spike_generator(kind):
                 in_use = generators
+            elif kinds.is_train_generator(kind):
+                in_use = trains
             elif kinds.is_current_generator(kind):
                 in_use = currents
             else:
@@ -1074,9 +1085,11 @@ class Kernel:
                 continue
             in_use.append(impl)
             if kind in dirty:
-                parts[kind] = impl.kernel_arrays(self._derived(kind))
-        for kind, build in ((kinds.POISSON_GENERATOR, self._poisson_args),
-                            (kinds.SPIKE_RECORDER, self._spike_recorder_args),
+                derived = self._derived(kind)
+                parts[kind] = impl.kernel_arrays(derived)
+                if in_use is trains:
+                    self._restart_streams(kind, derived)
+        for kind, build in ((kinds.SPIKE_RECORDER, self._spike_recorder_args),
                             (kinds.MULTIMETER, self._multimeter_args)):
             if kind in dirty:
                 parts[kind] = build()
@@ -1088,45 +1101,25 @@ class Kernel:
             _check_distinct_array_types([parts[impl.kind] for impl in used], plastic)
         self._loop = assemble.loop_module([type(impl) for impl in used],
                                           [type(impl) for impl in generators],
+                                          [type(impl) for impl in trains],
                                           [type(impl) for impl in currents],
                                           self._synapse_plugins_in_use(), self._features())
         self.args = (tuple(parts[impl.kind] for impl in used),
-                     parts[kinds.POISSON_GENERATOR],
+                     tuple(parts[impl.kind] for impl in trains),
+                     tuple(self.train_streams[impl.kind][0] for impl in trains),
+                     tuple(self.train_streams[impl.kind][1] for impl in trains),
                      tuple(parts[impl.kind] for impl in generators),
                      tuple(parts[impl.kind] for impl in currents), parts[kinds.SPIKE_RECORDER],
                      parts[kinds.MULTIMETER], vt, conns, plastic, dopa, wr, hist, self.plastic_in,
                      self.rec_links, self.register)
 
-    def _poisson_args(self) -> scheduler.PoissonArrays:
-        pgk = self.kinds[kinds.POISSON_GENERATOR]
-        d = self._derived(kinds.POISSON_GENERATOR)
-        self._new_rates_restart_streams(d["lam"])
-        streams = self.pg_streams
-        return scheduler.PoissonArrays(pgk.gids, d["lam"], d["exp_neg_lam"], d["t_min"],
-                                       d["t_max"], streams["owner"], streams["rows"],
-                                       streams["keys"], streams["counters"],
-                                       streams["next_step"], *self._inversion_tables(pgk.n))
-
-    def _inversion_tables(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """CDF tables of the per-step Poisson counts, their guides and the λ each was made
-        for (the compiled loop fills them); kept while the number of generators is the same,
-        since a row is valid for whatever generator has the λ it was made for."""
-        tables = self._pg_cdf
-        if tables is None or tables[2].shape[0] != n:
-            tables = (np.empty((n, INVERSION_TABLE_LEN)),
-                      np.zeros((n, INVERSION_GUIDE_LEN), np.int16), np.full(n, np.nan))
-            self._pg_cdf = tables
-        return tables
-
-    def _new_rates_restart_streams(self, lam: np.ndarray) -> None:
-        """A new rate invalidates the drawn gaps of that generator's targets."""
-        n_old = min(len(self.pg_lam_used), len(lam))
-        changed = np.zeros(len(lam), bool)
-        np.not_equal(self.pg_lam_used[:n_old], lam[:n_old], out=changed[:n_old])
-        if changed.any():
-            streams = self.pg_streams
-            streams["next_step"][changed[streams["owner"]]] = -1
-        self.pg_lam_used = lam.copy()
+    def _restart_streams(self, kind: int, derived: dict[str, np.ndarray]) -> None:
+        """Reset the stream state of the connections of the generators the model names
+        (``TrainGeneratorKind.restarted``: e.g. gaps drawn for a rate that changed)."""
+        restarted = self.kinds[kind].restarted(derived)
+        if restarted is not None and restarted.any():
+            for streams in self.train_streams[kind]:
+                streams.state[restarted[streams.owner]] = -1
 
     def _spike_recorder_args(self) -> scheduler.RecorderArrays:
         d = self._derived(kinds.SPIKE_RECORDER)
@@ -1189,9 +1182,12 @@ class Kernel:
         self._start_multimeters()
         if self.args is None or any(impl.dirty for impl in self.kinds.values()):
             self._build_args()
-        elif self.kinds[kinds.POISSON_GENERATOR].stale:
-            # only rates changed: λ is updated in the arrays the arguments already hold
-            self._new_rates_restart_streams(self._derived(kinds.POISSON_GENERATOR)["lam"])
+        else:
+            for kind, impl in self.kinds.items():
+                if impl.stale:  # only refresh_keys changed (e.g. rates): the model updates
+                    derived = self._derived(kind)  # the arrays the arguments already hold
+                    if kinds.is_train_generator(kind):
+                        self._restart_streams(kind, derived)
         self.simulated = True
         self.ks[scheduler.K_SPIKES] = 0
         self.ks[scheduler.K_THREADS] = self.local_num_threads

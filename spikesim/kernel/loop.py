@@ -6,17 +6,20 @@ The assembled module holds the generated dispatch over the neuron models of the 
 (the names this file uses without defining them: ``update_neurons``, ``spike_to_neuron``,
 ``spike_to_node`` (neurons and volume transmitters), ``device_events_to_neuron``,
 ``current_to_neuron``, ``sample_neuron``; over the spike generators in use:
-``spike_generators_to_neurons``, ``spike_generators_to_recorders``; over the current
-generators in use: ``currents_to_neurons``, ``sample_current_generator``; over the synapse
-plug-ins with connections: ``deliver_plastic``, ``plastic_out_degree``,
+``spike_generators_to_neurons``, ``spike_generators_to_recorders``; over the train
+generators in use: ``trains_to_neurons``, ``trains_to_recorders``, ``prepare_trains``; over
+the current generators in use: ``currents_to_neurons``, ``sample_current_generator``; over
+the synapse plug-ins with connections: ``deliver_plastic``, ``plastic_out_degree``,
 ``history_needed_by``; and the thread-parallel ``update_in_parallel``,
-``deliver_in_parallel`` and ``poisson_in_parallel``), so the loop compiles only the models
+``deliver_in_parallel`` and ``trains_in_parallel``), so the loop compiles only the models
 in use and calls their kernels as if written out here, and the network's features as
 constants (``DOPAMINE``, ``PLASTIC``, ``WEIGHT_RECORDERS``, ``MULTIMETERS``,
-``DEVICES_TO_RECORDERS``, ``THREADS``, ``POISSON``, ``STATIC_CODES``): Numba drops the
-branches of a feature the network lacks before typing them, so their code is not compiled
-either. ``neurons`` is the tuple of the models' kernel arrays (``NeuronKind.kernel_arrays``),
-in kind order; ``generators`` and ``currents`` those of the spike and current generators.
+``DEVICES_TO_RECORDERS``, ``THREADS``, ``STATIC_CODES``): Numba drops the branches of a
+feature the network lacks before typing them, so their code is not compiled either.
+``neurons`` is the tuple of the models' kernel arrays (``NeuronKind.kernel_arrays``), in
+kind order; ``generators``, ``trains`` and ``currents`` those of the spike, train and
+current generators; ``streams`` and ``rec_streams`` hold, per train generator model, the
+streams (``rng.TrainStreams``) of its connections to neurons and to spike recorders.
 
 Invariants (NEST 3.10; docs/engine.md, "Time", "Slices and runs", "Delivery"):
 
@@ -60,14 +63,10 @@ from spikesim.kernel.scheduler import (
     K_THREADS,
     K_TICS_PER_STEP,
     K_UPDATED,
-    POISSON_SKIP_MAX_LAMBDA,
     EventColumns,
     Scratch,
     _weight_row,
-    draw_poisson,
-    poisson_to_recorders,
     record_spikes,
-    refresh_inversion_tables,
     sample_rows_bound,
     trigger_volume_transmitters,
     with_room,
@@ -87,65 +86,35 @@ def static_values(conns: Any, j: int) -> int:
 
 
 @nrt_free
-def poisson_range(first: int, last: int, ring: int, node_kind: np.ndarray,
-                  node_local: np.ndarray, neurons: Any, pg: Any, conns: Any, scratch: Any,
-                  c: int) -> None:
-    """The Poisson trains of thread ``c``'s targets (``scratch.bounds``), drawn into its own
-    scratch rows (called by the generated ``poisson_in_parallel``)."""
-    _poisson_to_neurons(first, last, ring, node_kind, node_local, neurons, pg, conns,
-                        scratch.thread_steps[c], scratch.thread_mults[c], scratch.bounds[c],
-                        scratch.bounds[c + 1])
-
-
-@nrt_free_inline
-def _poisson_to_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
-                        node_local: np.ndarray, neurons: Any, pg: Any, conns: Any,
-                        ev_steps: np.ndarray, ev_mults: np.ndarray, lo: int, hi: int) -> None:
-    """The events of every poisson_generator → neuron connection with its target in
-    ``lo … hi-1`` for update steps ``first … last-1`` (each connection draws from its own
-    stream, so the trains do not depend on which thread draws them)."""
-    for q in range(pg.conn_rows.shape[0]):
-        j = pg.conn_rows[q]
-        t = conns.tgt[j]
-        if THREADS and (t < lo or t >= hi):
-            continue  # another thread's target
-        g = pg.conn_owner[q]
-        lam = pg.lam[g]
-        if lam <= 0.0:
-            continue
-        lo_step = max(first, pg.t_min[g] + 1)  # active update steps: t_min < k <= t_max
-        nxt = pg.next_step[q]
-        if lam <= POISSON_SKIP_MAX_LAMBDA and nxt >= lo_step and nxt >= last:
-            continue  # the next event lies beyond this slice (what draw_poisson would find)
-        kind = node_kind[t]
-        if kind < kinds.FIRST_NEURON_KIND:
-            continue  # a spike recorder: poisson_to_recorders
-        hi_step = min(last, pg.t_max[g] + 1)
-        n = draw_poisson(pg, q, g, lo_step, hi_step, ev_steps, ev_mults)
-        v = static_values(conns, j)
-        device_events_to_neuron(neurons, kind, node_local[t], ring, conns.delay[v],
-                                conns.weight[v], conns.receptor[v], ev_steps, ev_mults, n)
+def trains_range(first: int, last: int, ring: int, node_kind: np.ndarray,
+                 node_local: np.ndarray, neurons: Any, trains: Any, streams: Any, conns: Any,
+                 scratch: Any, c: int) -> None:
+    """The trains of thread ``c``'s targets (``scratch.bounds``), drawn into its own scratch
+    rows (called by the generated ``trains_in_parallel``)."""
+    trains_to_neurons(trains, streams, first, last, ring, node_kind, node_local, neurons,
+                      conns, scratch.thread_steps[c], scratch.thread_mults[c],
+                      scratch.bounds[c], scratch.bounds[c + 1])
 
 
 @nrt_free_inline
 def stimulate_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
-                      node_local: np.ndarray, neurons: Any, pg: Any, generators: Any,
-                      currents: Any, conns: Any, scratch: Any) -> None:
+                      node_local: np.ndarray, neurons: Any, trains: Any, streams: Any,
+                      generators: Any, currents: Any, conns: Any, scratch: Any) -> None:
     """Events of all stimulators to neurons for update steps ``first … last-1`` (within one
-    slice); events to spike recorders are the job of ``poisson_to_recorders`` and
+    slice); events to spike recorders are the job of ``trains_to_recorders`` and
     ``spike_generators_to_recorders``, called before this for the same steps.
 
     Devices hand their events to the targets at once; since every delay is at least one
     slice long, writing a whole slice's device events at its start fills only ring slots
     that no target has read yet.
     """
-    # poisson_generator: an independent train per connection, one stream per connection
-    if POISSON and THREADS:
-        poisson_in_parallel(first, last, ring, node_kind, node_local, neurons, pg, conns,
-                            scratch)
-    elif POISSON:
-        _poisson_to_neurons(first, last, ring, node_kind, node_local, neurons, pg, conns,
-                            scratch.ev_steps, scratch.ev_mults, 0, node_kind.shape[0])
+    # train generators: a train of its own to each target, drawn from the connection's stream
+    if THREADS:
+        trains_in_parallel(first, last, ring, node_kind, node_local, neurons, trains, streams,
+                           conns, scratch)
+    else:
+        trains_to_neurons(trains, streams, first, last, ring, node_kind, node_local, neurons,
+                          conns, scratch.ev_steps, scratch.ev_mults, 0, node_kind.shape[0])
     # spike generators: their spikes with stamps first+1 … last
     spike_generators_to_neurons(generators, first, last, ring, node_kind, node_local, neurons,
                                 conns)
@@ -303,9 +272,10 @@ def _spike_rows(n_spiked: int, spiked_gid: np.ndarray, spiked_mult: np.ndarray,
 @nrt_free
 def _advance(
     ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray, node_local: np.ndarray,
-    neurons: Any, pg: Any, generators: Any, currents: Any, sr: Any, mm: Any, vt: Any,
-    conns: Any, plastic: Any, dopa: Any, wr: Any, hist: Any, plastic_in: Any,
-    rec_links: Any, reg: Any, cols: Any, scratch: Any, end: int, one_slice: bool,
+    neurons: Any, trains: Any, streams: Any, generators: Any, currents: Any, sr: Any,
+    mm: Any, vt: Any, conns: Any, plastic: Any, dopa: Any, wr: Any, hist: Any,
+    plastic_in: Any, rec_links: Any, reg: Any, cols: Any, scratch: Any, end: int,
+    one_slice: bool,
 ) -> bool:
     """The step loop from ``ks[K_STEP]`` to ``end`` (or to the end of the current slice if
     ``one_slice``), without reference counting.
@@ -340,7 +310,8 @@ def _advance(
         chunk_end = min(end, (step // md + 1) * md)
         if ks[K_STIM_UNTIL] < chunk_end:
             stimulate_neurons(max(step, ks[K_STIM_UNTIL]), chunk_end, ring, node_kind,
-                              node_local, neurons, pg, generators, currents, conns, scratch)
+                              node_local, neurons, trains, streams, generators, currents,
+                              conns, scratch)
             ks[K_STIM_UNTIL] = chunk_end
         slot = step % ring
         while step < chunk_end:
@@ -433,9 +404,9 @@ def _advance(
 @njit(cache=True)
 def run(
     ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray, node_local: np.ndarray,
-    neurons: Any, pg: Any, generators: Any, currents: Any, sr: Any, mm: Any, vt: Any,
-    conns: Any, plastic: Any, dopa: Any, wr: Any, hist: Any, plastic_in: Any,
-    rec_links: Any, reg: Any, cols: EventColumns, n_steps: int,
+    neurons: Any, trains: Any, streams: Any, rec_streams: Any, generators: Any,
+    currents: Any, sr: Any, mm: Any, vt: Any, conns: Any, plastic: Any, dopa: Any, wr: Any,
+    hist: Any, plastic_in: Any, rec_links: Any, reg: Any, cols: EventColumns, n_steps: int,
 ) -> EventColumns:
     """Advance the network by up to ``n_steps`` steps from ``ks[K_STEP]``; return the
     event columns (``cols``, or bigger copies where they needed room).
@@ -464,8 +435,7 @@ def run(
                       np.zeros((len(neurons), n_threads), np.int64))
     if MULTIMETERS:
         cols = with_room(cols, 0, ks[K_N_MM] + sample_rows_bound(mm, n_steps), width, 0)
-    if POISSON:
-        refresh_inversion_tables(pg)
+    prepare_trains(trains)
     any_wr = WEIGHT_RECORDERS and wr.t_min.shape[0] > 0
     one_slice = any_wr or DEVICES_TO_RECORDERS
     while ks[K_STEP] < end and not ks[K_HIST_FULL]:
@@ -478,15 +448,16 @@ def run(
             if DEVICES_TO_RECORDERS and ks[K_STIM_UNTIL] < chunk_end:
                 # before stimulate_neurons of the same steps moves the generators on
                 first = max(step, ks[K_STIM_UNTIL])
-                cols, n_sr = poisson_to_recorders(first, chunk_end, node_kind, node_local, pg,
-                                                  sr, conns, cols, ks[K_N_SR], scratch)
+                cols, n_sr = trains_to_recorders(trains, rec_streams, first, chunk_end,
+                                                 node_local, sr, conns, cols, ks[K_N_SR],
+                                                 scratch.ev_steps, scratch.ev_mults)
                 cols, n_sr = spike_generators_to_recorders(generators, first, chunk_end,
                                                            node_kind, node_local, sr, conns,
                                                            cols, n_sr)
                 ks[K_N_SR] = n_sr
-        full = _advance(ks, ms_per_tic, node_kind, node_local, neurons, pg, generators,
-                        currents, sr, mm, vt, conns, plastic, dopa, wr, hist, plastic_in,
-                        rec_links, reg, cols, scratch, end, one_slice)
+        full = _advance(ks, ms_per_tic, node_kind, node_local, neurons, trains, streams,
+                        generators, currents, sr, mm, vt, conns, plastic, dopa, wr, hist,
+                        plastic_in, rec_links, reg, cols, scratch, end, one_slice)
         if full:
             cols = with_room(cols, max(2 * cols.sr_rec.shape[0], ks[K_SR_NEED]), 0, width, 0)
     return cols

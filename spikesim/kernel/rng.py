@@ -19,6 +19,7 @@ not NEST's numbers).
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 import randomgen
@@ -28,6 +29,12 @@ GAMMA = np.uint64(0x9E3779B97F4A7C15)
 _M1 = np.uint64(0xBF58476D1CE4E5B9)
 _M2 = np.uint64(0x94D049BB133111EB)
 STREAM_CONSTRUCTION = 1
+
+#: the streams of a train generator's connections, one entry per connection: its row in the
+#: static table, its generator (local index), permanent id, stream key and draw counter, and
+#: the model's own int64 ``state`` (-1: none yet)
+TrainStreams = namedtuple("TrainStreams",
+                          ["rows", "owner", "ids", "keys", "counters", "state"])
 
 
 #: NEST's ``rng_types`` and the bit generator of each

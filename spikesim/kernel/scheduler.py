@@ -1,6 +1,6 @@
 """The parts of the compiled run loop that do not depend on the neuron models: the arrays
-of the devices and synapses, the event buffers of the recorders, Poisson draws, the volume
-transmitters' trigger, spike archiving.
+of the devices and synapses, the event buffers of the recorders, the volume transmitters'
+trigger, spike archiving.
 
 The step loop itself (``_advance`` and ``run``) is assembled per set of neuron models from
 the template ``spikesim/kernel/loop.py`` (:mod:`spikesim.kernel.assemble`); it calls the
@@ -13,19 +13,9 @@ from collections import namedtuple
 from typing import Any
 
 import numpy as np
-from numba import njit, uint64
+from numba import njit
 
-from spikesim.kernel import kinds
 from spikesim.kernel.jit import nrt_free, nrt_free_inline
-from spikesim.kernel.rng import (
-    INVERSION_MAX_LAMBDA,
-    geometric_steps,
-    inversion_in_table,
-    inversion_table,
-    poisson,
-    poisson_nonzero,
-    uniform_at,
-)
 from spikesim.synapses import stdp_dopamine_synapse
 
 # indices into the int64 kernel-scalar array ``ks``
@@ -50,21 +40,6 @@ K_SR_NEED = 15  # rows the spike-recorder columns need when the step loop return
 K_THREADS = 16  # local_num_threads: the loop divides the targets into this many ranges
 K_SIZE = 17
 
-PoissonArrays = namedtuple(
-    "PoissonArrays",
-    [
-        "gid", "lam", "exp_neg_lam", "t_min", "t_max",
-        # per generator→target connection: owner (local generator index), table row,
-        # stream key and draw counter, next non-empty step
-        "conn_owner", "conn_rows", "keys", "counters", "next_step",
-        # per generator: CDF table of its per-step count, the table's guide, the λ they
-        # were made for
-        "cdf", "guide", "cdf_lam",
-    ],
-)
-#: up to this mean per step a generator draws the gap to each target's next non-empty step
-#: (one draw per event instead of one per step); above it, one Poisson draw per step
-POISSON_SKIP_MAX_LAMBDA = 0.5
 RecorderArrays = namedtuple("RecorderArrays", ["t_min", "t_max", "n_events"])
 MultimeterArrays = namedtuple(
     "MultimeterArrays",
@@ -106,7 +81,7 @@ EventColumns = namedtuple(
      "wr_rec", "wr_sender", "wr_target", "wr_stamp", "wr_receptor", "wr_port", "wr_weight"],
 )
 #: work arrays of one ``run`` call: spikes of one step (node id, multiplicity), one slice
-#: of poisson events (steps, multiplicities), the dopamine trigger's plan, a multimeter
+#: of train-generator events (steps, multiplicities), the dopamine trigger's plan, a multimeter
 #: sample
 Scratch = namedtuple(
     "Scratch",
@@ -163,89 +138,6 @@ def record_spikes(cols: EventColumns, n: int, rec: int, sender: int, stamp: int,
         cols.sr_sender[r] = sender
         cols.sr_stamp[r] = stamp
     return n + m
-
-
-@nrt_free_inline
-def draw_poisson(pg: Any, q: int, g: int, lo: int, hi: int, steps: np.ndarray,
-                 mults: np.ndarray) -> int:
-    """Events of poisson connection ``q`` (generator ``g``) in update steps ``lo … hi-1``:
-    writes their steps and multiplicities, returns how many.
-
-    Up to ``POISSON_SKIP_MAX_LAMBDA`` events per step the gap to the next non-empty step is
-    drawn (one draw per event; ``next_step[q]`` keeps a gap drawn beyond ``hi``), above it
-    one count per step (searched in the generator's CDF table below
-    ``INVERSION_MAX_LAMBDA``: the counts of the sequential search, without its divisions).
-    """
-    lam = pg.lam[g]
-    n = 0
-    if lam <= POISSON_SKIP_MAX_LAMBDA:
-        nxt = pg.next_step[q]
-        if nxt < lo:  # not drawn yet, or drawn for an inactive stretch
-            nxt = lo + geometric_steps(pg.keys, pg.counters, q, lam) - 1
-        while nxt < hi:
-            steps[n] = nxt
-            mults[n] = poisson_nonzero(pg.keys, pg.counters, q, lam, pg.exp_neg_lam[g])
-            n += 1
-            nxt += geometric_steps(pg.keys, pg.counters, q, lam)
-        pg.next_step[q] = nxt
-    elif lam < INVERSION_MAX_LAMBDA:
-        key = pg.keys[q]
-        c = pg.counters[q]
-        for step in range(lo, hi):
-            c += uint64(1)
-            m = inversion_in_table(uniform_at(key, c), pg.cdf, pg.guide, g, lam,
-                                   pg.exp_neg_lam[g])
-            if m > 0:
-                steps[n] = step
-                mults[n] = m
-                n += 1
-        pg.counters[q] = c
-    else:
-        for step in range(lo, hi):
-            m = poisson(pg.keys, pg.counters, q, lam, pg.exp_neg_lam[g])
-            if m > 0:
-                steps[n] = step
-                mults[n] = m
-                n += 1
-    return n
-
-
-@njit(cache=True)
-def refresh_inversion_tables(pg: Any) -> None:
-    """Make the CDF table of every generator drawing one count per step by inversion whose
-    λ changed since its table was made."""
-    for g in range(pg.lam.shape[0]):
-        lam = pg.lam[g]
-        if POISSON_SKIP_MAX_LAMBDA < lam < INVERSION_MAX_LAMBDA and pg.cdf_lam[g] != lam:
-            inversion_table(lam, pg.exp_neg_lam[g], pg.cdf[g], pg.guide[g])
-            pg.cdf_lam[g] = lam
-
-
-@njit(cache=True)
-def poisson_to_recorders(first: int, last: int, node_kind: np.ndarray, node_local: np.ndarray,
-                         pg: Any, sr: Any, conns: Any, cols: EventColumns, n_sr: int,
-                         scratch: Any) -> tuple[EventColumns, int]:
-    """Events of poisson generators connected straight to spike recorders, for update steps
-    ``first … last-1``. Returns the event columns (grown if needed) and the new
-    spike-recorder row count."""
-    for q in range(pg.conn_rows.shape[0]):
-        g = pg.conn_owner[q]
-        j = pg.conn_rows[q]
-        t = conns.tgt[j]
-        if pg.lam[g] <= 0.0 or node_kind[t] != kinds.SPIKE_RECORDER:
-            continue
-        lo = max(first, pg.t_min[g] + 1)
-        hi = min(last, pg.t_max[g] + 1)
-        n = draw_poisson(pg, q, g, lo, hi, scratch.ev_steps, scratch.ev_mults)
-        li = node_local[t]
-        for e in range(n):
-            stamp = scratch.ev_steps[e] + 1
-            m = scratch.ev_mults[e]
-            if sr.t_min[li] < stamp <= sr.t_max[li]:
-                cols = with_room(cols, n_sr + m, 0, 0, 0)
-                n_sr = record_spikes(cols, n_sr, li, pg.gid[g], stamp, m)
-                sr.n_events[li] += m
-    return cols, n_sr
 
 
 @nrt_free

@@ -50,8 +50,8 @@ class NodeKind:
     #: keys whose change needs no new derived constants (e.g. ``n_events``)
     runtime_keys: ClassVar[frozenset[str]] = frozenset()
     #: keys whose change needs only an update of the derived constants in place
-    #: (:meth:`refresh`; ``Kernel.run`` does it for poisson_generator); a change of any other
-    #: key makes the kind ``dirty``
+    #: (:meth:`refresh`, called by ``Kernel.run``; e.g. poisson_generator's rate); a change of
+    #: any other key makes the kind ``dirty``
     refresh_keys: ClassVar[frozenset[str]] = frozenset()
     #: derived constants NEST makes at Prepare (``pre_run_hook``, device ``calibrate``): a
     #: parameter change between Run calls reaches them only at the next Prepare
@@ -331,6 +331,45 @@ class SpikeGeneratorKind(NodeKind):
         generator, written by the loop), of a class name no other model's kernel arrays
         use."""
         raise NotImplementedError
+
+
+class TrainGeneratorKind(NodeKind):
+    """A generator that sends each target a train of its own (NEST's ``poisson_generator``
+    and its kin): the plug-in contract of the devices whose targets' trains are drawn
+    independently, each connection from its own random stream.
+
+    One file: a subclass with ``nest_name``, ``params`` (with the activity window
+    ``origin``/``start``/``stop``), :meth:`kernel_arrays` and :meth:`restarted`, and, in the
+    same module, the Numba kernels the loop calls (``spikesim/kernel/README.md``):
+
+    * ``draw(a, g, streams, q, lo, hi, steps, mults) -> n``: the events of connection ``q``
+      of generator ``g`` in update steps ``lo … hi-1`` (within the window, at most one
+      slice): their steps and multiplicities (≥ 1) into ``steps[:n]``, ``mults[:n]`` in
+      step order. ``streams`` holds every connection's stream: ``keys`` and ``counters``
+      (uint64, for :func:`spikesim.kernel.rng.uniform` and the draws built on it) and
+      ``state`` (int64, the model's own, -1 for a new connection or after
+      :meth:`restarted`). A connection's train must not depend on how a run is split into
+      stretches, on the order of the connections or on the thread that draws it. Each
+      event reaches the target as weight × mult at step + 1 + delay;
+    * ``prepare(a)``, optional (``prepares = True``): called at the start of every run
+      before the first draw (e.g. tables made from the parameters).
+    """
+
+    element_type = "stimulator"
+    #: the module defines the kernel ``prepare(a)``
+    prepares: ClassVar[bool] = False
+
+    def kernel_arrays(self, derived: dict[str, np.ndarray]) -> Any:
+        """The named tuple the kernels read: at least ``gid`` (node ids), ``t_min`` and
+        ``t_max`` (the activity window in steps, ``derived``), of a class name no other
+        model's kernel arrays use."""
+        raise NotImplementedError
+
+    def restarted(self, derived: dict[str, np.ndarray]) -> np.ndarray | None:
+        """Called with the derived constants before each run they are used for: a bool per
+        generator whose targets' stream ``state`` must be reset to -1 (e.g. a gap drawn
+        for a rate that changed), or None for none."""
+        return None
 
 
 class CurrentGeneratorKind(NodeKind):

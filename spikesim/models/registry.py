@@ -2,7 +2,8 @@
 
 A neuron model is one class (a :class:`~spikesim.models.base.NeuronKind` subclass) with its
 Numba kernels in the same module, and so is a spike generator
-(:class:`~spikesim.models.base.SpikeGeneratorKind`) and a current generator
+(:class:`~spikesim.models.base.SpikeGeneratorKind`), a train generator
+(:class:`~spikesim.models.base.TrainGeneratorKind`) and a current generator
 (:class:`~spikesim.models.base.CurrentGeneratorKind`). :func:`register_model` gives it the
 next kind code of its range; the compiled loop is assembled from the models a network
 contains (:mod:`spikesim.kernel.assemble`), so nothing in ``spikesim/kernel`` names one.
@@ -16,11 +17,18 @@ from typing import Any
 
 from spikesim.errors import BadProperty
 from spikesim.kernel import kinds
-from spikesim.models.base import CurrentGeneratorKind, NeuronKind, NodeKind, SpikeGeneratorKind
+from spikesim.models.base import (
+    CurrentGeneratorKind,
+    NeuronKind,
+    NodeKind,
+    SpikeGeneratorKind,
+    TrainGeneratorKind,
+)
 
-#: the built-in spike generators, current generators and neuron models, registered in this
-#: order (it fixes their kind codes)
+#: the built-in spike generators, train generators, current generators and neuron models,
+#: registered in this order (it fixes their kind codes)
 BUILTIN_SPIKE_GENERATOR_MODULES = ("spikesim.models.spike_generator",)
+BUILTIN_TRAIN_GENERATOR_MODULES = ("spikesim.models.poisson_generator",)
 BUILTIN_CURRENT_GENERATOR_MODULES = ("spikesim.models.dc_generator",
                                      "spikesim.models.step_current_generator")
 BUILTIN_NEURON_MODULES = (
@@ -54,7 +62,9 @@ CONTRACTS = {
                  {"receive_current": "receives_current", "sample": "recordables"},
                  kinds.FIRST_NEURON_KIND, None, "neuron model"),
     SpikeGeneratorKind: (("next_spike",), {}, kinds.FIRST_SPIKE_GENERATOR_KIND,
-                         kinds.FIRST_CURRENT_GENERATOR_KIND, "spike generator"),
+                         kinds.FIRST_TRAIN_GENERATOR_KIND, "spike generator"),
+    TrainGeneratorKind: (("draw",), {"prepare": "prepares"}, kinds.FIRST_TRAIN_GENERATOR_KIND,
+                         kinds.FIRST_CURRENT_GENERATOR_KIND, "train generator"),
     CurrentGeneratorKind: (("current",), {"sample": "recordables"},
                            kinds.FIRST_CURRENT_GENERATOR_KIND, kinds.FIRST_NEURON_KIND,
                            "current generator"),
@@ -63,22 +73,20 @@ CONTRACTS = {
 
 def _register_devices() -> None:
     from spikesim.models.multimeter import Multimeter
-    from spikesim.models.poisson_generator import PoissonGenerator
     from spikesim.models.spike_recorder import SpikeRecorder
     from spikesim.models.volume_transmitter import VolumeTransmitter
     from spikesim.models.weight_recorder import WeightRecorder
 
-    for cls in (PoissonGenerator, SpikeRecorder, Multimeter, VolumeTransmitter,
-                WeightRecorder):
+    for cls in (SpikeRecorder, Multimeter, VolumeTransmitter, WeightRecorder):
         KIND_CLASSES[cls.kind] = cls
 
 
 def check_neuron_model(cls: Any) -> None:
-    """Raise BadProperty unless ``cls`` fulfils the neuron, spike-generator or
-    current-generator plug-in contract."""
+    """Raise BadProperty unless ``cls`` fulfils the neuron, spike-generator, train-generator
+    or current-generator plug-in contract."""
     if not (isinstance(cls, type) and issubclass(cls, tuple(CONTRACTS))):
-        raise BadProperty(f"register_model: {cls!r} is not a NeuronKind, SpikeGeneratorKind "
-                          "or CurrentGeneratorKind subclass.")
+        raise BadProperty(f"register_model: {cls!r} is not a NeuronKind, SpikeGeneratorKind, "
+                          "TrainGeneratorKind or CurrentGeneratorKind subclass.")
     required, optional = _contract(cls)[:2]
     name = getattr(cls, "nest_name", None)
     if not isinstance(name, str) or not name:
@@ -103,7 +111,7 @@ def _contract(cls: type[NodeKind]) -> tuple[Any, ...]:
 
 
 def register_model(cls: type[NodeKind]) -> type[NodeKind]:
-    """Make the neuron model, spike generator or current generator ``cls`` known to spikesim
+    """Make the neuron model, spike, train or current generator ``cls`` known to spikesim
     (usable as a class decorator).
 
     ``cls.nest_name`` becomes a node model of every kernel made from now on
@@ -155,8 +163,8 @@ def neuron_classes() -> list[type[NeuronKind]]:
 
 def _register_builtins() -> None:
     _register_devices()
-    for module_name in (*BUILTIN_SPIKE_GENERATOR_MODULES, *BUILTIN_CURRENT_GENERATOR_MODULES,
-                        *BUILTIN_NEURON_MODULES):
+    for module_name in (*BUILTIN_SPIKE_GENERATOR_MODULES, *BUILTIN_TRAIN_GENERATOR_MODULES,
+                        *BUILTIN_CURRENT_GENERATOR_MODULES, *BUILTIN_NEURON_MODULES):
         module = importlib.import_module(module_name)
         register_model(module.MODEL)
     for module_name in BUILTIN_SYNAPSE_MODULES:

@@ -17,7 +17,7 @@ import pytest
 import spikesim as nest
 from spikesim.api.nodes import _plain
 from spikesim.api.state import kernel
-from spikesim.kernel import kinds, scheduler
+from spikesim.models.poisson_generator import PoissonArrays, PoissonGenerator
 
 BadParameter = nest.NESTErrors.BadParameter
 BadProperty = nest.NESTErrors.BadProperty
@@ -173,9 +173,11 @@ def _closed_loop(also: str) -> list[np.ndarray]:
         nest.Simulate(10.0)
         if k:  # after the first run, a change of only rates keeps the arguments
             assert (kernel.args is args) == (also == "")
-        pg = kernel.kinds[kinds.POISSON_GENERATOR]
+        pg = kernel.kinds[PoissonGenerator.kind]
         fresh = pg.derive(kernel.grid.resolution, kernel.grid)
-        given = next(a for a in kernel.args if isinstance(a, scheduler.PoissonArrays))
+        trains = next(a for a in kernel.args
+                      if isinstance(a, tuple) and a and isinstance(a[0], PoissonArrays))
+        given = trains[0]
         for name in ("lam", "exp_neg_lam"):
             np.testing.assert_array_equal(getattr(given, name), fresh[name])
         assert not pg.stale and not pg.dirty
