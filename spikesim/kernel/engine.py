@@ -1159,7 +1159,8 @@ class Kernel:
         c = dt.cols
         dopa = scheduler.DopaConns(dt.ptr, c["target"], c["weight"], c["delay"], c["receptor"],
                                    c["synapse_id"], c["c"], c["n"], c["Kplus"],
-                                   c["t_last_update"], c["dopa_index"], common, vt_of)
+                                   c["t_last_update"], c["dopa_index"], common, vt_of,
+                                   *stdp_dopamine_synapse.new_memo(len(common)))
         hist = self.history
         tau_minus = hist.tau_minus
         for impl in self._neuron_kinds():

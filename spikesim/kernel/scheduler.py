@@ -56,7 +56,9 @@ StaticConns = namedtuple(
 DopaConns = namedtuple(
     "DopaConns",
     ["ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "c", "n", "Kplus",
-     "t_last_update", "dopa_index", "common", "vt_of_model"],
+     "t_last_update", "dopa_index", "common", "vt_of_model",
+     # the memo of decay factors per synapse model (stdp_dopamine_synapse.new_memo)
+     "memo_key", "memo_val"],
 )
 VtArrays = namedtuple(
     "VtArrays",
@@ -175,7 +177,8 @@ def trigger_volume_transmitters(ks: np.ndarray, ms_per_tic: float, step: int, do
             vt.syn_rows[vt.syn_ptr[v]:vt.syn_ptr[v + 1]], t_trig, tics, ms_per_tic, dopa.tgt,
             dopa.delay, dopa.synapse_id, dopa.common, dopa.weight, dopa.c, dopa.n, dopa.Kplus,
             dopa.t_last_update, dopa.dopa_index, vt.dopa_t, vt.dopa_m, v, vt.dopa_count[v],
-            hist.t, hist.m, hist.count, scratch.trig, scratch.trig_mult,
+            hist.t, hist.m, hist.count, scratch.trig, scratch.trig_mult, dopa.memo_key,
+            dopa.memo_val,
         )
         vt.dopa_t[v, 0] = t_trig
         vt.dopa_m[v, 0] = 0.0

@@ -16,6 +16,13 @@ is the dopamine level at the end of the last run.
 
 Common properties (``SetDefaults``/``CopyModel`` only): volume_transmitter, A_plus, A_minus,
 tau_plus, tau_c, tau_n, b, Wmin, Wmax, weight_recorder.
+
+Speed: every exponential of the model is a function of a time difference d between two
+events (spikes, dopamine entries, triggers), and on the time grid few differences occur (the
+grid steps within a trigger interval, each in a few roundings). The five factors of a d
+(:data:`E_W` … :data:`F_N`) are kept in a small memo per synapse model, made by the very
+expressions NEST evaluates, so the results are the same to the bit; a send of the R-STDP
+controller's workload then computes about one exponential instead of seven.
 """
 
 from __future__ import annotations
@@ -58,16 +65,48 @@ COLUMNS = {"c": np.float64, "n": np.float64, "Kplus": np.float64,
 A_PLUS, A_MINUS, TAU_PLUS, TAU_C, TAU_N, B, W_MIN, W_MAX = range(8)
 
 
+#: entries of the memo of decay factors per synapse model (a power of two)
+MEMO_LEN = 256
+#: what the memo holds per time difference d (ms): the factors of :func:`_weight_step`,
+#: the decay of c, K+ and n over d
+E_W, E_B, F_C, F_PLUS, F_N = range(5)
+
+
+def new_memo(n_models: int) -> tuple[np.ndarray, np.ndarray]:
+    """An empty memo (keys NaN: no entry) for ``n_models`` synapse model ids."""
+    return np.full((n_models, MEMO_LEN), np.nan), np.zeros((n_models, MEMO_LEN, 5))
+
+
 @njit(cache=True, inline="always")
-def _weight_step(w: float, c0: float, n0: float, minus_dt: float, cp: np.ndarray,
+def _memo(mk: np.ndarray, mv: np.ndarray, cp: np.ndarray, model: int, d: float) -> int:
+    """Slot of ``mv[model]`` that holds the factors of the time difference ``d`` (made on a
+    miss). The factors are computed by the same expressions as without the memo, so the
+    results do not change; in a simulation on the time grid few differences occur (those of
+    the grid steps in a trigger interval, each in a few roundings), so most are hits."""
+    bits = np.float64(d).view(np.int64)
+    slot = ((bits * -7046029254386353131) >> 56) & (MEMO_LEN - 1)
+    if mk[model, slot] != d:
+        tau_c = cp[model, TAU_C]
+        tau_n = cp[model, TAU_N]
+        taus = (tau_c + tau_n) / (tau_c * tau_n)
+        mv[model, slot, E_W] = nest_expm1(taus * d)
+        mv[model, slot, E_B] = nest_expm1(d / tau_c)
+        mv[model, slot, F_C] = math.exp(d / tau_c)
+        mv[model, slot, F_PLUS] = math.exp(d / cp[model, TAU_PLUS])
+        mv[model, slot, F_N] = math.exp(d / tau_n)
+        mk[model, slot] = d
+    return slot
+
+
+@njit(cache=True, inline="always")
+def _weight_step(w: float, c0: float, n0: float, e: np.ndarray, cp: np.ndarray,
                  model: int) -> float:
-    """Closed-form weight change over an interval of length −minus_dt (may run backwards);
-    ``cp[model]`` holds the common properties."""
+    """Closed-form weight change over an interval of length −d (may run backwards), from the
+    memo entry ``e`` of d; ``cp[model]`` holds the common properties."""
     tau_c = cp[model, TAU_C]
     tau_n = cp[model, TAU_N]
     taus = (tau_c + tau_n) / (tau_c * tau_n)
-    w = w - c0 * (n0 / taus * nest_expm1(taus * minus_dt)
-                  - cp[model, B] * tau_c * nest_expm1(minus_dt / tau_c))
+    w = w - c0 * (n0 / taus * e[E_W] - cp[model, B] * tau_c * e[E_B])
     if w < cp[model, W_MIN]:
         w = cp[model, W_MIN]
     if w > cp[model, W_MAX]:
@@ -78,32 +117,36 @@ def _weight_step(w: float, c0: float, n0: float, minus_dt: float, cp: np.ndarray
 @njit(cache=True, inline="always")
 def _process(j: int, t0: float, t1: float, weight: np.ndarray, c: np.ndarray,
              n: np.ndarray, idx: np.ndarray, cp: np.ndarray, model: int, dopa_t: np.ndarray,
-             dopa_m: np.ndarray, v: int, n_dopa: int) -> None:
+             dopa_m: np.ndarray, v: int, n_dopa: int, mk: np.ndarray, mv: np.ndarray) -> None:
     """Bring weight and c of connection ``j`` from t0 to t1 through the dopamine entries
     ``dopa_t[v, :n_dopa]``, ``dopa_m[v, :n_dopa]`` of its transmitter ``v``."""
     eps = archiving.STDP_EPS
-    tau_c = cp[model, TAU_C]
     tau_n = cp[model, TAU_N]
+    memo = mv[model]
     i = idx[j]
     w = weight[j]
     if i + 1 < n_dopa and dopa_t[v, i + 1] <= t1 + eps:
-        n0 = n[j] * math.exp((dopa_t[v, i] - t0) / tau_n)
-        w = _weight_step(w, c[j], n0, t0 - dopa_t[v, i + 1], cp, model)
-        n[j] = n[j] * math.exp((dopa_t[v, i] - dopa_t[v, i + 1]) / tau_n) \
-            + dopa_m[v, i + 1] / tau_n
+        n0 = n[j] * memo[_memo(mk, mv, cp, model, dopa_t[v, i] - t0), F_N]
+        w = _weight_step(w, c[j], n0, memo[_memo(mk, mv, cp, model, t0 - dopa_t[v, i + 1])],
+                         cp, model)
+        e = memo[_memo(mk, mv, cp, model, dopa_t[v, i] - dopa_t[v, i + 1])]
+        n[j] = n[j] * e[F_N] + dopa_m[v, i + 1] / tau_n
         i += 1
         while i + 1 < n_dopa and dopa_t[v, i + 1] <= t1 + eps:
-            cd = c[j] * math.exp((t0 - dopa_t[v, i]) / tau_c)
-            w = _weight_step(w, cd, n[j], dopa_t[v, i] - dopa_t[v, i + 1], cp, model)
-            n[j] = (n[j] * math.exp((dopa_t[v, i] - dopa_t[v, i + 1]) / tau_n)
-                    + dopa_m[v, i + 1] / tau_n)
+            cd = c[j] * memo[_memo(mk, mv, cp, model, t0 - dopa_t[v, i]), F_C]
+            e = memo[_memo(mk, mv, cp, model, dopa_t[v, i] - dopa_t[v, i + 1])]
+            w = _weight_step(w, cd, n[j], e, cp, model)
+            n[j] = n[j] * e[F_N] + dopa_m[v, i + 1] / tau_n
             i += 1
-        cd = c[j] * math.exp((t0 - dopa_t[v, i]) / tau_c)
-        w = _weight_step(w, cd, n[j], dopa_t[v, i] - t1, cp, model)
+        cd = c[j] * memo[_memo(mk, mv, cp, model, t0 - dopa_t[v, i]), F_C]
+        w = _weight_step(w, cd, n[j], memo[_memo(mk, mv, cp, model, dopa_t[v, i] - t1)], cp,
+                         model)
+        e = memo[_memo(mk, mv, cp, model, t0 - t1)]
     else:
-        n0 = n[j] * math.exp((dopa_t[v, i] - t0) / tau_n)
-        w = _weight_step(w, c[j], n0, t0 - t1, cp, model)
-    c[j] = c[j] * math.exp((t0 - t1) / tau_c)
+        n0 = n[j] * memo[_memo(mk, mv, cp, model, dopa_t[v, i] - t0), F_N]
+        e = memo[_memo(mk, mv, cp, model, t0 - t1)]
+        w = _weight_step(w, c[j], n0, e, cp, model)
+    c[j] = c[j] * e[F_C]
     weight[j] = w
     idx[j] = i
 
@@ -113,17 +156,20 @@ def _facilitate_through(j: int, t_end: float, d_ms: float, post: int, strict: bo
                         weight: np.ndarray, c: np.ndarray, n: np.ndarray, kplus: np.ndarray,
                         t_last: np.ndarray, idx: np.ndarray, cp: np.ndarray, model: int,
                         dopa_t: np.ndarray, dopa_m: np.ndarray, v: int, n_dopa: int,
-                        ht: np.ndarray, hm: np.ndarray, hcount: np.ndarray) -> float:
+                        ht: np.ndarray, hm: np.ndarray, hcount: np.ndarray, mk: np.ndarray,
+                        mv: np.ndarray) -> float:
     """Process every post spike t_p in (t_last − d, t_end − d]; return the time reached."""
     eps = archiving.STDP_EPS
     t0 = t_last[j]
     i = archiving.window_start(ht, hcount, post, t_last[j] - d_ms)
     while i < hcount[post] and ht[post, i] < t_end - d_ms + eps:
         t_arrive = ht[post, i] + d_ms
-        _process(j, t0, t_arrive, weight, c, n, idx, cp, model, dopa_t, dopa_m, v, n_dopa)
+        _process(j, t0, t_arrive, weight, c, n, idx, cp, model, dopa_t, dopa_m, v, n_dopa, mk,
+                 mv)
         t0 = t_arrive
         if not strict or t_end - ht[post, i] > eps:
-            inc = cp[model, A_PLUS] * kplus[j] * math.exp((t_last[j] - t0) / cp[model, TAU_PLUS])
+            inc = cp[model, A_PLUS] * kplus[j] * mv[model, _memo(mk, mv, cp, model,
+                                                                 t_last[j] - t0), F_PLUS]
             for _ in range(hm[post, i]):
                 c[j] += inc
         i += 1
@@ -135,15 +181,17 @@ def send(j: int, t_spike: float, d_ms: float, post: int, weight: np.ndarray, c: 
          n: np.ndarray, kplus: np.ndarray, t_last: np.ndarray, idx: np.ndarray,
          cp: np.ndarray, model: int, dopa_t: np.ndarray, dopa_m: np.ndarray, v: int,
          n_dopa: int, ht: np.ndarray, hk: np.ndarray, hm: np.ndarray, hcount: np.ndarray,
-         tau_minus: np.ndarray) -> float:
+         tau_minus: np.ndarray, mk: np.ndarray, mv: np.ndarray) -> float:
     """Deliver one pre spike at ``t_spike`` (ms) through connection ``j`` of synapse model
-    ``model`` and transmitter ``v``; return the weight."""
+    ``model`` and transmitter ``v``; return the weight. ``mk``, ``mv``: the memo of decay
+    factors (:func:`new_memo`)."""
     t0 = _facilitate_through(j, t_spike, d_ms, post, True, weight, c, n, kplus, t_last, idx,
-                             cp, model, dopa_t, dopa_m, v, n_dopa, ht, hm, hcount)
-    _process(j, t0, t_spike, weight, c, n, idx, cp, model, dopa_t, dopa_m, v, n_dopa)
+                             cp, model, dopa_t, dopa_m, v, n_dopa, ht, hm, hcount, mk, mv)
+    _process(j, t0, t_spike, weight, c, n, idx, cp, model, dopa_t, dopa_m, v, n_dopa, mk, mv)
     c[j] -= cp[model, A_MINUS] * archiving.k_minus_before(ht, hk, hcount, tau_minus, post,
                                                          t_spike - d_ms)
-    kplus[j] = kplus[j] * math.exp((t_last[j] - t_spike) / cp[model, TAU_PLUS]) + 1.0
+    kplus[j] = kplus[j] * mv[model, _memo(mk, mv, cp, model, t_last[j] - t_spike), F_PLUS] \
+        + 1.0
     t_last[j] = t_spike
     return weight[j]
 
@@ -152,13 +200,14 @@ def send(j: int, t_spike: float, d_ms: float, post: int, weight: np.ndarray, c: 
 def trigger(j: int, t_trig: float, d_ms: float, post: int, weight: np.ndarray, c: np.ndarray,
             n: np.ndarray, kplus: np.ndarray, t_last: np.ndarray, idx: np.ndarray,
             cp: np.ndarray, model: int, dopa_t: np.ndarray, dopa_m: np.ndarray, v: int,
-            n_dopa: int, ht: np.ndarray, hm: np.ndarray, hcount: np.ndarray) -> None:
+            n_dopa: int, ht: np.ndarray, hm: np.ndarray, hcount: np.ndarray, mk: np.ndarray,
+            mv: np.ndarray) -> None:
     """The volume transmitter's periodic update of connection ``j`` at ``t_trig`` (ms)."""
     t0 = _facilitate_through(j, t_trig, d_ms, post, False, weight, c, n, kplus, t_last, idx,
-                             cp, model, dopa_t, dopa_m, v, n_dopa, ht, hm, hcount)
-    _process(j, t0, t_trig, weight, c, n, idx, cp, model, dopa_t, dopa_m, v, n_dopa)
-    n[j] = n[j] * math.exp((dopa_t[v, idx[j]] - t_trig) / cp[model, TAU_N])
-    kplus[j] = kplus[j] * math.exp((t_last[j] - t_trig) / cp[model, TAU_PLUS])
+                             cp, model, dopa_t, dopa_m, v, n_dopa, ht, hm, hcount, mk, mv)
+    _process(j, t0, t_trig, weight, c, n, idx, cp, model, dopa_t, dopa_m, v, n_dopa, mk, mv)
+    n[j] = n[j] * mv[model, _memo(mk, mv, cp, model, dopa_t[v, idx[j]] - t_trig), F_N]
+    kplus[j] = kplus[j] * mv[model, _memo(mk, mv, cp, model, t_last[j] - t_trig), F_PLUS]
     t_last[j] = t_trig
     idx[j] = 0
 
@@ -169,7 +218,8 @@ def trigger_all(rows: np.ndarray, t_trig: float, tics: int, ms_per_tic: float,
                 common: np.ndarray, weight: np.ndarray, c: np.ndarray, n: np.ndarray,
                 kplus: np.ndarray, t_last: np.ndarray, idx: np.ndarray, dopa_t: np.ndarray,
                 dopa_m: np.ndarray, v: int, n_dopa: int, ht: np.ndarray, hm: np.ndarray,
-                hcount: np.ndarray, scratch: np.ndarray, mult: np.ndarray) -> None:
+                hcount: np.ndarray, scratch: np.ndarray, mult: np.ndarray, mk: np.ndarray,
+                mv: np.ndarray) -> None:
     """:func:`trigger` for all connection ``rows`` of transmitter ``v`` at ``t_trig`` (ms).
 
     Connections that have no dopamine entry to process share their decay factors: for
@@ -198,11 +248,10 @@ def trigger_all(rows: np.ndarray, t_trig: float, tics: int, ms_per_tic: float,
         # a dopamine entry would be reached inside one of the pieces: general path
         if i + 1 < n_dopa and dopa_t[v, i + 1] <= t_trig + eps:
             trigger(j, t_trig, d_ms, post, weight, c, n, kplus, t_last, idx, common, model,
-                    dopa_t, dopa_m, v, n_dopa, ht, hm, hcount)
+                    dopa_t, dopa_m, v, n_dopa, ht, hm, hcount, mk, mv)
             continue
         tau_c = common[model, TAU_C]
         tau_n = common[model, TAU_N]
-        tau_plus = common[model, TAU_PLUS]
         if not (post == key_post and delay[j] == key_delay and model == key_model
                 and t0 == key_t0 and dopa_t[v, i] == key_anchor):
             key_post, key_delay, key_model, key_t0, key_anchor = (post, delay[j], model, t0,
@@ -214,20 +263,21 @@ def trigger_all(rows: np.ndarray, t_trig: float, tics: int, ms_per_tic: float,
             taus = (tau_c + tau_n) / (tau_c * tau_n)
             start = t0
             n_pieces = 0
+            memo = mv[model]
             for e in range(first, last + 1):
                 end = ht[post, e] + d_ms if e < last else t_trig
-                minus_dt = start - end
-                f_n0[n_pieces] = math.exp((dopa_t[v, i] - start) / tau_n)
-                e_w[n_pieces] = nest_expm1(taus * minus_dt)
-                e_b[n_pieces] = nest_expm1(minus_dt / tau_c)
-                f_c[n_pieces] = math.exp((start - end) / tau_c)
+                f_n0[n_pieces] = memo[_memo(mk, mv, common, model, dopa_t[v, i] - start), F_N]
+                piece = memo[_memo(mk, mv, common, model, start - end)]
+                e_w[n_pieces] = piece[E_W]
+                e_b[n_pieces] = piece[E_B]
+                f_c[n_pieces] = piece[F_C]
                 if e < last:
-                    f_fac[n_pieces] = math.exp((t0 - end) / tau_plus)
+                    f_fac[n_pieces] = memo[_memo(mk, mv, common, model, t0 - end), F_PLUS]
                     mult[n_pieces] = hm[post, e]
                 n_pieces += 1
                 start = end
-            f_n = math.exp((dopa_t[v, i] - t_trig) / tau_n)
-            f_k = math.exp((t0 - t_trig) / tau_plus)
+            f_n = memo[_memo(mk, mv, common, model, dopa_t[v, i] - t_trig), F_N]
+            f_k = memo[_memo(mk, mv, common, model, t0 - t_trig), F_PLUS]
         b = common[model, B]
         w_min = common[model, W_MIN]
         w_max = common[model, W_MAX]

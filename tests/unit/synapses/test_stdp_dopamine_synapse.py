@@ -16,6 +16,10 @@ import pytest
 from plastic_reference import Case, compare, run_reference, run_simulator
 
 import spikesim as nest
+from spikesim.api.state import kernel
+from spikesim.kernel import scheduler
+from spikesim.kernel.numerics import nest_expm1
+from spikesim.synapses import stdp_dopamine_synapse
 
 RTOL = 1e-12
 DOPA = "stdp_dopamine_synapse"
@@ -374,6 +378,12 @@ def split_run_network(mode: str) -> tuple[dict, dict]:
     elif mode == "chunks":
         for _ in range(50):
             nest.Simulate(20.0)
+    elif mode == "forget":  # the memo of decay factors emptied, its values spoilt, each time
+        for _ in range(50):
+            nest.Simulate(20.0)
+            memo = _dopa_args()
+            memo.memo_key.fill(np.nan)
+            memo.memo_val.fill(1e300)
     else:
         with nest.RunManager():
             for _ in range(50):
@@ -384,13 +394,35 @@ def split_run_network(mode: str) -> tuple[dict, dict]:
             {k: np.asarray(v).copy() for k, v in state.items()})
 
 
+def _dopa_args() -> scheduler.DopaConns:
+    return next(a for a in kernel.args if isinstance(a, scheduler.DopaConns))
+
+
 def test_split_runs_are_bit_identical() -> None:
+    """… and the memo of decay factors is a cache: what it held before does not matter."""
     ev1, st1 = split_run_network("one")
     assert len(ev1["times"]) > 100
     assert len(set(np.round(st1["weight"], 9))) > 5
-    for mode in ("chunks", "run_manager"):
+    for mode in ("chunks", "run_manager", "forget"):
         ev, st = split_run_network(mode)
         for key, value in st1.items():
             assert np.array_equal(st[key], value), (mode, key)
         for key, value in ev1.items():
             assert np.array_equal(ev[key], value), (mode, key)
+
+
+def test_the_memo_holds_the_factors_of_its_keys() -> None:
+    split_run_network("one")
+    dopa = _dopa_args()
+    model = int(dopa.synapse_id[0])
+    tau_c, tau_n, tau_plus = (dopa.common[model, k] for k in (stdp_dopamine_synapse.TAU_C,
+                                                               stdp_dopamine_synapse.TAU_N,
+                                                               stdp_dopamine_synapse.TAU_PLUS))
+    taus = (tau_c + tau_n) / (tau_c * tau_n)
+    filled = np.flatnonzero(~np.isnan(dopa.memo_key[model]))
+    assert len(filled) > 20  # the differences of a run on the grid
+    for slot in filled:
+        d = dopa.memo_key[model, slot]
+        assert dopa.memo_val[model, slot].tolist() == [
+            nest_expm1(taus * d), nest_expm1(d / tau_c), math.exp(d / tau_c),
+            math.exp(d / tau_plus), math.exp(d / tau_n)]
