@@ -52,7 +52,7 @@ def is_current_generator(kind: Any) -> Any:
 
 def sends_spikes(kind: Any) -> Any:
     """Whether ``kind`` is a device that sends spikes: a spike or train generator plug-in."""
-    return (kind >= FIRST_SPIKE_GENERATOR_KIND) & (kind < FIRST_CURRENT_GENERATOR_KIND)
+    return is_spike_generator(kind) | is_train_generator(kind)
 
 
 def is_stimulator(kind: Any) -> Any:
