@@ -48,7 +48,12 @@ from spikesim.synapses import static_synapse, stdp_dopamine_synapse
 
 DEFAULT_RNG_SEED = 143202461
 
-HISTORY_START_CAPACITY = 16
+#: entries per node the spike histories start with (doubled when a row cannot be pruned).
+#: Small on purpose: a row is pruned only when full, so the capacity sets how many entries a
+#: query searches and how much memory the histories take (Brunel N = 12 500 with E→E
+#: stdp_synapse settles at 8 with about 4 entries in use; starting at 16 kept about 8 in use
+#: and ran about 5 % slower over 1 s, 15-18 % over its first 100 ms).
+HISTORY_START_CAPACITY = 4
 
 
 def implementation_params(kind: str) -> dict[str, Param]:
