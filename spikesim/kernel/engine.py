@@ -52,7 +52,7 @@ DEFAULT_RNG_SEED = 143202461
 #: Small on purpose: a row is pruned only when full, so the capacity sets how many entries a
 #: query searches and how much memory the histories take (Brunel N = 12 500 with E→E
 #: stdp_synapse settles at 8 with about 4 entries in use; starting at 16 kept about 8 in use
-#: and ran about 5 % slower over 1 s, 15-18 % over its first 100 ms).
+#: and ran about 5 % slower over 420 ms, 15-18 % over its first 100 ms).
 HISTORY_START_CAPACITY = 4
 
 
