@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from spikesim import errors
+from spikesim._hugepages import with_small_pages
 from spikesim.api import random as sprandom
 from spikesim.api.nodes import NodeCollection
 from spikesim.api.output import FORMATS, check_output, pandas_frame, to_json
@@ -315,6 +316,7 @@ def _values_for(name: str, value: Any, shape: tuple[int, ...], n: int,
     )
 
 
+@with_small_pages
 def Connect(
     pre: NodeCollection, post: NodeCollection, conn_spec: str | dict[str, Any] | None = None,
     syn_spec: str | dict[str, Any] | None = None, return_synapsecollection: bool = False,

@@ -44,6 +44,7 @@ from typing import Any
 
 import numpy as np
 
+from spikesim._hugepages import with_small_pages
 from spikesim.errors import KernelException, KernelStateError
 
 FORMAT = "spikesim-snapshot"
@@ -245,6 +246,7 @@ def _read(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     return meta, arrays
 
 
+@with_small_pages
 def load(path: str | Path) -> None:
     """Replace the current simulation by the one saved in ``path``.
 

@@ -17,6 +17,7 @@ from typing import Any, NamedTuple
 import numba
 import numpy as np
 
+from spikesim._hugepages import with_small_pages
 from spikesim.errors import (
     BadDelay,
     BadParameter,
@@ -831,6 +832,7 @@ class Kernel:
                     "properties data_path or data_prefix, or the device property label.")
             self._ascii_opened.add(path)
 
+    @with_small_pages
     def _build_structure(self) -> None:
         for table in self.tables.values():
             table.finalize(self.n_nodes)
