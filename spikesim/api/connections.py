@@ -462,6 +462,10 @@ class SynapseCollection:
     def __init__(self, ids: dict[str, np.ndarray]) -> None:
         self._ids = {k: np.asarray(v, np.int64) for k, v in ids.items() if len(v)}
         self._kernel_token = kernel.layout_token  # a ResetKernel makes the collection empty
+        self._n = sum(len(v) for v in self._ids.values())
+        # per table: its row index (ConnectionTable.row_of) and the rows of these ids in it,
+        # found again only when the table's rows moved (a closed loop sets every step)
+        self._row_cache: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 
     def _stale(self) -> bool:
         """True after ResetKernel or load: the connections no longer exist (get gives
@@ -469,7 +473,7 @@ class SynapseCollection:
         return self._kernel_token is not kernel.layout_token
 
     def __len__(self) -> int:
-        return sum(len(v) for v in self._ids.values())
+        return self._n
 
     def __iter__(self) -> Iterator[SynapseCollection]:
         for impl, ids in self._ids.items():
@@ -513,11 +517,18 @@ class SynapseCollection:
         return "\n".join([header, border, *rows])
 
     def _rows(self) -> list[tuple[Any, np.ndarray]]:
+        """(implementation, rows) of each table these connections are in (read-only)."""
         out = []
         for impl, ids in self._ids.items():
             table = kernel.tables[impl]
             table.finalize(kernel.n_nodes)
-            out.append((impl, table.rows(ids)))
+            row_of = table.row_of
+            cached = self._row_cache.get(impl)
+            if cached is None or cached[0] is not row_of:
+                rows = table.rows(ids)
+                rows.flags.writeable = False
+                cached = self._row_cache[impl] = (row_of, rows)
+            out.append((impl, cached[1]))
         return out
 
     def _column(self, key: str) -> np.ndarray | list[str]:

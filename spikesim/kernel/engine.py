@@ -717,8 +717,10 @@ class Kernel:
     ) -> dict[str, np.ndarray]:
         """Check per-connection updates (arrays of len(rows)); return values ready to store."""
         table = self.tables[implementation]
-        models = {m.synapse_id: m for m in self.synapse_models.values()}
-        model = models[int(table.values("synapse_id", rows[:1])[0])] if len(rows) else None
+        model = None
+        if len(rows):
+            synapse_id = int(table.values("synapse_id", rows[:1])[0])
+            model = next(m for m in self.synapse_models.values() if m.synapse_id == synapse_id)
         name = model.name if model else implementation
         out: dict[str, np.ndarray] = {}
         for key, arr in updates.items():
@@ -727,8 +729,8 @@ class Kernel:
                     f"{name}: '{key}' is a common property of the synapse model; set it with "
                     "SetDefaults or CopyModel, not on a connection."
                 )
-            settable = [k for k in (model.params if model else {}) if k != "receptor_type"]
-            if key not in settable:
+            if model is None or key not in model.params or key == "receptor_type":
+                settable = [k for k in (model.params if model else {}) if k != "receptor_type"]
                 hint = did_you_mean(key, settable)
                 if key in ("source", "target", "receptor", "receptor_type", "synapse_model"):
                     raise BadProperty(f"{name}: '{key}' of an existing connection cannot be "
@@ -759,12 +761,14 @@ class Kernel:
     ) -> None:
         """Write validated per-connection values."""
         table = self.tables[implementation]
-        before = (table.codes, *(table.cols[key] for key in checked))
+        codes = table.codes
         for key, arr in checked.items():
+            column = table.cols[key]
             table.assign(key, rows, arr)
-        after = (table.codes, *(table.cols[key] for key in checked))
-        if any(old is not new for old, new in zip(before, after, strict=True)):
-            self.args = None  # new arrays (codes, a shared column made per row): rebuild
+            if table.cols[key] is not column:
+                self.args = None  # a new array (a shared column made per row): rebuild
+        if table.codes is not codes:
+            self.args = None  # the coded columns were given one value per row: rebuild
         if "delay" in checked:
             if len(rows):  # as NEST, the extrema only widen (a high-water mark)
                 steps = np.asarray(checked["delay"], np.int64)
@@ -1510,9 +1514,9 @@ class Kernel:
 
     def _write_ascii(self) -> None:
         """Write every ascii recorder's file in NEST's format (RecordingBackendASCII 2)."""
-        from spikesim import __version__
-
         for kind, i in self._ascii_recorders():
+            from spikesim import __version__
+
             impl = self.kinds[kind]
             events = self._recorder_events(kind, i)  # the offset column is time_offset
             in_steps = bool(impl.cols["time_in_steps"][i])

@@ -133,9 +133,10 @@ class IafPscAlpha(RelativePotentials, NeuronKind):
                          self.cols["frozen"], buf)
 
     def non_finite(self) -> np.ndarray:
-        """Neurons with a non-finite V_m, I_syn_ex or I_syn_in; one pass over the packed
-        columns y3 … i_in first (the usual case: all finite)."""
-        if np.isfinite(self.packed[:, Y3:I_IN + 1]).all():
+        """Neurons with a non-finite V_m, I_syn_ex or I_syn_in. The usual case (all finite)
+        is one sum over the packed columns y3 … i_in: it is finite unless a value is not (or
+        the sum overflows: then the columns are checked one by one)."""
+        if math.isfinite(self.packed[:, Y3:I_IN + 1].sum()):
             return np.zeros(0, np.int64)
         c = self.cols
         return np.flatnonzero(~(np.isfinite(c["y3"]) & np.isfinite(c["i_ex"])

@@ -108,6 +108,22 @@ def test_set_is_transactional(net) -> None:
     assert np.all(nest.GetConnections().weight != 9.0)
 
 
+def test_set_after_the_rows_moved(net) -> None:
+    """A collection finds its connections again after Connect merged rows before them (the
+    rows of a set are kept between sets) and refuses to set after a disconnect."""
+    a, b = net
+    c = nest.GetConnections(source=b, target=a[0])
+    c.set(weight=[-1.0, -2.0])
+    nest.Connect(a[0], a[0], syn_spec={"weight": 5.0})  # source a[0]: rows before b's
+    c.set(weight=[-4.0, -5.0])
+    assert nest.GetConnections(source=b, target=a[0]).weight == [-4.0, -5.0]
+    assert nest.GetConnections(source=a[0], target=a[0]).weight == 5.0
+    assert sorted(nest.GetConnections(source=a, target=b).weight) == [2.0] * 6
+    nest.GetConnections(source=b[0], target=a[0]).disconnect()
+    with pytest.raises(nest.NESTErrors.KernelException, match="disconnected"):
+        c.set(weight=-6.0)
+
+
 def test_get_errors(net) -> None:
     c = nest.GetConnections()
     with pytest.raises(nest.NESTErrors.UnknownParameter,
