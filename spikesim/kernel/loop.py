@@ -430,7 +430,8 @@ def run(
     scratch = Scratch(np.empty(spikes_max, np.int64), np.empty(spikes_max, np.int64),
                       np.empty(md, np.int64), np.empty(md, np.int64),
                       np.empty((5, hist.t.shape[1] + 1)),
-                      np.empty(hist.t.shape[1] + 1, np.int64), np.zeros(width), bounds,
+                      np.empty(hist.t.shape[1] + 1, np.int64),
+                      np.empty(2 * vt.syn_rows.shape[0] + 2, np.int64), np.zeros(width), bounds,
                       np.empty((n_threads, row), np.int64), np.empty((n_threads, row), np.int64),
                       np.zeros((len(neurons), n_threads), np.int64))
     if MULTIMETERS:

@@ -83,11 +83,12 @@ EventColumns = namedtuple(
      "wr_rec", "wr_sender", "wr_target", "wr_stamp", "wr_receptor", "wr_port", "wr_weight"],
 )
 #: work arrays of one ``run`` call: spikes of one step (node id, multiplicity), one slice
-#: of train-generator events (steps, multiplicities), the dopamine trigger's plan, a multimeter
-#: sample
+#: of train-generator events (steps, multiplicities), the dopamine trigger's plan and the
+#: rows it collects (2 × the transmitters' rows + 2), a multimeter sample
 Scratch = namedtuple(
     "Scratch",
-    ["spiked_gid", "spiked_mult", "ev_steps", "ev_mults", "trig", "trig_mult", "values",
+    ["spiked_gid", "spiked_mult", "ev_steps", "ev_mults", "trig", "trig_mult", "trig_rows",
+     "values",
      # with threads: the first node id of each thread's targets (and the end), each
      # thread's scratch for Poisson draws, the spikes of each (model, thread) in a step
      "bounds", "thread_steps", "thread_mults", "part_counts"],
@@ -178,7 +179,7 @@ def trigger_volume_transmitters(ks: np.ndarray, ms_per_tic: float, step: int, do
             dopa.delay, dopa.synapse_id, dopa.common, dopa.weight, dopa.c, dopa.n, dopa.Kplus,
             dopa.t_last_update, dopa.dopa_index, vt.dopa_t, vt.dopa_m, v, vt.dopa_count[v],
             hist.t, hist.m, hist.count, scratch.trig, scratch.trig_mult, dopa.memo_key,
-            dopa.memo_val,
+            dopa.memo_val, scratch.trig_rows,
         )
         vt.dopa_t[v, 0] = t_trig
         vt.dopa_m[v, 0] = 0.0

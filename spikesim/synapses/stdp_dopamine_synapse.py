@@ -22,7 +22,9 @@ events (spikes, dopamine entries, triggers), and on the time grid few difference
 grid steps within a trigger interval, each in a few roundings). The five factors of a d
 (:data:`E_W` … :data:`F_N`) are kept in a small memo per synapse model, made by the very
 expressions NEST evaluates, so the results are the same to the bit; a send of the R-STDP
-controller's workload then computes about one exponential instead of seven.
+controller's workload then computes about one exponential instead of seven. A trigger
+computes the factors once per target for all connections it finds in the same state
+(:func:`trigger_all`).
 """
 
 from __future__ import annotations
@@ -212,25 +214,83 @@ def trigger(j: int, t_trig: float, d_ms: float, post: int, weight: np.ndarray, c
     idx[j] = 0
 
 
-@njit(cache=True)
-def trigger_all(rows: np.ndarray, t_trig: float, tics: int, ms_per_tic: float,
-                tgt: np.ndarray, delay: np.ndarray, synapse_id: np.ndarray,
-                common: np.ndarray, weight: np.ndarray, c: np.ndarray, n: np.ndarray,
-                kplus: np.ndarray, t_last: np.ndarray, idx: np.ndarray, dopa_t: np.ndarray,
-                dopa_m: np.ndarray, v: int, n_dopa: int, ht: np.ndarray, hm: np.ndarray,
-                hcount: np.ndarray, scratch: np.ndarray, mult: np.ndarray, mk: np.ndarray,
-                mv: np.ndarray) -> None:
-    """:func:`trigger` for all connection ``rows`` of transmitter ``v`` at ``t_trig`` (ms).
-
-    Connections that have no dopamine entry to process share their decay factors: for
-    consecutive rows with the same target, delay, model and last update time the pieces
-    (post spikes in the window, the decay factors of every piece) are computed once as a
-    "plan" and applied to each row with the very same expressions as :func:`trigger`.
-    ``rows`` should be sorted by target so that such rows follow each other. ``scratch``
-    (5, history capacity + 1) and ``mult`` (history capacity + 1) hold the plan.
-    """
+@njit(cache=True, inline="always")
+def _plan(t0: float, anchor: float, t_trig: float, d_ms: float, post: int, model: int,
+          common: np.ndarray, ht: np.ndarray, hm: np.ndarray, hcount: np.ndarray,
+          scratch: np.ndarray, mult: np.ndarray, mk: np.ndarray, mv: np.ndarray) -> int:
+    """The pieces of a trigger at ``t_trig`` (ms) for connections last updated at ``t0``,
+    whose dopamine trace was last stored at ``anchor``, of delay ``d_ms`` onto ``post``: one
+    piece per post spike in the window and the last one up to ``t_trig``. Writes into
+    ``scratch`` (n decay to the piece start, the two weight factors and the c decay of each
+    piece, the K+ decay to its end) and ``mult`` (the post spike's multiplicity); returns
+    the number of pieces."""
     eps = archiving.STDP_EPS
     f_n0, e_w, e_b, f_c, f_fac = scratch[0], scratch[1], scratch[2], scratch[3], scratch[4]
+    first = archiving.window_start(ht, hcount, post, t0 - d_ms)
+    last = first
+    while last < hcount[post] and ht[post, last] < t_trig - d_ms + eps:
+        last += 1
+    start = t0
+    n_pieces = 0
+    memo = mv[model]
+    for e in range(first, last + 1):
+        end = ht[post, e] + d_ms if e < last else t_trig
+        f_n0[n_pieces] = memo[_memo(mk, mv, common, model, anchor - start), F_N]
+        piece = memo[_memo(mk, mv, common, model, start - end)]
+        e_w[n_pieces] = piece[E_W]
+        e_b[n_pieces] = piece[E_B]
+        f_c[n_pieces] = piece[F_C]
+        if e < last:
+            f_fac[n_pieces] = memo[_memo(mk, mv, common, model, t0 - end), F_PLUS]
+            mult[n_pieces] = hm[post, e]
+        n_pieces += 1
+        start = end
+    return n_pieces
+
+
+@njit(cache=True, inline="always")
+def _apply_plan(j: int, n_pieces: int, t_trig: float, f_n: float, f_k: float, taus: float,
+                tau_c: float, b: float, w_min: float, w_max: float, a_plus: float,
+                weight: np.ndarray, c: np.ndarray, n: np.ndarray, kplus: np.ndarray,
+                t_last: np.ndarray, scratch: np.ndarray, mult: np.ndarray) -> None:
+    """Bring connection ``j`` to ``t_trig`` (ms) through the pieces of :func:`_plan`, by the
+    expressions of :func:`trigger`; ``f_n``, ``f_k``: the decay of n and K+ to t_trig; the
+    rest: the synapse model's constants (``taus`` = 1/τc + 1/τn)."""
+    f_n0, e_w, e_b, f_c, f_fac = scratch[0], scratch[1], scratch[2], scratch[3], scratch[4]
+    w = weight[j]
+    cj = c[j]
+    for p in range(n_pieces):
+        n0 = n[j] * f_n0[p]
+        w = w - cj * (n0 / taus * e_w[p] - b * tau_c * e_b[p])
+        if w < w_min:
+            w = w_min
+        if w > w_max:
+            w = w_max
+        cj = cj * f_c[p]
+        if p < n_pieces - 1:
+            inc = a_plus * kplus[j] * f_fac[p]
+            for _ in range(mult[p]):
+                cj += inc
+    weight[j] = w
+    c[j] = cj
+    n[j] = n[j] * f_n
+    kplus[j] = kplus[j] * f_k
+    t_last[j] = t_trig
+
+
+@njit(cache=True)
+def _trigger_rows(rows: np.ndarray, t_trig: float, tics: int, ms_per_tic: float,
+                  tgt: np.ndarray, delay: np.ndarray, synapse_id: np.ndarray,
+                  common: np.ndarray, weight: np.ndarray, c: np.ndarray, n: np.ndarray,
+                  kplus: np.ndarray, t_last: np.ndarray, idx: np.ndarray, dopa_t: np.ndarray,
+                  dopa_m: np.ndarray, v: int, n_dopa: int, ht: np.ndarray, hm: np.ndarray,
+                  hcount: np.ndarray, scratch: np.ndarray, mult: np.ndarray, mk: np.ndarray,
+                  mv: np.ndarray) -> None:
+    """:func:`trigger` for the connection ``rows`` of transmitter ``v`` at ``t_trig`` (ms),
+    in any state. Consecutive rows with the same target, delay, model, last update time and
+    dopamine anchor share one :func:`_plan`; a row with a dopamine entry to process takes
+    the general path."""
+    eps = archiving.STDP_EPS
     n_pieces = 0
     f_n = f_k = taus = 0.0
     key_post = -1
@@ -250,55 +310,100 @@ def trigger_all(rows: np.ndarray, t_trig: float, tics: int, ms_per_tic: float,
             trigger(j, t_trig, d_ms, post, weight, c, n, kplus, t_last, idx, common, model,
                     dopa_t, dopa_m, v, n_dopa, ht, hm, hcount, mk, mv)
             continue
-        tau_c = common[model, TAU_C]
-        tau_n = common[model, TAU_N]
         if not (post == key_post and delay[j] == key_delay and model == key_model
                 and t0 == key_t0 and dopa_t[v, i] == key_anchor):
             key_post, key_delay, key_model, key_t0, key_anchor = (post, delay[j], model, t0,
                                                                    dopa_t[v, i])
-            first = archiving.window_start(ht, hcount, post, t0 - d_ms)
-            last = first
-            while last < hcount[post] and ht[post, last] < t_trig - d_ms + eps:
-                last += 1
-            taus = (tau_c + tau_n) / (tau_c * tau_n)
-            start = t0
-            n_pieces = 0
-            memo = mv[model]
-            for e in range(first, last + 1):
-                end = ht[post, e] + d_ms if e < last else t_trig
-                f_n0[n_pieces] = memo[_memo(mk, mv, common, model, dopa_t[v, i] - start), F_N]
-                piece = memo[_memo(mk, mv, common, model, start - end)]
-                e_w[n_pieces] = piece[E_W]
-                e_b[n_pieces] = piece[E_B]
-                f_c[n_pieces] = piece[F_C]
-                if e < last:
-                    f_fac[n_pieces] = memo[_memo(mk, mv, common, model, t0 - end), F_PLUS]
-                    mult[n_pieces] = hm[post, e]
-                n_pieces += 1
-                start = end
-            f_n = memo[_memo(mk, mv, common, model, dopa_t[v, i] - t_trig), F_N]
-            f_k = memo[_memo(mk, mv, common, model, t0 - t_trig), F_PLUS]
+            n_pieces = _plan(t0, dopa_t[v, i], t_trig, d_ms, post, model, common, ht, hm,
+                             hcount, scratch, mult, mk, mv)
+            f_n = mv[model, _memo(mk, mv, common, model, dopa_t[v, i] - t_trig), F_N]
+            f_k = mv[model, _memo(mk, mv, common, model, t0 - t_trig), F_PLUS]
+            taus = (common[model, TAU_C] + common[model, TAU_N]) / (common[model, TAU_C]
+                                                                    * common[model, TAU_N])
+        _apply_plan(j, n_pieces, t_trig, f_n, f_k, taus, common[model, TAU_C],
+                    common[model, B], common[model, W_MIN], common[model, W_MAX],
+                    common[model, A_PLUS], weight, c, n, kplus, t_last, scratch, mult)
+        idx[j] = 0
+
+
+@njit(cache=True)
+def trigger_all(rows: np.ndarray, t_trig: float, tics: int, ms_per_tic: float,
+                tgt: np.ndarray, delay: np.ndarray, synapse_id: np.ndarray,
+                common: np.ndarray, weight: np.ndarray, c: np.ndarray, n: np.ndarray,
+                kplus: np.ndarray, t_last: np.ndarray, idx: np.ndarray, dopa_t: np.ndarray,
+                dopa_m: np.ndarray, v: int, n_dopa: int, ht: np.ndarray, hm: np.ndarray,
+                hcount: np.ndarray, scratch: np.ndarray, mult: np.ndarray, mk: np.ndarray,
+                mv: np.ndarray, work: np.ndarray) -> None:
+    """:func:`trigger` for all connection ``rows`` of transmitter ``v`` at ``t_trig`` (ms),
+    with NEST's results to the bit.
+
+    ``rows`` are sorted by target. Most connections were last updated at the previous
+    trigger (``dopa_t[v, 0]``) and have no dopamine entry to process: per target, those of
+    the target's first such delay and model are collected and share one plan of decay
+    factors; with no post spike in the window (one piece) it is applied with scalar
+    factors. All other rows go through :func:`_trigger_rows`. ``scratch`` (5, history
+    capacity + 1) and ``mult`` (history capacity + 1) hold the plan; ``work`` (at least
+    2·len(rows) + 2 integers) the collected rows.
+    """
+    eps = archiving.STDP_EPS
+    t_prev = dopa_t[v, 0]
+    dopa_inside = n_dopa > 1 and dopa_t[v, 1] <= t_trig + eps
+    n_rows = rows.shape[0]
+    shared = work[:n_rows]
+    others = work[n_rows:]
+    n_others = 0
+    q = 0
+    while q < n_rows:
+        post = tgt[rows[q]]
+        n_shared = 0
+        group_delay = -1
+        model = -1
+        while q < n_rows and tgt[rows[q]] == post:
+            j = rows[q]
+            if (not dopa_inside and t_last[j] == t_prev and idx[j] == 0
+                    and (group_delay < 0
+                         or (delay[j] == group_delay and synapse_id[j] == model))):
+                group_delay = delay[j]
+                model = synapse_id[j]
+                shared[n_shared] = j
+                n_shared += 1
+            else:
+                others[n_others] = j
+                n_others += 1
+            q += 1
+        if n_shared == 0:
+            continue
+        d_ms = group_delay * tics * ms_per_tic
+        slot = _memo(mk, mv, common, model, t_prev - t_trig)
+        f_n = mv[model, slot, F_N]
+        f_k = mv[model, slot, F_PLUS]
+        n_pieces = _plan(t_prev, t_prev, t_trig, d_ms, post, model, common, ht, hm, hcount,
+                         scratch, mult, mk, mv)
+        tau_c = common[model, TAU_C]
+        tau_n = common[model, TAU_N]
+        taus = (tau_c + tau_n) / (tau_c * tau_n)
         b = common[model, B]
         w_min = common[model, W_MIN]
         w_max = common[model, W_MAX]
-        a_plus = common[model, A_PLUS]
-        w = weight[j]
-        cj = c[j]
-        for p in range(n_pieces):
-            n0 = n[j] * f_n0[p]
-            w = w - cj * (n0 / taus * e_w[p] - b * tau_c * e_b[p])
+        if n_pieces > 1:
+            a_plus = common[model, A_PLUS]
+            for k in range(n_shared):
+                _apply_plan(shared[k], n_pieces, t_trig, f_n, f_k, taus, tau_c, b, w_min,
+                            w_max, a_plus, weight, c, n, kplus, t_last, scratch, mult)
+            continue
+        f_n0, e_w, e_b, f_c = scratch[0, 0], scratch[1, 0], scratch[2, 0], scratch[3, 0]
+        for k in range(n_shared):
+            j = shared[k]
+            w = weight[j] - c[j] * (n[j] * f_n0 / taus * e_w - b * tau_c * e_b)
             if w < w_min:
                 w = w_min
             if w > w_max:
                 w = w_max
-            cj = cj * f_c[p]
-            if p < n_pieces - 1:
-                inc = a_plus * kplus[j] * f_fac[p]
-                for _ in range(mult[p]):
-                    cj += inc
-        weight[j] = w
-        c[j] = cj
-        n[j] = n[j] * f_n
-        kplus[j] = kplus[j] * f_k
-        t_last[j] = t_trig
-        idx[j] = 0
+            weight[j] = w
+            c[j] = c[j] * f_c
+            n[j] = n[j] * f_n
+            kplus[j] = kplus[j] * f_k
+            t_last[j] = t_trig
+    _trigger_rows(others[:n_others], t_trig, tics, ms_per_tic, tgt, delay, synapse_id, common,
+                  weight, c, n, kplus, t_last, idx, dopa_t, dopa_m, v, n_dopa, ht, hm, hcount,
+                  scratch, mult, mk, mv)

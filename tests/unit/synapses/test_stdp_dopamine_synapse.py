@@ -426,3 +426,61 @@ def test_the_memo_holds_the_factors_of_its_keys() -> None:
         assert dopa.memo_val[model, slot].tolist() == [
             nest_expm1(taus * d), nest_expm1(d / tau_c), math.exp(d / tau_c),
             math.exp(d / tau_plus), math.exp(d / tau_n)]
+
+
+def random_trigger_state(rng: np.random.Generator, dopamine: bool) -> dict:
+    """Connections of two synapse models onto six targets, sorted by target as the kernel
+    stores them: most last updated at the previous trigger (t = 10 ms), some by a pre spike
+    since, mixed delays, post spikes in some windows, dopamine entries when ``dopamine``."""
+    n_rows, n_post, t_prev, t_trig = 300, 6, 10.0, 11.0
+    common = np.array([[1.0, 1.5, 20.0, 1000.0, 200.0, 0.1, 0.0, 200.0],
+                       [0.7, 1.2, 15.0, 500.0, 100.0, 0.0, -50.0, 300.0]])
+    tgt = np.sort(rng.integers(0, n_post, n_rows))
+    late = rng.random(n_rows) < 0.15
+    t_last = np.where(late, t_prev + rng.integers(1, 10, n_rows) * 0.1, t_prev)
+    dopa_t = np.array([[t_prev, 10.35, 10.75, 0.0]]) if dopamine else np.array([[t_prev, 0.0]])
+    n_dopa = 3 if dopamine else 1
+    idx = np.zeros(n_rows, np.int64)
+    if dopamine:
+        idx[late] = np.searchsorted(dopa_t[0, :n_dopa], t_last[late], side="right") - 1
+    ht = np.sort(rng.choice(np.arange(70, 111) * 0.1, (n_post, 8)), axis=1)
+    hcount = rng.integers(0, 9, n_post)
+    hcount[0] = 0
+    return {
+        "rows": np.arange(n_rows), "t_trig": t_trig, "tics": 100, "ms_per_tic": 0.001,
+        "tgt": tgt, "delay": rng.choice([1, 1, 1, 2], n_rows).astype(np.int64),
+        "synapse_id": rng.choice([0, 0, 0, 1], n_rows).astype(np.int64), "common": common,
+        "weight": rng.uniform(0.0, 200.0, n_rows), "c": rng.normal(0.0, 1.0, n_rows),
+        "n": rng.uniform(0.0, 0.05, n_rows), "kplus": rng.uniform(0.0, 2.0, n_rows),
+        "t_last": t_last, "idx": idx, "dopa_t": dopa_t,
+        "dopa_m": np.array([[0.0, 2.0, 1.0, 0.0]]) if dopamine else np.zeros((1, 2)),
+        "v": 0, "n_dopa": n_dopa, "ht": ht, "hm": rng.integers(1, 3, (n_post, 8)),
+        "hcount": hcount,
+    }
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_trigger_all_is_trigger_of_every_row(seed: int) -> None:
+    """The shared plans and the one-piece loop of ``trigger_all`` give, to the bit, what
+    ``trigger`` gives connection by connection, in every state a connection can be in."""
+    s = random_trigger_state(np.random.default_rng(seed), dopamine=seed % 2 == 1)
+    state = ("weight", "c", "n", "kplus", "t_last", "idx")
+    by_row = {k: s[k].copy() for k in state}
+    mk, mv = stdp_dopamine_synapse.new_memo(2)
+    for j in s["rows"]:
+        stdp_dopamine_synapse.trigger(
+            j, s["t_trig"], s["delay"][j] * s["tics"] * s["ms_per_tic"], s["tgt"][j],
+            by_row["weight"], by_row["c"], by_row["n"], by_row["kplus"], by_row["t_last"],
+            by_row["idx"], s["common"], s["synapse_id"][j], s["dopa_t"], s["dopa_m"], s["v"],
+            s["n_dopa"], s["ht"], s["hm"], s["hcount"], mk, mv)
+    capacity = s["ht"].shape[1] + 1
+    mk, mv = stdp_dopamine_synapse.new_memo(2)
+    stdp_dopamine_synapse.trigger_all(
+        s["rows"], s["t_trig"], s["tics"], s["ms_per_tic"], s["tgt"], s["delay"],
+        s["synapse_id"], s["common"], s["weight"], s["c"], s["n"], s["kplus"], s["t_last"],
+        s["idx"], s["dopa_t"], s["dopa_m"], s["v"], s["n_dopa"], s["ht"], s["hm"],
+        s["hcount"], np.empty((5, capacity)), np.empty(capacity, np.int64), mk, mv,
+        np.empty(2 * len(s["rows"]) + 2, np.int64))
+    assert np.all(s["t_last"] == s["t_trig"])
+    for k in state:
+        assert np.array_equal(s[k], by_row[k]), k
