@@ -431,7 +431,7 @@ def run(
                       np.empty(md, np.int64), np.empty(md, np.int64),
                       np.empty((5, hist.t.shape[1] + 1)),
                       np.empty(hist.t.shape[1] + 1, np.int64),
-                      np.empty(2 * vt.syn_rows.shape[0] + 2, np.int64), np.zeros(width), bounds,
+                      np.empty(vt.syn_rows.shape[0], np.int64), np.zeros(width), bounds,
                       np.empty((n_threads, row), np.int64), np.empty((n_threads, row), np.int64),
                       np.zeros((len(neurons), n_threads), np.int64))
     if MULTIMETERS:

@@ -84,7 +84,7 @@ EventColumns = namedtuple(
 )
 #: work arrays of one ``run`` call: spikes of one step (node id, multiplicity), one slice
 #: of train-generator events (steps, multiplicities), the dopamine trigger's plan and the
-#: rows it collects (2 × the transmitters' rows + 2), a multimeter sample
+#: rows it sets aside (one per transmitter row), a multimeter sample
 Scratch = namedtuple(
     "Scratch",
     ["spiked_gid", "spiked_mult", "ev_steps", "ev_mults", "trig", "trig_mult", "trig_rows",

@@ -333,77 +333,80 @@ def trigger_all(rows: np.ndarray, t_trig: float, tics: int, ms_per_tic: float,
                 kplus: np.ndarray, t_last: np.ndarray, idx: np.ndarray, dopa_t: np.ndarray,
                 dopa_m: np.ndarray, v: int, n_dopa: int, ht: np.ndarray, hm: np.ndarray,
                 hcount: np.ndarray, scratch: np.ndarray, mult: np.ndarray, mk: np.ndarray,
-                mv: np.ndarray, work: np.ndarray) -> None:
+                mv: np.ndarray, others: np.ndarray) -> None:
     """:func:`trigger` for all connection ``rows`` of transmitter ``v`` at ``t_trig`` (ms),
     with NEST's results to the bit.
 
     ``rows`` are sorted by target. Most connections were last updated at the previous
-    trigger (``dopa_t[v, 0]``) and have no dopamine entry to process: per target, those of
-    the target's first such delay and model are collected and share one plan of decay
-    factors; with no post spike in the window (one piece) it is applied with scalar
-    factors. All other rows go through :func:`_trigger_rows`. ``scratch`` (5, history
-    capacity + 1) and ``mult`` (history capacity + 1) hold the plan; ``work`` (at least
-    2·len(rows) + 2 integers) the collected rows.
+    trigger (``dopa_t[v, 0]``) and have no dopamine entry to process: per target, one plan
+    of decay factors serves those with the delay and model of the target's first row; with
+    no post spike in the window (one piece) it is applied with scalar factors. The other
+    rows are collected in ``others`` (at least len(rows) integers) and go through
+    :func:`_trigger_rows`, as do all rows when a dopamine entry falls before ``t_trig``.
+    ``scratch`` (5, history capacity + 1) and ``mult`` (history capacity + 1) hold a plan.
     """
     eps = archiving.STDP_EPS
     t_prev = dopa_t[v, 0]
-    dopa_inside = n_dopa > 1 and dopa_t[v, 1] <= t_trig + eps
+    if n_dopa > 1 and dopa_t[v, 1] <= t_trig + eps:
+        _trigger_rows(rows, t_trig, tics, ms_per_tic, tgt, delay, synapse_id, common, weight, c,
+                      n, kplus, t_last, idx, dopa_t, dopa_m, v, n_dopa, ht, hm, hcount, scratch,
+                      mult, mk, mv)
+        return
     n_rows = rows.shape[0]
-    shared = work[:n_rows]
-    others = work[n_rows:]
     n_others = 0
     q = 0
-    while q < n_rows:
-        post = tgt[rows[q]]
-        n_shared = 0
-        group_delay = -1
-        model = -1
-        while q < n_rows and tgt[rows[q]] == post:
-            j = rows[q]
-            if (not dopa_inside and t_last[j] == t_prev and idx[j] == 0
-                    and (group_delay < 0
-                         or (delay[j] == group_delay and synapse_id[j] == model))):
-                group_delay = delay[j]
-                model = synapse_id[j]
-                shared[n_shared] = j
-                n_shared += 1
-            else:
-                others[n_others] = j
-                n_others += 1
-            q += 1
-        if n_shared == 0:
-            continue
-        d_ms = group_delay * tics * ms_per_tic
+    while q < n_rows:  # one target per pass
+        j = rows[q]
+        post = tgt[j]
+        group_delay = delay[j]
+        model = synapse_id[j]
         slot = _memo(mk, mv, common, model, t_prev - t_trig)
         f_n = mv[model, slot, F_N]
         f_k = mv[model, slot, F_PLUS]
-        n_pieces = _plan(t_prev, t_prev, t_trig, d_ms, post, model, common, ht, hm, hcount,
-                         scratch, mult, mk, mv)
+        n_pieces = _plan(t_prev, t_prev, t_trig, group_delay * tics * ms_per_tic, post, model,
+                         common, ht, hm, hcount, scratch, mult, mk, mv)
         tau_c = common[model, TAU_C]
         tau_n = common[model, TAU_N]
         taus = (tau_c + tau_n) / (tau_c * tau_n)
         b = common[model, B]
         w_min = common[model, W_MIN]
         w_max = common[model, W_MAX]
-        if n_pieces > 1:
+        if n_pieces > 1:  # post spikes in the window
             a_plus = common[model, A_PLUS]
-            for k in range(n_shared):
-                _apply_plan(shared[k], n_pieces, t_trig, f_n, f_k, taus, tau_c, b, w_min,
-                            w_max, a_plus, weight, c, n, kplus, t_last, scratch, mult)
+            while q < n_rows:
+                j = rows[q]
+                if tgt[j] != post:
+                    break
+                if (t_last[j] == t_prev and idx[j] == 0 and delay[j] == group_delay
+                        and synapse_id[j] == model):
+                    _apply_plan(j, n_pieces, t_trig, f_n, f_k, taus, tau_c, b, w_min, w_max,
+                                a_plus, weight, c, n, kplus, t_last, scratch, mult)
+                else:
+                    others[n_others] = j
+                    n_others += 1
+                q += 1
             continue
         f_n0, e_w, e_b, f_c = scratch[0, 0], scratch[1, 0], scratch[2, 0], scratch[3, 0]
-        for k in range(n_shared):
-            j = shared[k]
-            w = weight[j] - c[j] * (n[j] * f_n0 / taus * e_w - b * tau_c * e_b)
-            if w < w_min:
-                w = w_min
-            if w > w_max:
-                w = w_max
-            weight[j] = w
-            c[j] = c[j] * f_c
-            n[j] = n[j] * f_n
-            kplus[j] = kplus[j] * f_k
-            t_last[j] = t_trig
+        while q < n_rows:
+            j = rows[q]
+            if tgt[j] != post:
+                break
+            if (t_last[j] == t_prev and idx[j] == 0 and delay[j] == group_delay
+                    and synapse_id[j] == model):
+                w = weight[j] - c[j] * (n[j] * f_n0 / taus * e_w - b * tau_c * e_b)
+                if w < w_min:
+                    w = w_min
+                if w > w_max:
+                    w = w_max
+                weight[j] = w
+                c[j] = c[j] * f_c
+                n[j] = n[j] * f_n
+                kplus[j] = kplus[j] * f_k
+                t_last[j] = t_trig
+            else:
+                others[n_others] = j
+                n_others += 1
+            q += 1
     _trigger_rows(others[:n_others], t_trig, tics, ms_per_tic, tgt, delay, synapse_id, common,
                   weight, c, n, kplus, t_last, idx, dopa_t, dopa_m, v, n_dopa, ht, hm, hcount,
                   scratch, mult, mk, mv)

@@ -480,7 +480,7 @@ def test_trigger_all_is_trigger_of_every_row(seed: int) -> None:
         s["synapse_id"], s["common"], s["weight"], s["c"], s["n"], s["kplus"], s["t_last"],
         s["idx"], s["dopa_t"], s["dopa_m"], s["v"], s["n_dopa"], s["ht"], s["hm"],
         s["hcount"], np.empty((5, capacity)), np.empty(capacity, np.int64), mk, mv,
-        np.empty(2 * len(s["rows"]) + 2, np.int64))
+        np.empty(len(s["rows"]), np.int64))
     assert np.all(s["t_last"] == s["t_trig"])
     for k in state:
         assert np.array_equal(s[k], by_row[k]), k
