@@ -11,9 +11,10 @@ import sys
 import types
 from typing import Any
 
-from spikesim import _compile_notice, _numba_cache
+from spikesim import _compile_notice, _numba_cache, _numba_start
 
 _numba_cache.configure()
+_numba_start.defer_blas_probe()
 _compile_notice.install()
 _compile_notice.announce_if_cold(__import__("numba").config.CACHE_DIR)
 compilations = _compile_notice.compilations
