@@ -326,6 +326,15 @@ def _trigger_rows(rows: np.ndarray, t_trig: float, tics: int, ms_per_tic: float,
         idx[j] = 0
 
 
+@njit(cache=True, inline="always")
+def _in_group_state(j: int, t_prev: float, group_delay: int, model: int, t_last: np.ndarray,
+                    idx: np.ndarray, delay: np.ndarray, synapse_id: np.ndarray) -> bool:
+    """Connection ``j`` was last updated at the previous trigger ``t_prev`` (ms), has
+    processed no dopamine entry since, and has the group's delay (steps) and model."""
+    return (t_last[j] == t_prev and idx[j] == 0 and delay[j] == group_delay
+            and synapse_id[j] == model)
+
+
 @njit(cache=True)
 def trigger_all(rows: np.ndarray, t_trig: float, tics: int, ms_per_tic: float,
                 tgt: np.ndarray, delay: np.ndarray, synapse_id: np.ndarray,
@@ -377,8 +386,8 @@ def trigger_all(rows: np.ndarray, t_trig: float, tics: int, ms_per_tic: float,
                 j = rows[q]
                 if tgt[j] != post:
                     break
-                if (t_last[j] == t_prev and idx[j] == 0 and delay[j] == group_delay
-                        and synapse_id[j] == model):
+                if _in_group_state(j, t_prev, group_delay, model, t_last, idx, delay,
+                                   synapse_id):
                     _apply_plan(j, n_pieces, t_trig, f_n, f_k, taus, tau_c, b, w_min, w_max,
                                 a_plus, weight, c, n, kplus, t_last, scratch, mult)
                 else:
@@ -391,8 +400,7 @@ def trigger_all(rows: np.ndarray, t_trig: float, tics: int, ms_per_tic: float,
             j = rows[q]
             if tgt[j] != post:
                 break
-            if (t_last[j] == t_prev and idx[j] == 0 and delay[j] == group_delay
-                    and synapse_id[j] == model):
+            if _in_group_state(j, t_prev, group_delay, model, t_last, idx, delay, synapse_id):
                 w = weight[j] - c[j] * (n[j] * f_n0 / taus * e_w - b * tau_c * e_b)
                 if w < w_min:
                     w = w_min
