@@ -69,9 +69,11 @@ def test_example_quick(script: str, tmp_path) -> None:
 
 
 def test_rstdp_loop_example_quick() -> None:
+    # the timeout guards against a hang, it is no time limit: on a fresh machine this
+    # subprocess may compile the plastic loop first (3-5 min on a busy 2-core machine)
     proc = subprocess.run(
         [sys.executable, os.path.join(ROOT, "examples", "robotics_rstdp_loop.py"), "--quick"],
-        capture_output=True, text=True, timeout=180, cwd=ROOT, check=False,
+        capture_output=True, text=True, timeout=600, cwd=ROOT, check=False,
     )
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert "300 steps; weights to the left neuron" in proc.stdout
