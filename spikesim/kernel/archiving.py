@@ -76,6 +76,16 @@ def _first_not_before(t: np.ndarray, count: np.ndarray, gid: int, bound: float) 
 
 
 @njit(cache=True, inline="always")
+def _first_not_before_from_end(t: np.ndarray, count: np.ndarray, gid: int, bound: float) -> int:
+    """:func:`_first_not_before` by a scan from the latest entry back, for a ``bound``
+    among the latest entries (a query near the present reads only the end of the row)."""
+    i = count[gid]
+    while i > 0 and t[gid, i - 1] >= bound:
+        i -= 1
+    return i
+
+
+@njit(cache=True, inline="always")
 def k_minus_before(t: np.ndarray, k: np.ndarray, count: np.ndarray, tau_minus: np.ndarray,
                    gid: int, t_query: float) -> float:
     """K− of node ``gid`` just before ``t_query`` (latest entry with t_i < t_query − eps)."""
@@ -83,6 +93,29 @@ def k_minus_before(t: np.ndarray, k: np.ndarray, count: np.ndarray, tau_minus: n
     if i < 0:
         return 0.0
     return k[gid, i] * math.exp((t[gid, i] - t_query) / tau_minus[gid])
+
+
+@njit(cache=True, inline="always")
+def window_start_in(hist: History, gid: int, t1: float) -> int:
+    """:func:`window_start` in the history ``hist``; ``count`` when node ``gid`` last spiked
+    before t1 + eps (read from ``hist.last_spike``, without touching the row)."""
+    if hist.last_spike[gid] < t1 + STDP_EPS:
+        return hist.count[gid]
+    return _first_not_before_from_end(hist.t, hist.count, gid, t1 + STDP_EPS)
+
+
+@njit(cache=True, inline="always")
+def k_minus_in(hist: History, gid: int, t_query: float) -> float:
+    """:func:`k_minus_before` in the history ``hist``. When node ``gid`` last spiked before
+    t_query − eps, that spike is the row's last entry and ``hist.last_spike``,
+    ``hist.k_minus`` hold its time and K−: the same value, without touching the row."""
+    if hist.count[gid] > 0 and hist.last_spike[gid] < t_query - STDP_EPS:
+        return hist.k_minus[gid] * math.exp((hist.last_spike[gid] - t_query)
+                                            / hist.tau_minus[gid])
+    i = _first_not_before_from_end(hist.t, hist.count, gid, t_query - STDP_EPS) - 1
+    if i < 0:
+        return 0.0
+    return hist.k[gid, i] * math.exp((hist.t[gid, i] - t_query) / hist.tau_minus[gid])
 
 
 @njit(cache=True)

@@ -77,15 +77,14 @@ def send(c: Any, j: int, t_spike: float, d_ms: float, post: int, hist: Any) -> f
     w = c.weight[j]
     t_last = c.t_lastspike[j]
     ht, hcount = hist.t, hist.count
-    i = archiving.window_start(ht, hcount, post, t_last - d_ms)
+    i = archiving.window_start_in(hist, post, t_last - d_ms)
     while i < hcount[post] and ht[post, i] < t_spike - d_ms + archiving.STDP_EPS:
         minus_dt = t_last - (ht[post, i] + d_ms)
         kplus = c.Kplus[j] * math.exp(minus_dt * cp[TAU_PLUS_INV])
         for _ in range(hist.m[post, i]):
             w = w + (cp[LAMBDA] * math.pow(w, cp[MU]) * kplus)
         i += 1
-    k_minus = archiving.k_minus_before(ht, hist.k, hcount, hist.tau_minus, post,
-                                       t_spike - d_ms)
+    k_minus = archiving.k_minus_in(hist, post, t_spike - d_ms)
     new_w = w - (cp[LAMBDA] * cp[ALPHA] * w * k_minus)
     w = new_w if new_w > 0.0 else 0.0
     c.weight[j] = w

@@ -121,14 +121,14 @@ def send(c: Any, j: int, t_spike: float, d_ms: float, post: int, hist: Any) -> f
     wm = c.Wmax[j]
     t_last = c.t_lastspike[j]
     ht, hcount = hist.t, hist.count
-    i = archiving.window_start(ht, hcount, post, t_last - d_ms)
+    i = archiving.window_start_in(hist, post, t_last - d_ms)
     while i < hcount[post] and ht[post, i] < t_spike - d_ms + archiving.STDP_EPS:
         k_pre = c.Kplus[j] * math.exp((t_last - (ht[post, i] + d_ms)) / c.tau_plus[j])
         for _ in range(hist.m[post, i]):
             norm = w / wm + c.lam[j] * _power(1.0 - w / wm, c.mu_plus[j]) * k_pre
             w = norm * wm if norm < 1.0 else wm
         i += 1
-    k_post = archiving.k_minus_before(ht, hist.k, hcount, hist.tau_minus, post, t_spike - d_ms)
+    k_post = archiving.k_minus_in(hist, post, t_spike - d_ms)
     norm = w / wm - c.alpha[j] * c.lam[j] * _power(w / wm, c.mu_minus[j]) * k_post
     w = norm * wm if norm > 0.0 else 0.0
     c.weight[j] = w
