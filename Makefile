@@ -8,6 +8,8 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 PIP := $(VENV)/bin/pip
 TORCH_INDEX ?=
+# pytest processes of make test (pytest-xdist, a whole file per process: module fixtures)
+TEST_WORKERS ?= 2
 MAIN_EXTRAS := robotics
 TEST_EXTRAS := robotics,fcn,dqn,plot,progress,test,nest,dev,docs,ray
 MAIN_STAMP := $(VENV)/.installed-main
@@ -38,7 +40,7 @@ main: setup
 
 test: setup-test
 	$(VENV)/bin/ruff check .
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile
 
 docs: setup-test
 	rm -rf docs/_build docs/_autosummary docs/auto_examples docs/sg_execution_times.rst
