@@ -25,6 +25,12 @@ expressions NEST evaluates, so the results are the same to the bit; a send of th
 controller's workload then computes about one exponential instead of seven. A trigger
 computes the factors once per target for all connections it finds in the same state
 (:func:`trigger_all`).
+
+Compile time: :func:`send` is inlined into every assembled loop that has this synapse, and
+Numba inlines ``inline="always"`` callees at the IR level, one call site at a time; with
+:func:`_memo` and :func:`_weight_step` (about 30 call sites under :func:`send`) inlined too, a
+network with this synapse took 4-6 minutes to compile on a cold cache (2 cores), so those two
+are ordinary compiled functions (about a minute; W1's plastic loop runs some 10 % slower).
 """
 
 from __future__ import annotations
@@ -35,6 +41,7 @@ import numpy as np
 from numba import njit
 
 from spikesim.kernel import archiving
+from spikesim.kernel.jit import nrt_free
 from spikesim.kernel.numerics import nest_expm1
 from spikesim.params import Param, param
 
@@ -79,7 +86,7 @@ def new_memo(n_models: int) -> tuple[np.ndarray, np.ndarray]:
     return np.full((n_models, MEMO_LEN), np.nan), np.zeros((n_models, MEMO_LEN, 5))
 
 
-@njit(cache=True, inline="always")
+@nrt_free
 def _memo(mk: np.ndarray, mv: np.ndarray, cp: np.ndarray, model: int, d: float) -> int:
     """Slot of ``mv[model]`` that holds the factors of the time difference ``d`` (made on a
     miss). The factors are computed by the same expressions as without the memo, so the
@@ -100,7 +107,7 @@ def _memo(mk: np.ndarray, mv: np.ndarray, cp: np.ndarray, model: int, d: float) 
     return slot
 
 
-@njit(cache=True, inline="always")
+@nrt_free
 def _weight_step(w: float, c0: float, n0: float, e: np.ndarray, cp: np.ndarray,
                  model: int) -> float:
     """Closed-form weight change over an interval of length −d (may run backwards), from the
