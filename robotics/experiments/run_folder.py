@@ -232,6 +232,7 @@ def drive_test_lap(env: Any, direction: int, seed: int, act: Callable[[Any, dict
     """
     obs, info = env.reset(seed=seed, options={"direction": direction})
     lap_length = env.track.lap_length(direction)
+    bar_total = round(lap_length, 2)  # m, as the bar shows it; progress is clamped to it
     d: list[float] = []
     xy: list[tuple[float, float]] = []
     bar = None
@@ -239,7 +240,7 @@ def drive_test_lap(env: Any, direction: int, seed: int, act: Callable[[Any, dict
         with needs_extra(__name__):
             from tqdm.auto import tqdm
 
-        bar = tqdm(total=round(lap_length, 2), unit="m", desc=f"test lap {direction:+d}",
+        bar = tqdm(total=bar_total, unit="m", desc=f"test lap {direction:+d}",
                    dynamic_ncols=True, mininterval=0.5, bar_format="{l_bar}{bar}| {n:.1f}/"
                    "{total:.1f} m {postfix}")
     end = "cap"
@@ -249,8 +250,8 @@ def drive_test_lap(env: Any, direction: int, seed: int, act: Callable[[Any, dict
             d.append(float(info["distance"]))
             xy.append(info["pose"][:2])
             if bar is not None and len(d) % refresh_every == 0:
-                bar.n = min(max(info["progress"], 0.0), lap_length)
-                bar.set_postfix_str(f"d={d[-1]:+.3f} m")
+                bar.n = min(max(info["progress"], 0.0), bar_total)
+                bar.set_postfix_str(f"d={d[-1]:+.3f} m", refresh=False)
                 bar.refresh()
             if terminated or truncated:
                 end = ("off_track" if info["off_track"] else "lap" if info["lap_completed"]
@@ -258,7 +259,7 @@ def drive_test_lap(env: Any, direction: int, seed: int, act: Callable[[Any, dict
                 break
     finally:
         if bar is not None:
-            bar.n = min(max(info["progress"], 0.0), lap_length)
+            bar.n = min(max(info["progress"], 0.0), bar_total)
             bar.close()
     if not math.isfinite(sum(d)):
         raise RuntimeError("the test lap produced a non-finite distance")
