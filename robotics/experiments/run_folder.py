@@ -231,8 +231,8 @@ def drive_test_lap(env: Any, direction: int, seed: int, act: Callable[[Any, dict
     positions (m) and how the lap ended (``lap``, ``off_track`` or ``cap``).
     """
     obs, info = env.reset(seed=seed, options={"direction": direction})
-    lap_length = env.track.lap_length(direction)
-    bar_total = round(lap_length, 2)  # m, as the bar shows it; progress is clamped to it
+    # the lap length (m) as the bar shows it; progress is clamped to it
+    bar_total = round(env.track.lap_length(direction), 2)
     d: list[float] = []
     xy: list[tuple[float, float]] = []
     bar = None
