@@ -19,6 +19,8 @@ from collections import namedtuple
 import numpy as np
 from numba import njit
 
+from spikesim.kernel.jit import nrt_free
+
 STDP_EPS = 1.0e-6
 
 History = namedtuple(
@@ -37,7 +39,7 @@ def empty_history(n_nodes: int, capacity: int) -> History:
     )
 
 
-@njit(cache=True)
+@nrt_free
 def archive(t: np.ndarray, k: np.ndarray, m_arr: np.ndarray, count: np.ndarray,
             last_spike: np.ndarray, k_minus: np.ndarray, tau_minus: np.ndarray,
             gid: int, t_sp: float, m: int) -> bool:
@@ -118,7 +120,7 @@ def k_minus_in(hist: History, gid: int, t_query: float) -> float:
     return hist.k[gid, i] * math.exp((hist.t[gid, i] - t_query) / hist.tau_minus[gid])
 
 
-@njit(cache=True)
+@nrt_free
 def prune(t: np.ndarray, k: np.ndarray, m: np.ndarray, count: np.ndarray, gid: int,
           t_needed: float) -> None:
     """Drop entries no synapse can read any more: all before ``t_needed`` except the latest

@@ -206,8 +206,8 @@ def _deliver_spike(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
                 w = stdp_dopamine_synapse.send(
                     j, t_spike, dopa.delay[j] * tics * ms_per_tic, t, dopa.weight,
                     dopa.c, dopa.n, dopa.Kplus, dopa.t_last_update, dopa.dopa_index,
-                    dopa.common, model, vt.dopa_t, vt.dopa_m, v, vt.dopa_count[v], hist.t,
-                    hist.k, hist.m, hist.count, hist.tau_minus, dopa.memo_key, dopa.memo_val,
+                    dopa.common, model, vt.dopa_t, vt.dopa_m, v, vt.dopa_count[v], hist,
+                    dopa.memo_key, dopa.memo_val,
                 )
                 slot = base + dopa.delay[j]
                 if slot >= ring:

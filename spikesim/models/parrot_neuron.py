@@ -48,14 +48,12 @@ def update(a: Any, slot: int, lo: int, hi: int, part: int, out_gid: np.ndarray,
            out_mult: np.ndarray, n_out: int) -> int:
     """Emit the spikes that arrive in slot ``slot`` of the ring buffer: append node id and
     multiplicity of every parrot that fires to ``out_gid``/``out_mult`` from index ``n_out``
-    on; return the new count. ``frozen`` parrots are skipped (their slot is not read, as in
-    NEST)."""
+    on; return the new count. ``frozen`` parrots are skipped (their slot is not cleared, as
+    in NEST)."""
     buf = a.buf
     for i in range(lo, hi):
-        if a.frozen[i]:
-            continue
-        m = buf[slot, 0, i]
-        if m > 0:
+        m = buf[slot, 0, i]  # read first: most parrots get no spike in a step
+        if m > 0 and not a.frozen[i]:
             out_gid[n_out] = a.gid[i]
             out_mult[n_out] = m
             n_out += 1

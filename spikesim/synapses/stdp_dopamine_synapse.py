@@ -89,23 +89,31 @@ def new_memo(n_models: int) -> tuple[np.ndarray, np.ndarray]:
 
 @nrt_free
 def _memo(mk: np.ndarray, mv: np.ndarray, cp: np.ndarray, model: int, d: float) -> int:
-    """Slot of ``mv[model]`` that holds the factors of the time difference ``d`` (made on a
-    miss). The factors are computed by the same expressions as without the memo, so the
-    results do not change; in a simulation on the time grid few differences occur (those of
-    the grid steps in a trigger interval, each in a few roundings), so most are hits."""
+    """Slot of ``mv[model]`` that holds the factors of the time difference ``d`` (made by
+    :func:`_memo_fill` on a miss). In a simulation on the time grid few differences occur
+    (those of the grid steps in a trigger interval, each in a few roundings), so most are
+    hits: this part is small enough for LLVM to inline it into its callers."""
     bits = np.float64(d).view(np.int64)
     slot = ((bits * -7046029254386353131) >> 56) & (MEMO_LEN - 1)
     if mk[model, slot] != d:
-        tau_c = cp[model, TAU_C]
-        tau_n = cp[model, TAU_N]
-        taus = (tau_c + tau_n) / (tau_c * tau_n)
-        mv[model, slot, E_W] = nest_expm1(taus * d)
-        mv[model, slot, E_B] = nest_expm1(d / tau_c)
-        mv[model, slot, F_C] = math.exp(d / tau_c)
-        mv[model, slot, F_PLUS] = math.exp(d / cp[model, TAU_PLUS])
-        mv[model, slot, F_N] = math.exp(d / tau_n)
-        mk[model, slot] = d
+        _memo_fill(mk, mv, cp, model, slot, d)
     return slot
+
+
+@nrt_free
+def _memo_fill(mk: np.ndarray, mv: np.ndarray, cp: np.ndarray, model: int, slot: int,
+               d: float) -> None:
+    """Compute the factors of ``d`` into ``mv[model, slot]``, by the same expressions as
+    without the memo, so the results do not change."""
+    tau_c = cp[model, TAU_C]
+    tau_n = cp[model, TAU_N]
+    taus = (tau_c + tau_n) / (tau_c * tau_n)
+    mv[model, slot, E_W] = nest_expm1(taus * d)
+    mv[model, slot, E_B] = nest_expm1(d / tau_c)
+    mv[model, slot, F_C] = math.exp(d / tau_c)
+    mv[model, slot, F_PLUS] = math.exp(d / cp[model, TAU_PLUS])
+    mv[model, slot, F_N] = math.exp(d / tau_n)
+    mk[model, slot] = d
 
 
 @nrt_free
@@ -162,16 +170,18 @@ def _process(j: int, t0: float, t1: float, weight: np.ndarray, c: np.ndarray,
 
 
 @njit(cache=True, inline="always")
-def _facilitate_through(j: int, t_end: float, d_ms: float, post: int, strict: bool,
-                        weight: np.ndarray, c: np.ndarray, n: np.ndarray, kplus: np.ndarray,
-                        t_last: np.ndarray, idx: np.ndarray, cp: np.ndarray, model: int,
-                        dopa_t: np.ndarray, dopa_m: np.ndarray, v: int, n_dopa: int,
-                        ht: np.ndarray, hm: np.ndarray, hcount: np.ndarray, mk: np.ndarray,
-                        mv: np.ndarray) -> float:
-    """Process every post spike t_p in (t_last − d, t_end − d]; return the time reached."""
+def _facilitate_through(j: int, first: int, t_end: float, d_ms: float, post: int,
+                        strict: bool, weight: np.ndarray, c: np.ndarray, n: np.ndarray,
+                        kplus: np.ndarray, t_last: np.ndarray, idx: np.ndarray, cp: np.ndarray,
+                        model: int, dopa_t: np.ndarray, dopa_m: np.ndarray, v: int,
+                        n_dopa: int, ht: np.ndarray, hm: np.ndarray, hcount: np.ndarray,
+                        mk: np.ndarray, mv: np.ndarray) -> float:
+    """Process every post spike t_p in (t_last − d, t_end − d], the first of which is entry
+    ``first`` of the history row (``archiving.window_start`` of t_last − d); return the
+    time reached."""
     eps = archiving.STDP_EPS
     t0 = t_last[j]
-    i = archiving.window_start(ht, hcount, post, t_last[j] - d_ms)
+    i = first
     while i < hcount[post] and ht[post, i] < t_end - d_ms + eps:
         t_arrive = ht[post, i] + d_ms
         _process(j, t0, t_arrive, weight, c, n, idx, cp, model, dopa_t, dopa_m, v, n_dopa, mk,
@@ -190,31 +200,32 @@ def _facilitate_through(j: int, t_end: float, d_ms: float, post: int, strict: bo
 def send(j: int, t_spike: float, d_ms: float, post: int, weight: np.ndarray, c: np.ndarray,
          n: np.ndarray, kplus: np.ndarray, t_last: np.ndarray, idx: np.ndarray,
          cp: np.ndarray, model: int, dopa_t: np.ndarray, dopa_m: np.ndarray, v: int,
-         n_dopa: int, ht: np.ndarray, hk: np.ndarray, hm: np.ndarray, hcount: np.ndarray,
-         tau_minus: np.ndarray, mk: np.ndarray, mv: np.ndarray) -> float:
+         n_dopa: int, hist: archiving.History, mk: np.ndarray, mv: np.ndarray) -> float:
     """Deliver one pre spike at ``t_spike`` (ms) through connection ``j`` of synapse model
-    ``model`` and transmitter ``v``; return the weight. ``mk``, ``mv``: the memo of decay
-    factors (:func:`new_memo`)."""
-    t0 = _facilitate_through(j, t_spike, d_ms, post, True, weight, c, n, kplus, t_last, idx,
-                             cp, model, dopa_t, dopa_m, v, n_dopa, ht, hm, hcount, mk, mv)
+    ``model`` and transmitter ``v``; return the weight. ``hist``: the spike histories;
+    ``mk``, ``mv``: the memo of decay factors (:func:`new_memo`)."""
+    first = archiving.window_start_in(hist, post, t_last[j] - d_ms)
+    t0 = _facilitate_through(j, first, t_spike, d_ms, post, True, weight, c, n, kplus, t_last,
+                             idx, cp, model, dopa_t, dopa_m, v, n_dopa, hist.t, hist.m,
+                             hist.count, mk, mv)
     _process(j, t0, t_spike, weight, c, n, idx, cp, model, dopa_t, dopa_m, v, n_dopa, mk, mv)
-    c[j] -= cp[model, A_MINUS] * archiving.k_minus_before(ht, hk, hcount, tau_minus, post,
-                                                         t_spike - d_ms)
+    c[j] -= cp[model, A_MINUS] * archiving.k_minus_in(hist, post, t_spike - d_ms)
     kplus[j] = kplus[j] * mv[model, _memo(mk, mv, cp, model, t_last[j] - t_spike), F_PLUS] \
         + 1.0
     t_last[j] = t_spike
     return weight[j]
 
 
-@njit(cache=True)
+@nrt_free
 def trigger(j: int, t_trig: float, d_ms: float, post: int, weight: np.ndarray, c: np.ndarray,
             n: np.ndarray, kplus: np.ndarray, t_last: np.ndarray, idx: np.ndarray,
             cp: np.ndarray, model: int, dopa_t: np.ndarray, dopa_m: np.ndarray, v: int,
             n_dopa: int, ht: np.ndarray, hm: np.ndarray, hcount: np.ndarray, mk: np.ndarray,
             mv: np.ndarray) -> None:
     """The volume transmitter's periodic update of connection ``j`` at ``t_trig`` (ms)."""
-    t0 = _facilitate_through(j, t_trig, d_ms, post, False, weight, c, n, kplus, t_last, idx,
-                             cp, model, dopa_t, dopa_m, v, n_dopa, ht, hm, hcount, mk, mv)
+    first = archiving.window_start(ht, hcount, post, t_last[j] - d_ms)
+    t0 = _facilitate_through(j, first, t_trig, d_ms, post, False, weight, c, n, kplus, t_last,
+                             idx, cp, model, dopa_t, dopa_m, v, n_dopa, ht, hm, hcount, mk, mv)
     _process(j, t0, t_trig, weight, c, n, idx, cp, model, dopa_t, dopa_m, v, n_dopa, mk, mv)
     n[j] = n[j] * mv[model, _memo(mk, mv, cp, model, dopa_t[v, idx[j]] - t_trig), F_N]
     kplus[j] = kplus[j] * mv[model, _memo(mk, mv, cp, model, t_last[j] - t_trig), F_PLUS]
@@ -286,7 +297,7 @@ def _apply_plan(j: int, n_pieces: int, t_trig: float, f_n: float, f_k: float, ta
     t_last[j] = t_trig
 
 
-@njit(cache=True)
+@nrt_free
 def _trigger_rows(rows: np.ndarray, t_trig: float, tics: int, ms_per_tic: float,
                   tgt: np.ndarray, delay: np.ndarray, synapse_id: np.ndarray,
                   common: np.ndarray, weight: np.ndarray, c: np.ndarray, n: np.ndarray,
@@ -343,7 +354,7 @@ def _in_group_state(j: int, t_prev: float, group_delay: int, model: int, t_last:
             and synapse_id[j] == model)
 
 
-@njit(cache=True)
+@nrt_free
 def trigger_all(rows: np.ndarray, t_trig: float, tics: int, ms_per_tic: float,
                 tgt: np.ndarray, delay: np.ndarray, synapse_id: np.ndarray,
                 common: np.ndarray, weight: np.ndarray, c: np.ndarray, n: np.ndarray,
