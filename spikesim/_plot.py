@@ -20,7 +20,8 @@ def pyplot() -> Any:
 
 def read_ascii(fname: Any) -> Any:
     """The rows of one or several ASCII recordings (NEST's format: ``#`` header lines and a
-    line of column names, then whitespace-separated numbers), stacked."""
+    line of column names, then whitespace-separated numbers), stacked; a recording without
+    events gives no rows (as many columns as its line of names)."""
     import numpy as np
 
     names = [fname] if isinstance(fname, str) else list(fname)
@@ -30,7 +31,9 @@ def read_ascii(fname: Any) -> Any:
             rows = [line.split() for line in fh
                     if line.strip() and not line.startswith("#")]
         numeric = [r for r in rows if _is_number(r[0])]
-        parts.append(np.array(numeric, dtype=np.float64).reshape(len(numeric), -1))
+        width = max((len(r) for r in rows if not _is_number(r[0])), default=2)
+        parts.append(np.array(numeric, dtype=np.float64).reshape(len(numeric), -1) if numeric
+                     else np.zeros((0, width)))
     return np.vstack(parts) if parts else np.zeros((0, 2))
 
 

@@ -78,6 +78,21 @@ def pyplot():
     plt.close("all")
 
 
+def test_raster_plot_of_an_empty_ascii_recording_says_there_is_nothing(tmp_path: Path,
+                                                                       pyplot) -> None:
+    # a recorder without events (NEST's brunel_alpha_nest.py simulated for 10 ms): NEST
+    # raises "No data to plot."; reading the header-only file must not fail before that
+    nest.set(data_path=str(tmp_path))
+    n = nest.Create("iaf_psc_alpha")
+    sr = nest.Create("spike_recorder", params={"record_to": "ascii"})
+    nest.Connect(n, sr)
+    nest.Simulate(10.0)
+    with pytest.raises(nest.NESTErrors.BadParameter, match="no events to plot"):
+        nest.raster_plot.from_device(sr, hist=True)
+    with pytest.raises(ValueError, match="no events to plot"):  # NEST raises a ValueError
+        nest.raster_plot.from_file(sr.filenames)
+
+
 def test_plot_modules_read_devices_files_and_data(tmp_path: Path, pyplot) -> None:
     nest.set(data_path=str(tmp_path))
     n = nest.Create("iaf_psc_alpha", 2, params={"I_e": [400.0, 500.0]})
