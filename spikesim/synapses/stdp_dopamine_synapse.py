@@ -30,8 +30,9 @@ Compile time: :func:`send` is inlined into every assembled loop that has this sy
 Numba inlines ``inline="always"`` callees at the IR level, one call site at a time; with
 :func:`_memo` and :func:`_weight_step` (about 30 call sites under :func:`send`) inlined too, a
 network with this synapse took 4-6 minutes to compile on a cold cache (2 cores), so those two
-are ordinary compiled functions (about 20 s; LLVM may still inline them, and W1's plastic
-loop runs within this machine's noise of the inlined version).
+are ordinary compiled functions (about 20 s). :func:`_memo` holds only the lookup, which LLVM
+inlines into its callers (a miss calls :func:`_memo_fill`): a compiled call of it, with its
+three arrays passed field by field, was a tenth of the R-STDP controller's control step.
 """
 
 from __future__ import annotations
