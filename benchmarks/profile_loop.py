@@ -23,6 +23,7 @@ import bisect
 import collections
 import gc
 import os
+import shutil
 import struct
 import subprocess
 import sys
@@ -105,11 +106,14 @@ def main() -> None:
     ap.add_argument("--static", action="store_true", help="static synapses instead of R-STDP")
     ap.add_argument("--rows", type=int, default=12, help="functions listed")
     args = ap.parse_args()
+    missing = [tool for tool in ("perf", "nm") if shutil.which(tool) is None]
+    if missing:
+        sys.exit(f"profile_loop.py needs {' and '.join(missing)} (linux-perf, binutils)")
     import spikesim as sim
 
     sim.verbosity = sim.VerbosityLevel.ERROR
     plastic = not args.static
-    rates = w1.rate_schedule(args.steps + 21, max_rate=w1.THESIS_MAX_RATE)
+    rates = w1.rate_schedule(20 + args.steps, max_rate=w1.THESIS_MAX_RATE)
     handles = w1.build(sim, plastic, w1.THESIS_WEIGHT)
     dopamine = (np.random.default_rng(7).uniform(-0.05, 0.05, (len(rates) + 1, 128))
                 if plastic else None)
