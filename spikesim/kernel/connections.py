@@ -348,6 +348,36 @@ def stable_ranks(parts: list[np.ndarray], counts: np.ndarray) -> np.ndarray:
     return ranks
 
 
+def incoming_index(parts: list[tuple[int, np.ndarray]], n_keys: int
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The rows of several tables by target: ``parts`` holds (label, target column) per
+    table. Returns ``ptr`` (n_keys + 1; the entries of target t are ptr[t] … ptr[t+1]-1) and
+    per entry its table's label and its row, table by table and row by row within a target
+    (a stable sort of the concatenated targets, by counting sort in O(n))."""
+    counts = np.zeros(n_keys, np.int64)
+    for _, targets in parts:
+        _count_keys(targets, counts)
+    ptr = np.zeros(n_keys + 1, np.int64)
+    np.cumsum(counts, out=ptr[1:])
+    labels = np.empty(ptr[-1], np.int64)
+    rows = np.empty(ptr[-1], np.int64)
+    front = ptr[:-1].copy()
+    for label, targets in parts:
+        _place_rows(targets, label, front, labels, rows)
+    return ptr, labels, rows
+
+
+@njit(cache=True)
+def _place_rows(targets: np.ndarray, label: int, front: np.ndarray, labels: np.ndarray,
+                rows: np.ndarray) -> None:
+    """Row i of a table goes to the next free place ``front[targets[i]]`` of its target."""
+    for i in range(targets.shape[0]):
+        p = front[targets[i]]
+        labels[p] = label
+        rows[p] = i
+        front[targets[i]] = p + 1
+
+
 @njit(cache=True)
 def _count_keys(keys: np.ndarray, counts: np.ndarray) -> bool:
     """Add the occurrences of ``keys`` to ``counts``; whether they are in order."""

@@ -32,7 +32,7 @@ from spikesim.errors import (
     did_you_mean,
 )
 from spikesim.kernel import archiving, assemble, connections, kinds, scheduler
-from spikesim.kernel.connections import ConnectionTable, values_to_check
+from spikesim.kernel.connections import ConnectionTable, incoming_index, values_to_check
 from spikesim.kernel.jit import choose_threading_layer
 from spikesim.kernel.rng import (
     BIT_GENERATORS,
@@ -949,16 +949,11 @@ class Kernel:
         archived = [(code, self.tables[plugin.KIND]) for code, plugin in
                     enumerate(self._synapse_plugins_in_use()) if plugin.ARCHIVES_POST]
         archived.append((-1, dopa))
-        targets = np.concatenate([t.cols["target"] for _, t in archived]).astype(np.int64)
-        hist.archiving[targets] = True
+        ptr, table, rows = incoming_index([(code, t.cols["target"]) for code, t in archived],
+                                          n + 1)
+        np.logical_or(hist.archiving, ptr[1:] > ptr[:-1], out=hist.archiving)
         self.history = hist
-        table = np.concatenate([np.full(len(t.conn_id), code, np.int64) for code, t in archived])
-        rows = np.concatenate([np.arange(len(t.conn_id)) for _, t in archived])
-        order = np.argsort(targets, kind="stable")
-        counts = np.bincount(targets, minlength=n + 1)[: n + 1]
-        ptr = np.zeros(n + 2, np.int64)
-        np.cumsum(counts, out=ptr[1:])
-        self.plastic_in = scheduler.PlasticIn(ptr, table[order], rows[order].astype(np.int64))
+        self.plastic_in = scheduler.PlasticIn(ptr, table, rows)
         vtk = self.kinds[kinds.VOLUME_TRANSMITTER]
         cap_dopa = int(vtk.cols["deliver_interval"].max(initial=1)) * md + 2
         dopa_t = np.zeros((vtk.n, cap_dopa))

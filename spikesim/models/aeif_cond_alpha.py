@@ -37,7 +37,7 @@ import numpy as np
 from spikesim.errors import BadProperty
 from spikesim.kernel.jit import nrt_free, nrt_free_inline
 from spikesim.models import gsl_odeiv
-from spikesim.models.base import NEURON_PARAMS, NeuronKind
+from spikesim.models.base import NEURON_PARAMS, NeuronKind, per_distinct
 
 # the input side is iaf_cond_alpha's: the same ring buffer channels and conductance jumps
 from spikesim.models.iaf_cond_alpha import (  # noqa: F401 (receive_*: the loop's kernels)
@@ -140,7 +140,7 @@ class AeifCondAlpha(NeuronKind):
         derived = np.empty((self.n, 5))
         derived[:, PSC_EX] = 1.0 * math.e / c["tau_syn_ex"]
         derived[:, PSC_IN] = 1.0 * math.e / c["tau_syn_in"]
-        derived[:, REFRACTORY_COUNTS] = [grid.duration_steps(float(t)) for t in c["t_ref"]]
+        derived[:, REFRACTORY_COUNTS] = per_distinct(grid.duration_steps, c["t_ref"])
         derived[:, H] = h
         derived[:, SPIKE_AT] = np.where(c["Delta_T"] > 0.0, c["V_peak"], c["V_th"])
         return {"derived": derived}

@@ -8,7 +8,7 @@ Model variants made by ``CopyModel`` share the implementation and differ only in
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any, ClassVar
 
 import numpy as np
@@ -518,3 +518,16 @@ def _numbers_in_bounds(arr: np.ndarray, p: Param) -> bool:
     if p.gt is not None and p.ge is not None:
         ok &= arr >= p.ge
     return bool(ok.all())  # a comparison with nan is False
+
+
+def per_distinct(fn: Callable[..., Any], *columns: np.ndarray) -> np.ndarray:
+    """``fn(*row)`` for every node's row of ``columns`` (equal length, per node), computed
+    once per distinct row (equal bits): a network's neurons mostly share their parameters,
+    and derived constants made in Python per node would cost seconds at 10⁵ nodes. Returns
+    an array with one entry (or one row, if ``fn`` returns a tuple) per node."""
+    stacked = np.ascontiguousarray(np.stack([np.asarray(c, np.float64) for c in columns],
+                                            axis=1))
+    keys = stacked.view(np.dtype((np.void, 8 * len(columns)))).ravel()
+    _, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
+    values = np.array([fn(*map(float, stacked[i])) for i in first])
+    return values[inverse.reshape(-1)]

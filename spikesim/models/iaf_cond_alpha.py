@@ -24,7 +24,12 @@ import numpy as np
 
 from spikesim.kernel.jit import nrt_free, nrt_free_inline
 from spikesim.models import gsl_odeiv
-from spikesim.models.base import NEURON_PARAMS, NeuronKind, check_reset_below_threshold
+from spikesim.models.base import (
+    NEURON_PARAMS,
+    NeuronKind,
+    check_reset_below_threshold,
+    per_distinct,
+)
 from spikesim.params import Param, param
 
 PARAMS: dict[str, Param] = {
@@ -84,7 +89,7 @@ class IafCondAlpha(NeuronKind):
         derived = np.empty((self.n, 4))
         derived[:, PSC_EX] = 1.0 * math.e / c["tau_syn_ex"]
         derived[:, PSC_IN] = 1.0 * math.e / c["tau_syn_in"]
-        derived[:, REFRACTORY_COUNTS] = [grid.duration_steps(float(t)) for t in c["t_ref"]]
+        derived[:, REFRACTORY_COUNTS] = per_distinct(grid.duration_steps, c["t_ref"])
         derived[:, H] = h
         return {"derived": derived}
 

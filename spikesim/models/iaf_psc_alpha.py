@@ -29,6 +29,7 @@ from spikesim.models.base import (
     NeuronKind,
     RelativePotentials,
     check_reset_below_threshold,
+    per_distinct,
 )
 from spikesim.models.iaf_propagator import IafPropagator
 from spikesim.params import Param, param
@@ -56,14 +57,12 @@ def propagators(
     ``IAFPropagatorAlpha`` (:mod:`spikesim.models.iaf_propagator`), with its limits where the
     regular formulas are singular (τ_m ≈ τ_s). ``math.exp`` is the C library's, as NEST's.
     """
-    n = len(tau_m)
-    p11 = np.array([math.exp(-h / float(t)) for t in tau_s])
-    p31 = np.empty(n)
-    p32 = np.empty(n)
-    for i in range(n):
-        p31[i], p32[i] = IafPropagator(float(tau_s[i]), float(tau_m[i]),
-                                       float(c_m[i])).alpha(h)
-    return p11, h * p11, p11.copy(), p31, p32
+    rows = per_distinct(
+        lambda ts, tm, c: (math.exp(-h / ts), *IafPropagator(ts, tm, c).alpha(h)),
+        tau_s, tau_m, c_m).reshape(-1, 3)
+    p11 = np.ascontiguousarray(rows[:, 0])
+    return p11, h * p11, p11.copy(), np.ascontiguousarray(rows[:, 1]), \
+        np.ascontiguousarray(rows[:, 2])
 
 
 class IafPscAlpha(RelativePotentials, NeuronKind):
@@ -121,9 +120,7 @@ class IafPscAlpha(RelativePotentials, NeuronKind):
         ]
         return {
             "propagators": np.ascontiguousarray(np.stack(columns, axis=1).reshape(self.n, 14)),
-            "refractory_counts": np.array(
-                [grid.duration_steps(float(t)) for t in c["t_ref"]], dtype=np.int64
-            ),
+            "refractory_counts": per_distinct(grid.duration_steps, c["t_ref"]).astype(np.int64),
         }
 
     def kernel_arrays(self, derived: dict[str, np.ndarray], buf: np.ndarray) -> IafArrays:

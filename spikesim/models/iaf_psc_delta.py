@@ -31,6 +31,7 @@ from spikesim.models.base import (
     NeuronKind,
     RelativePotentials,
     check_reset_below_threshold,
+    per_distinct,
 )
 from spikesim.params import Param, param
 
@@ -94,16 +95,15 @@ class IafPscDelta(RelativePotentials, NeuronKind):
         """NEST's ``pre_run_hook``: P33 = exp(−h/τ_m), P30 = (1 − P33)·τ_m/C_m, and the
         refractory steps."""
         c = self.cols
-        rows = np.empty((self.n, N_PROPAGATORS))
-        for i in range(self.n):
-            tau_m, c_m = float(c["tau_m"][i]), float(c["C_m"][i])
+
+        def row(tau_m: float, c_m: float) -> tuple[float, float, float]:
             p33 = math.exp(-h / tau_m)
-            rows[i] = (p33, 1 / c_m * (1 - p33) * tau_m, h)
+            return p33, 1 / c_m * (1 - p33) * tau_m, h
+
+        rows = per_distinct(row, c["tau_m"], c["C_m"])
         return {
-            "propagators": rows,
-            "refractory_counts": np.array(
-                [grid.duration_steps(float(t)) for t in c["t_ref"]], dtype=np.int64
-            ),
+            "propagators": np.ascontiguousarray(rows.reshape(self.n, N_PROPAGATORS)),
+            "refractory_counts": per_distinct(grid.duration_steps, c["t_ref"]).astype(np.int64),
         }
 
     def kernel_arrays(self, derived: dict[str, np.ndarray], buf: np.ndarray) -> IafDeltaArrays:

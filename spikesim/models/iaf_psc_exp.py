@@ -32,6 +32,7 @@ from spikesim.models.base import (
     NeuronKind,
     RelativePotentials,
     check_reset_below_threshold,
+    per_distinct,
 )
 from spikesim.models.iaf_propagator import IafPropagator
 from spikesim.params import Param, param
@@ -88,23 +89,19 @@ class IafPscExp(RelativePotentials, NeuronKind):
     def derive(self, h: float, grid: Any) -> dict[str, np.ndarray]:
         """NEST's ``pre_run_hook``: propagators (one row per neuron) and refractory steps."""
         c = self.cols
-        rows = np.empty((self.n, N_PROPAGATORS))
-        for i in range(self.n):
-            tau_m, c_m = float(c["tau_m"][i]), float(c["C_m"][i])
-            tau_ex, tau_in = float(c["tau_syn_ex"][i]), float(c["tau_syn_in"][i])
+
+        def row(tau_m: float, c_m: float, tau_ex: float, tau_in: float) -> tuple[float, ...]:
             p22 = math.exp(-h / tau_m)
             p11_ex = math.exp(-h / tau_ex)
-            rows[i] = (
-                p11_ex, math.exp(-h / tau_in), p22,
-                IafPropagator(tau_ex, tau_m, c_m).exp(h),
-                IafPropagator(tau_in, tau_m, c_m).exp(h),
-                tau_m / c_m * (1.0 - p22), 1.0 - p11_ex,
-            )
+            return (p11_ex, math.exp(-h / tau_in), p22,
+                    IafPropagator(tau_ex, tau_m, c_m).exp(h),
+                    IafPropagator(tau_in, tau_m, c_m).exp(h),
+                    tau_m / c_m * (1.0 - p22), 1.0 - p11_ex)
+
+        rows = per_distinct(row, c["tau_m"], c["C_m"], c["tau_syn_ex"], c["tau_syn_in"])
         return {
-            "propagators": rows,
-            "refractory_counts": np.array(
-                [grid.duration_steps(float(t)) for t in c["t_ref"]], dtype=np.int64
-            ),
+            "propagators": np.ascontiguousarray(rows.reshape(self.n, N_PROPAGATORS)),
+            "refractory_counts": per_distinct(grid.duration_steps, c["t_ref"]).astype(np.int64),
         }
 
     def kernel_arrays(self, derived: dict[str, np.ndarray], buf: np.ndarray) -> IafExpArrays:
