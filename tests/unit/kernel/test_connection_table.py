@@ -6,7 +6,12 @@ import numpy as np
 import pytest
 
 from spikesim.kernel import connections
-from spikesim.kernel.connections import ConnectionTable, key_counts, stable_ranks
+from spikesim.kernel.connections import (
+    ConnectionTable,
+    incoming_index,
+    key_counts,
+    stable_ranks,
+)
 
 
 def test_stable_ranks_invert_the_stable_argsort() -> None:
@@ -17,6 +22,18 @@ def test_stable_ranks_invert_the_stable_argsort() -> None:
     np.testing.assert_array_equal(counts, np.bincount(keys, minlength=50))
     ranks = stable_ranks(parts, counts)
     np.testing.assert_array_equal(ranks[np.argsort(keys, kind="stable")], np.arange(len(keys)))
+
+
+def test_incoming_index_is_the_stable_sort_by_target_over_all_tables() -> None:
+    rng = np.random.default_rng(2)
+    parts = [(3, rng.integers(0, 40, 500).astype(np.int32)), (-1, np.zeros(0, np.int64)),
+             (0, rng.integers(0, 40, 700))]
+    ptr, labels, rows = incoming_index(parts, 41)
+    targets = np.concatenate([t for _, t in parts])
+    order = np.argsort(targets, kind="stable")
+    np.testing.assert_array_equal(labels, np.repeat([3, -1, 0], [500, 0, 700])[order])
+    np.testing.assert_array_equal(rows, np.concatenate([np.arange(500), np.arange(700)])[order])
+    np.testing.assert_array_equal(np.diff(ptr), np.bincount(targets, minlength=41))
 
 
 def test_key_counts_see_the_order_across_parts() -> None:

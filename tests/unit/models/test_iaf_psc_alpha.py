@@ -555,3 +555,17 @@ def test_unknown_receptor_type() -> None:
     with pytest.raises(nest.NESTErrors.UnknownReceptorType,
                        match=r"receptor_type 1 does not exist on iaf_psc_alpha \(allowed: 0\)"):
         nest.Connect(sg, n, syn_spec={"receptor_type": 1})
+
+
+def test_propagators_per_distinct_parameters_equal_those_of_each_neuron_alone() -> None:
+    from spikesim.models.iaf_propagator import IafPropagator
+    from spikesim.models.iaf_psc_alpha import propagators
+
+    tau_m = np.array([10.0, 20.0, 10.0, 10.0, 20.0])
+    tau_s = np.array([2.0, 2.0, 2.0, 10.0, 2.0])
+    c_m = np.array([250.0, 250.0, 250.0, 250.0, 100.0])
+    p11, p21, p22, p31, p32 = propagators(tau_m, tau_s, c_m, 0.1)
+    for i in range(5):
+        assert p11[i] == p22[i] == math.exp(-0.1 / tau_s[i]) and p21[i] == 0.1 * p11[i]
+        assert (p31[i], p32[i]) == IafPropagator(tau_s[i], tau_m[i], c_m[i]).alpha(0.1)
+    assert len(set(p32)) == 4  # neurons 0 and 2 share their parameters
