@@ -20,6 +20,7 @@ import numpy as np
 from numba import njit
 
 from spikesim.kernel.jit import nrt_free
+from spikesim.kernel.numerics import memo_exp
 
 STDP_EPS = 1.0e-6
 
@@ -107,17 +108,18 @@ def window_start_in(hist: History, gid: int, t1: float) -> int:
 
 
 @njit(cache=True, inline="always")
-def k_minus_in(hist: History, gid: int, t_query: float) -> float:
-    """:func:`k_minus_before` in the history ``hist``. When node ``gid`` last spiked before
+def k_minus_in(hist: History, gid: int, t_query: float, memo: np.ndarray) -> float:
+    """:func:`k_minus_before` in the history ``hist``, its exponential from ``memo``
+    (:func:`~spikesim.kernel.numerics.memo_exp`). When node ``gid`` last spiked before
     t_query − eps, that spike is the row's last entry and ``hist.last_spike``,
     ``hist.k_minus`` hold its time and K−: the same value, without touching the row."""
     if hist.count[gid] > 0 and hist.last_spike[gid] < t_query - STDP_EPS:
-        return hist.k_minus[gid] * math.exp((hist.last_spike[gid] - t_query)
+        return hist.k_minus[gid] * memo_exp(memo, (hist.last_spike[gid] - t_query)
                                             / hist.tau_minus[gid])
     i = _first_not_before_from_end(hist.t, hist.count, gid, t_query - STDP_EPS) - 1
     if i < 0:
         return 0.0
-    return hist.k[gid, i] * math.exp((hist.t[gid, i] - t_query) / hist.tau_minus[gid])
+    return hist.k[gid, i] * memo_exp(memo, (hist.t[gid, i] - t_query) / hist.tau_minus[gid])
 
 
 @nrt_free

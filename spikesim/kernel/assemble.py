@@ -99,15 +99,15 @@ def _parallel_source(n_models: int, n_synapses: int, n_trains: int) -> list[str]
                    [*compact, "return n"]),
         "", "", "@njit(cache=True, _nrt=False, parallel=True)",
         f"def _deliver_threads(ks, ms_per_tic, node_kind, node_local, reg, conns, dopa, vt, "
-        f"hist, wr, cols, bounds{neuron_args}{plastic_args}):",
+        f"hist, wr, cols, bounds, memos{neuron_args}{plastic_args}):",
         "    for c in prange(bounds.shape[0] - 1):",
         f"        deliver_range(ks, ms_per_tic, node_kind, node_local, reg, conns, {plastic}, "
-        f"dopa, vt, hist, wr, {neurons}, cols, bounds[c], bounds[c + 1])",
+        f"dopa, vt, hist, wr, {neurons}, cols, bounds[c], bounds[c + 1], memos[c])",
         *_function(
             "deliver_in_parallel(ks, ms_per_tic, node_kind, node_local, reg, conns, plastic, "
-            "dopa, vt, hist, wr, neurons, cols, bounds)",
+            "dopa, vt, hist, wr, neurons, cols, bounds, memos)",
             [f"_deliver_threads(ks, ms_per_tic, node_kind, node_local, reg, conns, dopa, vt, "
-             f"hist, wr, cols, bounds{unpack_n}{unpack_p})"]),
+             f"hist, wr, cols, bounds, memos{unpack_n}{unpack_p})"]),
         "", "", "@njit(cache=True, _nrt=False, parallel=True)",
         f"def _trains_threads(first, last, ring, node_kind, node_local, conns, "
         f"scratch{neuron_args}{train_args}):",
@@ -274,14 +274,14 @@ def dispatch_source(models: list[Any], generators: list[Any], trains: list[Any],
              "return None")])
     lines += _function(
         "deliver_plastic(plastic, neurons, node_kind, node_local, src, stamp, t_spike, base, "
-        "ring, tics, ms_per_tic, hist, wr, cols, n_wr, any_wr, lo, hi)",
+        "ring, tics, ms_per_tic, hist, wr, cols, n_wr, any_wr, lo, hi, memo)",
         [*[line for i in range(len(synapses)) for line in (
             f"c = plastic[{i}]",
             "for j in range(c.ptr[src], c.ptr[src + 1]):",
             "    t = c.tgt[j]",
             "    if THREADS and (t < lo or t >= hi):",
             "        continue  # another thread's target",
-            f"    w = _s{i}.send(c, j, t_spike, c.delay[j] * tics * ms_per_tic, t, hist)",
+            f"    w = _s{i}.send(c, j, t_spike, c.delay[j] * tics * ms_per_tic, t, hist, memo)",
             "    slot = base + c.delay[j]",
             "    if slot >= ring:",
             "        slot -= ring",

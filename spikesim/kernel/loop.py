@@ -45,6 +45,7 @@ from numba import njit
 
 from spikesim.kernel import archiving, kinds
 from spikesim.kernel.jit import nrt_free, nrt_free_inline
+from spikesim.kernel.numerics import EXP_MEMO_LEN
 from spikesim.kernel.scheduler import (
     K_HIST_FULL,
     K_MIN_DELAY,
@@ -126,7 +127,7 @@ def stimulate_neurons(first: int, last: int, ring: int, node_kind: np.ndarray,
 def deliver_register(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
                      node_local: np.ndarray, reg: Any, conns: Any, plastic: Any, dopa: Any,
                      vt: Any, hist: Any, wr: Any, neurons: Any, cols: Any,
-                     bounds: np.ndarray) -> None:
+                     bounds: np.ndarray, memos: np.ndarray) -> None:
     """Deliver the neuron spikes of the last full slice, in time order, through every
     connection of their sources (static, the synapse plug-ins, stdp_dopamine_synapse).
 
@@ -138,18 +139,19 @@ def deliver_register(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
     With threads (``THREADS``; not with weight recorders or stdp_dopamine_synapse, whose
     rows and trigger lists are shared) thread c delivers to the targets with node ids in
     ``bounds[c] … bounds[c+1]-1``: every target sees its events in the same order for every
-    thread count, so the results do not depend on it.
+    thread count, so the results do not depend on it. ``memos[c]``: thread c's exponential
+    memo (``numerics.memo_exp``).
     """
     any_wr = wr.t_min.shape[0] > 0
     if THREADS and not (WEIGHT_RECORDERS and any_wr) and not DOPAMINE:
         deliver_in_parallel(ks, ms_per_tic, node_kind, node_local, reg, conns, plastic, dopa,
-                            vt, hist, wr, neurons, cols, bounds)
+                            vt, hist, wr, neurons, cols, bounds, memos)
     else:
         n_wr = ks[K_N_WR]
         for r in range(ks[K_N_REG]):
             n_wr = _deliver_spike(ks, ms_per_tic, node_kind, node_local, reg, r, conns,
                                   plastic, dopa, vt, hist, wr, neurons, cols, n_wr, any_wr, 0,
-                                  node_kind.shape[0])
+                                  node_kind.shape[0], memos[0])
         ks[K_N_WR] = n_wr
     ks[K_N_REG] = 0
 
@@ -158,21 +160,21 @@ def deliver_register(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
 def deliver_range(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
                   node_local: np.ndarray, reg: Any, conns: Any, plastic: Any, dopa: Any,
                   vt: Any, hist: Any, wr: Any, neurons: Any, cols: Any, lo: int,
-                  hi: int) -> None:
+                  hi: int, memo: np.ndarray) -> None:
     """The register delivered to targets ``lo … hi-1``, one thread's share (called by the
-    generated ``deliver_in_parallel``)."""
+    generated ``deliver_in_parallel``; ``memo``: the thread's exponential memo)."""
     for r in range(ks[K_N_REG]):
         _deliver_spike(ks, ms_per_tic, node_kind, node_local, reg, r, conns, plastic, dopa, vt,
-                       hist, wr, neurons, cols, 0, False, lo, hi)
+                       hist, wr, neurons, cols, 0, False, lo, hi, memo)
 
 
 @nrt_free_inline
 def _deliver_spike(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
                    node_local: np.ndarray, reg: Any, r: int, conns: Any, plastic: Any,
                    dopa: Any, vt: Any, hist: Any, wr: Any, neurons: Any, cols: Any, n_wr: int,
-                   any_wr: bool, lo: int, hi: int) -> int:
-    """Register entry ``r`` through the connections to targets ``lo … hi-1``; returns the
-    weight-recorder row count."""
+                   any_wr: bool, lo: int, hi: int, memo: np.ndarray) -> int:
+    """Register entry ``r`` through the connections to targets ``lo … hi-1`` (``memo``: the
+    exponential memo of the plastic synapses); returns the weight-recorder row count."""
     ring = ks[K_RING]
     tics = ks[K_TICS_PER_STEP]
     src = reg.gid[r]
@@ -197,7 +199,7 @@ def _deliver_spike(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
                                    conns.receptor[v], j, w)
         n_wr = deliver_plastic(plastic, neurons, node_kind, node_local, src, stamp, t_spike,
                                base, ring, tics, ms_per_tic, hist, wr, cols, n_wr, any_wr, lo,
-                               hi)
+                               hi, memo)
         if DOPAMINE:
             for j in range(dopa.ptr[src], dopa.ptr[src + 1]):
                 t = dopa.tgt[j]
@@ -207,7 +209,7 @@ def _deliver_spike(ks: np.ndarray, ms_per_tic: float, node_kind: np.ndarray,
                     j, t_spike, dopa.delay[j] * tics * ms_per_tic, t, dopa.weight,
                     dopa.c, dopa.n, dopa.Kplus, dopa.t_last_update, dopa.dopa_index,
                     dopa.common, model, vt.dopa_t, vt.dopa_m, v, vt.dopa_count[v], hist,
-                    dopa.memo_key, dopa.memo_val,
+                    dopa.memo_key, dopa.memo_val, memo,
                 )
                 slot = base + dopa.delay[j]
                 if slot >= ring:
@@ -304,7 +306,7 @@ def _advance(
                 if ks[K_N_REG] > 0:
                     deliver_register(ks, ms_per_tic, node_kind, node_local, reg, conns,
                                      plastic, dopa, vt, hist, wr, neurons, cols,
-                                     scratch.bounds)
+                                     scratch.bounds, scratch.exp_memos)
                 ks[K_PENDING] = 0
             ks[K_MM_VISIBLE] = step
         chunk_end = min(end, (step // md + 1) * md)
@@ -433,7 +435,9 @@ def run(
                       np.empty(hist.t.shape[1] + 1, np.int64),
                       np.empty(vt.syn_rows.shape[0], np.int64), np.zeros(width), bounds,
                       np.empty((n_threads, row), np.int64), np.empty((n_threads, row), np.int64),
-                      np.zeros((len(neurons), n_threads), np.int64))
+                      np.zeros((len(neurons), n_threads), np.int64),
+                      np.full((n_threads, 2, EXP_MEMO_LEN if len(plastic) or DOPAMINE else 0),
+                              np.nan))
     if MULTIMETERS:
         cols = with_room(cols, 0, ks[K_N_MM] + sample_rows_bound(mm, n_steps), width, 0)
     prepare_trains(trains)

@@ -43,3 +43,21 @@ def nest_expm1_array(x: np.ndarray) -> np.ndarray:
     for i in range(x.shape[0]):
         out[i] = nest_expm1(x[i])
     return out
+
+
+#: entries of an exponential memo (a power of two; 16 KiB, so it stays in the L1 cache)
+EXP_MEMO_LEN = 1024
+
+
+@njit(cache=True, inline="always")
+def memo_exp(memo: np.ndarray, x: float) -> float:
+    """``math.exp(x)``, looked up in ``memo`` (row 0 the arguments, row 1 their values; one
+    slot per hash of x's bits) and computed only on a miss: the same double either way. Plastic
+    synapses meet the same time differences over and over (spike times lie on the grid, and
+    the connections of one source share their last spike), so most exponentials are hits."""
+    bits = np.float64(x).view(np.int64)
+    slot = ((bits * -7046029254386353131) >> 54) & (EXP_MEMO_LEN - 1)
+    if memo[0, slot] != x:
+        memo[0, slot] = x
+        memo[1, slot] = math.exp(x)
+    return memo[1, slot]

@@ -91,7 +91,9 @@ Scratch = namedtuple(
      "values",
      # with threads: the first node id of each thread's targets (and the end), each
      # thread's scratch for Poisson draws, the spikes of each (model, thread) in a step
-     "bounds", "thread_steps", "thread_mults", "part_counts"],
+     "bounds", "thread_steps", "thread_mults", "part_counts",
+     # per thread, the exponential memo of the plastic synapses (numerics.memo_exp)
+     "exp_memos"],
 )
 
 

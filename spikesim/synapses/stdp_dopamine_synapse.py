@@ -201,16 +201,18 @@ def _facilitate_through(j: int, first: int, t_end: float, d_ms: float, post: int
 def send(j: int, t_spike: float, d_ms: float, post: int, weight: np.ndarray, c: np.ndarray,
          n: np.ndarray, kplus: np.ndarray, t_last: np.ndarray, idx: np.ndarray,
          cp: np.ndarray, model: int, dopa_t: np.ndarray, dopa_m: np.ndarray, v: int,
-         n_dopa: int, hist: archiving.History, mk: np.ndarray, mv: np.ndarray) -> float:
+         n_dopa: int, hist: archiving.History, mk: np.ndarray, mv: np.ndarray,
+         memo: np.ndarray) -> float:
     """Deliver one pre spike at ``t_spike`` (ms) through connection ``j`` of synapse model
     ``model`` and transmitter ``v``; return the weight. ``hist``: the spike histories;
-    ``mk``, ``mv``: the memo of decay factors (:func:`new_memo`)."""
+    ``mk``, ``mv``: the memo of decay factors (:func:`new_memo`); ``memo``: an exponential
+    memo (K−, :func:`~spikesim.kernel.numerics.memo_exp`)."""
     first = archiving.window_start_in(hist, post, t_last[j] - d_ms)
     t0 = _facilitate_through(j, first, t_spike, d_ms, post, True, weight, c, n, kplus, t_last,
                              idx, cp, model, dopa_t, dopa_m, v, n_dopa, hist.t, hist.m,
                              hist.count, mk, mv)
     _process(j, t0, t_spike, weight, c, n, idx, cp, model, dopa_t, dopa_m, v, n_dopa, mk, mv)
-    c[j] -= cp[model, A_MINUS] * archiving.k_minus_in(hist, post, t_spike - d_ms)
+    c[j] -= cp[model, A_MINUS] * archiving.k_minus_in(hist, post, t_spike - d_ms, memo)
     kplus[j] = kplus[j] * mv[model, _memo(mk, mv, cp, model, t_last[j] - t_spike), F_PLUS] \
         + 1.0
     t_last[j] = t_spike

@@ -22,6 +22,7 @@ import numpy as np
 
 from spikesim.kernel import archiving
 from spikesim.kernel.jit import nrt_free_inline
+from spikesim.kernel.numerics import memo_exp
 from spikesim.params import Param, param
 
 NAME = "stdp_pl_synapse_hom"
@@ -70,9 +71,11 @@ def new_columns(name: str, weights: np.ndarray, n: int, extra: dict[str, np.ndar
 
 
 @nrt_free_inline
-def send(c: Any, j: int, t_spike: float, d_ms: float, post: int, hist: Any) -> float:
+def send(c: Any, j: int, t_spike: float, d_ms: float, post: int, hist: Any,
+         memo: np.ndarray) -> float:
     """Update connection ``j`` for one pre spike at ``t_spike`` (ms) through dendritic delay
-    ``d_ms`` to node ``post``; return the weight sent (NEST's order of operations)."""
+    ``d_ms`` to node ``post``; return the weight sent (NEST's order of operations;
+    exponentials from ``memo``)."""
     cp = c.common[c.synapse_id[j]]
     w = c.weight[j]
     t_last = c.t_lastspike[j]
@@ -80,15 +83,15 @@ def send(c: Any, j: int, t_spike: float, d_ms: float, post: int, hist: Any) -> f
     i = archiving.window_start_in(hist, post, t_last - d_ms)
     while i < hcount[post] and ht[post, i] < t_spike - d_ms + archiving.STDP_EPS:
         minus_dt = t_last - (ht[post, i] + d_ms)
-        kplus = c.Kplus[j] * math.exp(minus_dt * cp[TAU_PLUS_INV])
+        kplus = c.Kplus[j] * memo_exp(memo, minus_dt * cp[TAU_PLUS_INV])
         for _ in range(hist.m[post, i]):
             w = w + (cp[LAMBDA] * math.pow(w, cp[MU]) * kplus)
         i += 1
-    k_minus = archiving.k_minus_in(hist, post, t_spike - d_ms)
+    k_minus = archiving.k_minus_in(hist, post, t_spike - d_ms, memo)
     new_w = w - (cp[LAMBDA] * cp[ALPHA] * w * k_minus)
     w = new_w if new_w > 0.0 else 0.0
     c.weight[j] = w
-    c.Kplus[j] = c.Kplus[j] * math.exp((t_last - t_spike) * cp[TAU_PLUS_INV]) + 1.0
+    c.Kplus[j] = c.Kplus[j] * memo_exp(memo, (t_last - t_spike) * cp[TAU_PLUS_INV]) + 1.0
     c.t_lastspike[j] = t_spike
     return w
 

@@ -25,6 +25,7 @@ from numba import njit
 from spikesim.errors import BadProperty
 from spikesim.kernel import archiving
 from spikesim.kernel.jit import nrt_free_inline
+from spikesim.kernel.numerics import memo_exp
 from spikesim.params import Param, param
 
 NAME = "stdp_synapse"
@@ -114,25 +115,26 @@ def check_same_sign(model: str, weights: np.ndarray, wmax: np.ndarray) -> None:
 
 
 @nrt_free_inline
-def send(c: Any, j: int, t_spike: float, d_ms: float, post: int, hist: Any) -> float:
+def send(c: Any, j: int, t_spike: float, d_ms: float, post: int, hist: Any,
+         memo: np.ndarray) -> float:
     """Update connection ``j`` for one pre spike at ``t_spike`` (ms) through dendritic delay
-    ``d_ms`` to node ``post``; return the weight sent."""
+    ``d_ms`` to node ``post``; return the weight sent (exponentials from ``memo``)."""
     w = c.weight[j]
     wm = c.Wmax[j]
     t_last = c.t_lastspike[j]
     ht, hcount = hist.t, hist.count
     i = archiving.window_start_in(hist, post, t_last - d_ms)
     while i < hcount[post] and ht[post, i] < t_spike - d_ms + archiving.STDP_EPS:
-        k_pre = c.Kplus[j] * math.exp((t_last - (ht[post, i] + d_ms)) / c.tau_plus[j])
+        k_pre = c.Kplus[j] * memo_exp(memo, (t_last - (ht[post, i] + d_ms)) / c.tau_plus[j])
         for _ in range(hist.m[post, i]):
             norm = w / wm + c.lam[j] * _power(1.0 - w / wm, c.mu_plus[j]) * k_pre
             w = norm * wm if norm < 1.0 else wm
         i += 1
-    k_post = archiving.k_minus_in(hist, post, t_spike - d_ms)
+    k_post = archiving.k_minus_in(hist, post, t_spike - d_ms, memo)
     norm = w / wm - c.alpha[j] * c.lam[j] * _power(w / wm, c.mu_minus[j]) * k_post
     w = norm * wm if norm > 0.0 else 0.0
     c.weight[j] = w
-    c.Kplus[j] = c.Kplus[j] * math.exp((t_last - t_spike) / c.tau_plus[j]) + 1.0
+    c.Kplus[j] = c.Kplus[j] * memo_exp(memo, (t_last - t_spike) / c.tau_plus[j]) + 1.0
     c.t_lastspike[j] = t_spike
     return w
 

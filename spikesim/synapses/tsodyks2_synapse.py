@@ -12,7 +12,6 @@ and the target receives x·u·weight. The first spike sends x·u·weight of the 
 
 from __future__ import annotations
 
-import math
 from collections import namedtuple
 from typing import Any
 
@@ -20,6 +19,7 @@ import numpy as np
 
 from spikesim.errors import BadProperty
 from spikesim.kernel.jit import nrt_free_inline
+from spikesim.kernel.numerics import memo_exp
 from spikesim.params import Param, param
 
 NAME = "tsodyks2_synapse"
@@ -83,14 +83,16 @@ def check_defaults(name: str, defaults: dict[str, Any]) -> None:
 
 
 @nrt_free_inline
-def send(c: Any, j: int, t_spike: float, d_ms: float, post: int, hist: Any) -> float:
+def send(c: Any, j: int, t_spike: float, d_ms: float, post: int, hist: Any,
+         memo: np.ndarray) -> float:
     """Update connection ``j`` for one pre spike at ``t_spike`` (ms); return the weight
-    sent (NEST's ``tsodyks2_synapse::send``, operation for operation)."""
+    sent (NEST's ``tsodyks2_synapse::send``, operation for operation; exponentials from
+    ``memo``)."""
     t_last = c.t_lastspike[j]
     if t_last >= 0.0:
         h = t_spike - t_last
-        x_decay = math.exp(-h / c.tau_rec[j])
-        u_decay = 0.0 if c.tau_fac[j] == 0.0 else math.exp(-h / c.tau_fac[j])
+        x_decay = memo_exp(memo, -h / c.tau_rec[j])
+        u_decay = 0.0 if c.tau_fac[j] == 0.0 else memo_exp(memo, -h / c.tau_fac[j])
         x, u = c.x[j], c.u[j]
         c.x[j] = 1.0 + (x - x * u - 1.0) * x_decay
         c.u[j] = c.U[j] + u * (1.0 - c.U[j]) * u_decay

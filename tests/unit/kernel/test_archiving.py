@@ -6,8 +6,14 @@ from __future__ import annotations
 import numpy as np
 
 from spikesim.kernel import archiving
+from spikesim.kernel.numerics import EXP_MEMO_LEN
 
 EPS = archiving.STDP_EPS
+
+
+def _memo() -> np.ndarray:
+    """An empty exponential memo."""
+    return np.full((2, EXP_MEMO_LEN), np.nan)
 
 
 def _history(spike_times: list[float], mults: list[int]) -> archiving.History:
@@ -34,24 +40,26 @@ def _queries(spike_times: list[float]) -> list[float]:
 def test_queries_from_the_latest_spike_equal_the_searches_of_the_row() -> None:
     spike_times = [1.0, 2.5, 2.6, 7.3, 12.0]
     hist = _history(spike_times, [1, 2, 1, 1, 3])
+    memo = _memo()
     for gid in (0, 1):
         for q in _queries(spike_times):
             assert archiving.window_start_in(hist, gid, q) == archiving.window_start(
                 hist.t, hist.count, gid, q), (gid, q)
-            fast = archiving.k_minus_in(hist, gid, q)
+            fast = archiving.k_minus_in(hist, gid, q, memo)
             row = archiving.k_minus_before(hist.t, hist.k, hist.count, hist.tau_minus, gid, q)
             assert fast == row, (gid, q)  # the same bits, not only close
-    assert archiving.k_minus_in(hist, 1, 12.5) > 0.0  # the fast path was taken and is not 0
+    assert archiving.k_minus_in(hist, 1, 12.5, memo) > 0.0  # the fast path was taken and is not 0
 
 
 def test_queries_after_pruning_keep_their_results() -> None:
     spike_times = [1.0, 3.0, 5.0, 8.0, 9.5, 11.0]
     hist = _history(spike_times, [1] * 6)
+    memo = _memo()
     queries = [q for q in _queries(spike_times) if q >= 8.0]
     before = [(archiving.window_start_in(hist, 1, q) - hist.count[1],
-               archiving.k_minus_in(hist, 1, q)) for q in queries]
+               archiving.k_minus_in(hist, 1, q, memo)) for q in queries]
     archiving.prune(hist.t, hist.k, hist.m, hist.count, 1, 8.0)
     assert hist.count[1] == 4  # 5.0 kept: K- just after 8.0 needs it
     after = [(archiving.window_start_in(hist, 1, q) - hist.count[1],
-              archiving.k_minus_in(hist, 1, q)) for q in queries]
+              archiving.k_minus_in(hist, 1, q, memo)) for q in queries]
     assert after == before
