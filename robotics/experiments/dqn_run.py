@@ -238,6 +238,10 @@ def train_dqn(
 def _train_loop(config: DQNConfig, run: RunFolder, config_digest: str,
                 state: DQNTrainingState, model: Any, env: EpisodeLog, *, progress: bool,
                 stop_after: int | None) -> None:
+    from stable_baselines3.common.logger import Logger
+
+    # SB3's default logger makes an empty folder SB3-<time> in the temp dir at every learn()
+    model.set_logger(Logger(folder=None, output_formats=[]))
     callback = _ProgressCallback(config, env, int(model.num_timesteps), progress, stop_after)
     try:
         while model.num_timesteps < config.steps:

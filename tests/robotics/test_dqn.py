@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import tempfile
 
 import gymnasium as gym
 import numpy as np
@@ -139,6 +140,16 @@ def test_metrics_test_laps_and_a_corrupted_checkpoint(tmp_path):
         fh.write(b"x")
     with pytest.raises(CheckpointError, match=r"replay_buffer\.pkl is corrupted"):
         train_dqn(None, tmp_path / "run", 0, resume=True, progress=False)
+
+
+def test_training_leaves_nothing_in_the_temp_dir(tmp_path, monkeypatch):
+    """SB3's default logger would make an empty folder SB3-<time> there at every learn()."""
+    temp = tmp_path / "temp"
+    temp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(temp))
+    train_dqn(DQNConfig(**{**TINY, "steps": 160, "checkpoint_every": 80}), tmp_path / "run", 1,
+              progress=False)
+    assert [p.name for p in temp.glob("SB3-*")] == []
 
 
 def test_a_capped_episode_is_not_stored_as_a_failure(tmp_path):
