@@ -48,14 +48,15 @@ from spikesim._hugepages import with_small_pages
 from spikesim.errors import KernelException, KernelStateError
 
 FORMAT = "spikesim-snapshot"
-VERSION = 10  # 2: the iaf_psc_alpha ring buffer is (ring, 3, n); 3: frozen, spike counter;
+VERSION = 11  # 2: the iaf_psc_alpha ring buffer is (ring, 3, n); 3: frozen, spike counter;
 # 4: neuron models as plug-ins (kind codes with model names, ring buffers by kind);
 # 5: more kernel scalars (threads), 16-bit delay/receptor/synapse-id columns;
 # 6: recorder events in one named tuple of arrays (no typed lists), fewer kernel scalars,
 # int32 connection ids; 7: static rows coded by their (weight, delay, receptor, synapse id),
 # columns of one value stored once; 8: current generators as plug-ins (kind codes renumbered);
 # 9: spike generators as plug-ins (kind codes renumbered again); 10: poisson_generator a train
-# generator plug-in (its kind code, streams per train generator kind)
+# generator plug-in (its kind code, streams per train generator kind); 11: spike histories keep
+# the time of the spike before the latest (before_last)
 _SKIPPED = {"args"}  # rebuilt from the rest at the next run
 
 

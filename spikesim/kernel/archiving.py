@@ -3,7 +3,11 @@
 Each neuron that is the target of a plastic connection archives its spikes: at a spike at
 t_sp (ms) with multiplicity m, K− ← K−·exp((t_last − t_sp)/τ−) + 1 is applied m times and one
 entry (t_sp, K− after the m increments, m) is stored; it stands for m entries at the same
-time. Rows of the history arrays are node ids; entries of a row are sorted by time.
+time. Rows of the history arrays are node ids; entries of a row are sorted by time. Per
+node, ``last_spike`` and ``k_minus`` are the latest entry's time and K−, and ``before_last``
+the time of the entry before it (−inf if none), or +inf while the latest entry has
+multiplicity > 1: a window that starts after ``before_last`` holds at most the latest spike,
+once, which a send reads without touching the row.
 
 Queries (``eps`` = 1e-6 ms, NEST's ``stdp_eps``):
 
@@ -26,7 +30,7 @@ STDP_EPS = 1.0e-6
 
 History = namedtuple(
     "History",
-    ["archiving", "tau_minus", "last_spike", "k_minus", "count", "t", "k", "m"],
+    ["archiving", "tau_minus", "last_spike", "k_minus", "count", "t", "k", "m", "before_last"],
 )
 
 
@@ -36,15 +40,17 @@ def empty_history(n_nodes: int, capacity: int) -> History:
     return History(
         np.zeros(n, np.bool_), np.full(n, 20.0), np.full(n, -1.0), np.zeros(n),
         np.zeros(n, np.int64), np.zeros((n, capacity)), np.zeros((n, capacity)),
-        np.zeros((n, capacity), np.int64),
+        np.zeros((n, capacity), np.int64), np.full(n, -np.inf),
     )
 
 
 @nrt_free
 def archive(t: np.ndarray, k: np.ndarray, m_arr: np.ndarray, count: np.ndarray,
             last_spike: np.ndarray, k_minus: np.ndarray, tau_minus: np.ndarray,
-            gid: int, t_sp: float, m: int) -> bool:
+            before_last: np.ndarray, gid: int, t_sp: float, m: int) -> bool:
     """Archive a spike of node ``gid``; return True if its history row is now full."""
+    before = last_spike[gid] if count[gid] > 0 else -np.inf
+    before_last[gid] = before if m == 1 else np.inf
     km = k_minus[gid]
     for _ in range(m):
         km = km * math.exp((last_spike[gid] - t_sp) / tau_minus[gid]) + 1.0

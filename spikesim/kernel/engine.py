@@ -1248,7 +1248,7 @@ class Kernel:
         old = self.history
         cap = old.t.shape[1]
         new = archiving.empty_history(len(old.count) - 1, 2 * cap)
-        for name in ("archiving", "tau_minus", "last_spike", "k_minus", "count"):
+        for name in ("archiving", "tau_minus", "last_spike", "k_minus", "count", "before_last"):
             getattr(new, name)[:] = getattr(old, name)
         for name in ("t", "k", "m"):
             getattr(new, name)[:, :cap] = getattr(old, name)

@@ -241,7 +241,8 @@ def _archive(ks: np.ndarray, ms_per_tic: float, gid: int, stamp: int, m: int, hi
     incoming plastic connection can read any more."""
     tics = ks[K_TICS_PER_STEP]
     full = archiving.archive(hist.t, hist.k, hist.m, hist.count, hist.last_spike, hist.k_minus,
-                             hist.tau_minus, gid, stamp * tics * ms_per_tic, m)
+                             hist.tau_minus, hist.before_last, gid, stamp * tics * ms_per_tic,
+                             m)
     if full:
         needed = np.inf  # earliest time any incoming plastic connection may still read
         for q in range(plastic_in.ptr[gid], plastic_in.ptr[gid + 1]):

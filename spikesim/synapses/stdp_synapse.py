@@ -67,6 +67,13 @@ def _power(x: float, mu: float) -> float:
     return math.pow(x, mu)
 
 
+@njit(cache=True, inline="always")
+def _facilitate(w: float, wm: float, k_pre: float, lam: float, mu_plus: float) -> float:
+    """The weight after one facilitation with pre trace ``k_pre``."""
+    norm = w / wm + lam * _power(1.0 - w / wm, mu_plus) * k_pre
+    return norm * wm if norm < 1.0 else wm
+
+
 StdpConns = namedtuple("StdpConns", [
     "ptr", "tgt", "weight", "delay", "receptor", "synapse_id", "Kplus", "t_lastspike", "tau_plus",
     "lam", "alpha", "mu_plus", "mu_minus", "Wmax"])
@@ -122,14 +129,25 @@ def send(c: Any, j: int, t_spike: float, d_ms: float, post: int, hist: Any,
     w = c.weight[j]
     wm = c.Wmax[j]
     t_last = c.t_lastspike[j]
-    ht, hcount = hist.t, hist.count
-    i = archiving.window_start_in(hist, post, t_last - d_ms)
-    while i < hcount[post] and ht[post, i] < t_spike - d_ms + archiving.STDP_EPS:
-        k_pre = c.Kplus[j] * memo_exp(memo, (t_last - (ht[post, i] + d_ms)) / c.tau_plus[j])
-        for _ in range(hist.m[post, i]):
-            norm = w / wm + c.lam[j] * _power(1.0 - w / wm, c.mu_plus[j]) * k_pre
-            w = norm * wm if norm < 1.0 else wm
-        i += 1
+    window_start = t_last - d_ms + archiving.STDP_EPS  # post spikes t_p: start <= t_p < end
+    window_end = t_spike - d_ms + archiving.STDP_EPS
+    if hist.before_last[post] < window_start:
+        # at most the latest post spike, once, lies in the window: the weight facilitated by
+        # it is computed either way and kept if it does (a select, not a branch that the
+        # processor would mispredict from one connection to the next)
+        t_p = hist.last_spike[post]
+        facilitated = _facilitate(w, wm, c.Kplus[j] * memo_exp(
+            memo, (t_last - (t_p + d_ms)) / c.tau_plus[j]), c.lam[j], c.mu_plus[j])
+        if (hist.count[post] > 0) & (t_p >= window_start) & (t_p < window_end):
+            w = facilitated
+    else:
+        ht, hcount = hist.t, hist.count
+        i = archiving.window_start_in(hist, post, t_last - d_ms)
+        while i < hcount[post] and ht[post, i] < window_end:
+            k_pre = c.Kplus[j] * memo_exp(memo, (t_last - (ht[post, i] + d_ms)) / c.tau_plus[j])
+            for _ in range(hist.m[post, i]):
+                w = _facilitate(w, wm, k_pre, c.lam[j], c.mu_plus[j])
+            i += 1
     k_post = archiving.k_minus_in(hist, post, t_spike - d_ms, memo)
     norm = w / wm - c.alpha[j] * c.lam[j] * _power(w / wm, c.mu_minus[j]) * k_post
     w = norm * wm if norm > 0.0 else 0.0

@@ -24,7 +24,7 @@ def _history(spike_times: list[float], mults: list[int]) -> archiving.History:
     hist.tau_minus[1] = 13.0
     for t, m in zip(spike_times, mults, strict=True):
         archiving.archive(hist.t, hist.k, hist.m, hist.count, hist.last_spike, hist.k_minus,
-                          hist.tau_minus, 1, t, m)
+                          hist.tau_minus, hist.before_last, 1, t, m)
     return hist
 
 
