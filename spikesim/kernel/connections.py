@@ -352,15 +352,16 @@ def incoming_index(parts: list[tuple[int, np.ndarray]], n_keys: int
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The rows of several tables by target: ``parts`` holds (label, target column) per
     table. Returns ``ptr`` (n_keys + 1; the entries of target t are ptr[t] … ptr[t+1]-1) and
-    per entry its table's label and its row, table by table and row by row within a target
-    (a stable sort of the concatenated targets, by counting sort in O(n))."""
+    per entry its table's label (int8: -128 … 127) and its row (int32 below 2**31 rows), table
+    by table and row by row within a target (a stable sort of the concatenated targets, by
+    counting sort in O(n))."""
     counts = np.zeros(n_keys, np.int64)
     for _, targets in parts:
         _count_keys(targets, counts)
     ptr = np.zeros(n_keys + 1, np.int64)
     np.cumsum(counts, out=ptr[1:])
-    labels = np.empty(ptr[-1], np.int64)
-    rows = np.empty(ptr[-1], np.int64)
+    labels = np.empty(ptr[-1], np.int8)
+    rows = np.empty(ptr[-1], index_dtype(max((len(t) for _, t in parts), default=0)))
     front = ptr[:-1].copy()
     for label, targets in parts:
         _place_rows(targets, label, front, labels, rows)
