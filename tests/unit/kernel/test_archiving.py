@@ -63,3 +63,13 @@ def test_queries_after_pruning_keep_their_results() -> None:
     after = [(archiving.window_start_in(hist, 1, q) - hist.count[1],
               archiving.k_minus_in(hist, 1, q, memo)) for q in queries]
     assert after == before
+
+
+def test_before_last_is_the_spike_before_the_latest_or_inf_while_that_one_is_multiple() -> None:
+    assert _history([1.0], [1]).before_last[1] == -np.inf
+    assert _history([1.0, 2.5], [1, 1]).before_last[1] == 1.0
+    assert _history([1.0, 2.5], [1, 2]).before_last[1] == np.inf
+    assert _history([1.0, 2.5, 3.0], [1, 2, 1]).before_last[1] == 2.5
+    hist = _history([1.0, 3.0, 5.0, 8.0], [1] * 4)
+    archiving.prune(hist.t, hist.k, hist.m, hist.count, 1, 7.0)
+    assert hist.before_last[1] == 5.0 and hist.count[1] == 2  # pruning keeps it
