@@ -353,30 +353,22 @@ def incoming_index(parts: list[tuple[int, np.ndarray]], n_keys: int
     """The rows of several tables by target: ``parts`` holds (label, target column) per
     table. Returns ``ptr`` (n_keys + 1; the entries of target t are ptr[t] … ptr[t+1]-1) and
     per entry its table's label (int8: -128 … 127) and its row (int32 below 2**31 rows), table
-    by table and row by row within a target (a stable sort of the concatenated targets, by
-    counting sort in O(n))."""
-    counts = np.zeros(n_keys, np.int64)
-    for _, targets in parts:
-        _count_keys(targets, counts)
+    by table and row by row within a target (the stable sort of the concatenated targets:
+    :func:`stable_ranks`)."""
+    keys = [targets for _, targets in parts]
+    counts, _ = key_counts(keys, n_keys)
     ptr = np.zeros(n_keys + 1, np.int64)
     np.cumsum(counts, out=ptr[1:])
+    ranks = stable_ranks(keys, counts)
     labels = np.empty(ptr[-1], np.int8)
-    rows = np.empty(ptr[-1], index_dtype(max((len(t) for _, t in parts), default=0)))
-    front = ptr[:-1].copy()
+    rows = np.empty(ptr[-1], index_dtype(max(map(len, keys), default=0)))
+    offset = 0
     for label, targets in parts:
-        _place_rows(targets, label, front, labels, rows)
+        at = ranks[offset:offset + len(targets)]
+        _scatter_into(np.broadcast_to(np.int8(label), at.shape), at, labels)
+        _scatter_range(0, at, rows)
+        offset += len(targets)
     return ptr, labels, rows
-
-
-@njit(cache=True)
-def _place_rows(targets: np.ndarray, label: int, front: np.ndarray, labels: np.ndarray,
-                rows: np.ndarray) -> None:
-    """Row i of a table goes to the next free place ``front[targets[i]]`` of its target."""
-    for i in range(targets.shape[0]):
-        p = front[targets[i]]
-        labels[p] = label
-        rows[p] = i
-        front[targets[i]] = p + 1
 
 
 @njit(cache=True)
