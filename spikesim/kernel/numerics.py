@@ -45,8 +45,18 @@ def nest_expm1_array(x: np.ndarray) -> np.ndarray:
     return out
 
 
-#: entries of an exponential memo (a power of two; 16 KiB, so it stays in the L1 cache)
-EXP_MEMO_LEN = 1024
+@njit(cache=True, inline="always")
+def hash_slot(x: float, bits: int) -> int:
+    """A slot 0 … 2**bits − 1 of a memo keyed by ``x``: the top ``bits`` bits of the product of
+    x's bits with 2**64/φ (Fibonacci hashing), which spreads nearby doubles."""
+    return ((np.float64(x).view(np.int64) * -7046029254386353131) >> (64 - bits)) \
+        & ((1 << bits) - 1)
+
+
+#: log2 of the entries of an exponential memo
+EXP_MEMO_BITS = 10
+#: entries of an exponential memo (16 KiB, so it stays in the L1 cache)
+EXP_MEMO_LEN = 1 << EXP_MEMO_BITS
 
 
 @njit(cache=True, inline="always")
@@ -55,8 +65,7 @@ def memo_exp(memo: np.ndarray, x: float) -> float:
     slot per hash of x's bits) and computed only on a miss: the same double either way. Plastic
     synapses meet the same time differences over and over (spike times lie on the grid, and
     the connections of one source share their last spike), so most exponentials are hits."""
-    bits = np.float64(x).view(np.int64)
-    slot = ((bits * -7046029254386353131) >> 54) & (EXP_MEMO_LEN - 1)
+    slot = hash_slot(x, EXP_MEMO_BITS)
     if memo[0, slot] != x:
         memo[0, slot] = x
         memo[1, slot] = math.exp(x)

@@ -44,7 +44,7 @@ from numba import njit
 
 from spikesim.kernel import archiving
 from spikesim.kernel.jit import nrt_free
-from spikesim.kernel.numerics import nest_expm1
+from spikesim.kernel.numerics import hash_slot, nest_expm1
 from spikesim.params import Param, param
 
 KIND = "dopa"
@@ -76,8 +76,10 @@ COLUMNS = {"c": np.float64, "n": np.float64, "Kplus": np.float64,
 A_PLUS, A_MINUS, TAU_PLUS, TAU_C, TAU_N, B, W_MIN, W_MAX = range(8)
 
 
-#: entries of the memo of decay factors per synapse model (a power of two)
-MEMO_LEN = 256
+#: log2 of the entries of the memo of decay factors per synapse model
+MEMO_BITS = 8
+#: entries of the memo of decay factors per synapse model
+MEMO_LEN = 1 << MEMO_BITS
 #: what the memo holds per time difference d (ms): the factors of :func:`_weight_step`,
 #: the decay of c, K+ and n over d
 E_W, E_B, F_C, F_PLUS, F_N = range(5)
@@ -94,8 +96,7 @@ def _memo(mk: np.ndarray, mv: np.ndarray, cp: np.ndarray, model: int, d: float) 
     :func:`_memo_fill` on a miss). In a simulation on the time grid few differences occur
     (those of the grid steps in a trigger interval, each in a few roundings), so most are
     hits: this part is small enough for LLVM to inline it into its callers."""
-    bits = np.float64(d).view(np.int64)
-    slot = ((bits * -7046029254386353131) >> 56) & (MEMO_LEN - 1)
+    slot = hash_slot(d, MEMO_BITS)
     if mk[model, slot] != d:
         _memo_fill(mk, mv, cp, model, slot, d)
     return slot
