@@ -95,16 +95,6 @@ def _first_not_before_from_end(t: np.ndarray, count: np.ndarray, gid: int, bound
 
 
 @njit(cache=True, inline="always")
-def k_minus_before(t: np.ndarray, k: np.ndarray, count: np.ndarray, tau_minus: np.ndarray,
-                   gid: int, t_query: float) -> float:
-    """K− of node ``gid`` just before ``t_query`` (latest entry with t_i < t_query − eps)."""
-    i = _first_not_before(t, count, gid, t_query - STDP_EPS) - 1
-    if i < 0:
-        return 0.0
-    return k[gid, i] * math.exp((t[gid, i] - t_query) / tau_minus[gid])
-
-
-@njit(cache=True, inline="always")
 def window_start_in(hist: History, gid: int, t1: float) -> int:
     """:func:`window_start` in the history ``hist``; ``count`` when node ``gid`` last spiked
     before t1 + eps (read from ``hist.last_spike``, without touching the row)."""
@@ -115,7 +105,8 @@ def window_start_in(hist: History, gid: int, t1: float) -> int:
 
 @njit(cache=True, inline="always")
 def k_minus_in(hist: History, gid: int, t_query: float, memo: np.ndarray) -> float:
-    """:func:`k_minus_before` in the history ``hist``, its exponential from ``memo``
+    """K− of node ``gid`` just before ``t_query``: the latest entry with t_i < t_query − eps,
+    decayed to t_query (0 if none), its exponential from ``memo``
     (:func:`~spikesim.kernel.numerics.memo_exp`). When node ``gid`` last spiked before
     t_query − eps, that spike is the row's last entry and ``hist.last_spike``,
     ``hist.k_minus`` hold its time and K−: the same value, without touching the row."""

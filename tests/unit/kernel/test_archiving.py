@@ -3,6 +3,8 @@ results as the binary searches over the row, at and around every boundary."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from spikesim.kernel import archiving
@@ -28,6 +30,15 @@ def _history(spike_times: list[float], mults: list[int]) -> archiving.History:
     return hist
 
 
+def _k_minus_by_search(hist: archiving.History, gid: int, t_query: float) -> float:
+    """K− just before ``t_query`` by a search of the whole row (the definition)."""
+    row = hist.t[gid, :hist.count[gid]]
+    i = int(np.searchsorted(row, t_query - EPS, side="left")) - 1
+    if i < 0:
+        return 0.0
+    return float(hist.k[gid, i] * math.exp((row[i] - t_query) / hist.tau_minus[gid]))
+
+
 def _queries(spike_times: list[float]) -> list[float]:
     """Times at, just around and between the spikes, and beyond both ends."""
     out = [-5.0, 0.0, spike_times[-1] + 40.0]
@@ -46,7 +57,7 @@ def test_queries_from_the_latest_spike_equal_the_searches_of_the_row() -> None:
             assert archiving.window_start_in(hist, gid, q) == archiving.window_start(
                 hist.t, hist.count, gid, q), (gid, q)
             fast = archiving.k_minus_in(hist, gid, q, memo)
-            row = archiving.k_minus_before(hist.t, hist.k, hist.count, hist.tau_minus, gid, q)
+            row = _k_minus_by_search(hist, gid, q)
             assert fast == row, (gid, q)  # the same bits, not only close
     assert archiving.k_minus_in(hist, 1, 12.5, memo) > 0.0  # the fast path was taken and is not 0
 
